@@ -1,0 +1,49 @@
+//! The second-order command filter that supplies A_d, Ȧ_d and Ä_d to the attitude loop
+//! (spec §5): ẍ_f = ω_f²(A_d − x_f) − 2ω_f ẋ_f, critically damped.
+
+use crate::math::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// Critically damped second-order filter with bandwidth ω_f.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CommandFilter {
+    /// Bandwidth ω_f (rad/s). [choice] 40.
+    pub omega: f64,
+}
+
+impl Default for CommandFilter {
+    fn default() -> Self {
+        Self { omega: 40.0 }
+    }
+}
+
+impl CommandFilter {
+    /// ẍ_f for input `input`, filter position `x` and rate `v`.
+    #[inline]
+    pub fn accel(&self, input: &Vec3, x: &Vec3, v: &Vec3) -> Vec3 {
+        (input - x) * (self.omega * self.omega) - v * (2.0 * self.omega)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_response_settles_without_overshoot() {
+        let f = CommandFilter::default();
+        let (mut x, mut v) = (Vec3::zeros(), Vec3::zeros());
+        let target = Vec3::new(1.0, -0.5, 0.0);
+        let dt = 1e-4;
+        let mut max_x = 0.0f64;
+        for _ in 0..5000 {
+            let a = f.accel(&target, &x, &v);
+            v += a * dt;
+            x += v * dt;
+            max_x = max_x.max(x.x);
+        }
+        assert!((x - target).norm() < 1e-3);
+        assert!(max_x <= 1.0 + 1e-3);
+    }
+}

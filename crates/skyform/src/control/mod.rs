@@ -1,0 +1,151 @@
+//! Controllers: the position loop (reference → thrust acceleration U), the extraction of
+//! thrust and desired attitude from U, the command filter, and the attitude loop.
+//!
+//! Each loop is split into the *surface* (errors and sliding variable, which the RBF
+//! estimator reads) and the *control* (which uses the estimate), so that one controller
+//! serves with and without an estimator.
+
+pub mod command;
+pub mod filter;
+pub mod ftsmc;
+pub mod ptsmc;
+
+use crate::math::Vec3;
+use crate::plant::{Kinematics, NominalModel};
+use crate::reference::RefPoint;
+use serde::{Deserialize, Serialize};
+
+pub use command::{extract, Command, CommandGuard};
+pub use filter::CommandFilter;
+pub use ftsmc::{FtsmcAttitude, FtsmcPosition};
+pub use ptsmc::{PtsmcAttitude, PtsmcPosition};
+
+/// Errors and sliding variable of one loop at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surface {
+    /// Tracking error E (actual − desired).
+    pub e: Vec3,
+    /// Its rate Ė.
+    pub e_dot: Vec3,
+    /// Sliding variable S.
+    pub s: Vec3,
+}
+
+/// A position-loop law: from kinematics and the planned state ξ_d to U (eq 30).
+pub trait PositionControl {
+    /// Tracking errors and sliding variable.
+    fn surface(&self, k: &Kinematics, d: &RefPoint) -> Surface;
+    /// Thrust acceleration U (inertial, m/s²) given the surface and a disturbance estimate F̂.
+    fn control(
+        &self,
+        model: &NominalModel,
+        s: &Surface,
+        k: &Kinematics,
+        d: &RefPoint,
+        f_hat: &Vec3,
+    ) -> Vec3;
+    /// Convergence-time bound of this law (s): T_c1 + T_c2 for PTSMC, Polyakov's bound for FTSMC.
+    fn settling_bound(&self) -> f64;
+}
+
+/// The reference an attitude law tracks: the command filter's output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeTarget {
+    /// Filtered desired attitude (rad).
+    pub a: Vec3,
+    /// Its rate (rad/s).
+    pub a_dot: Vec3,
+    /// Its acceleration (rad/s²).
+    pub a_ddot: Vec3,
+}
+
+/// An attitude-loop law: from kinematics and the filtered attitude to τ (eq 53).
+pub trait AttitudeControl {
+    /// Tracking errors and sliding variable.
+    fn surface(&self, k: &Kinematics, r: &AttitudeTarget) -> Surface;
+    /// The angular-acceleration command τ.
+    fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3;
+    /// Convergence-time bound (s): T_c3 + T_c4 for PTSMC.
+    fn settling_bound(&self) -> f64;
+}
+
+/// Position law selected in a scenario: `kind = "ptsmc" | "ftsmc"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum PositionLaw {
+    /// Predefined-time SMC (spec §4).
+    Ptsmc(PtsmcPosition),
+    /// Fixed-time SMC baseline (spec §8).
+    Ftsmc(FtsmcPosition),
+}
+
+impl Default for PositionLaw {
+    fn default() -> Self {
+        PositionLaw::Ptsmc(PtsmcPosition::default())
+    }
+}
+
+/// Attitude law selected in a scenario: `kind = "ptsmc" | "ftsmc"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum AttitudeLaw {
+    /// Predefined-time SMC (spec §6).
+    Ptsmc(PtsmcAttitude),
+    /// Fixed-time SMC baseline (spec §8).
+    Ftsmc(FtsmcAttitude),
+}
+
+impl Default for AttitudeLaw {
+    fn default() -> Self {
+        AttitudeLaw::Ptsmc(PtsmcAttitude::default())
+    }
+}
+
+impl PositionLaw {
+    fn inner(&self) -> &dyn PositionControl {
+        match self {
+            PositionLaw::Ptsmc(c) => c,
+            PositionLaw::Ftsmc(c) => c,
+        }
+    }
+}
+
+impl PositionControl for PositionLaw {
+    fn surface(&self, k: &Kinematics, d: &RefPoint) -> Surface {
+        self.inner().surface(k, d)
+    }
+    fn control(
+        &self,
+        model: &NominalModel,
+        s: &Surface,
+        k: &Kinematics,
+        d: &RefPoint,
+        f_hat: &Vec3,
+    ) -> Vec3 {
+        self.inner().control(model, s, k, d, f_hat)
+    }
+    fn settling_bound(&self) -> f64 {
+        self.inner().settling_bound()
+    }
+}
+
+impl AttitudeLaw {
+    fn inner(&self) -> &dyn AttitudeControl {
+        match self {
+            AttitudeLaw::Ptsmc(c) => c,
+            AttitudeLaw::Ftsmc(c) => c,
+        }
+    }
+}
+
+impl AttitudeControl for AttitudeLaw {
+    fn surface(&self, k: &Kinematics, r: &AttitudeTarget) -> Surface {
+        self.inner().surface(k, r)
+    }
+    fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
+        self.inner().control(s, r)
+    }
+    fn settling_bound(&self) -> f64 {
+        self.inner().settling_bound()
+    }
+}

@@ -1,0 +1,339 @@
+//! Predefined-time sliding-mode control (spec §4 and §6, eq 24–30 and 46–53).
+
+use super::{AttitudeControl, AttitudeTarget, PositionControl, Surface};
+use crate::math::{norm, switch3, Vec3};
+use crate::plant::{Kinematics, NominalModel};
+use crate::reference::RefPoint;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Default ε_sing: negative powers of ‖E‖ that multiply anything but E itself are
+/// evaluated at max(‖E‖, ε_sing) (spec §4).
+pub const EPS_SING: f64 = 1e-6;
+
+/// The predefined-time manifold Ψ(E) = k (α V^{−η/2} + β V^{η/2}) E with V = ½‖E‖²
+/// and k = π / (2 η T_c √(αβ)) (eq 25, Lemma 1): Ė = −Ψ(E) reaches 0 within T_c.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PredefinedTime {
+    /// Gain k.
+    pub k: f64,
+    /// α.
+    pub alpha: f64,
+    /// β.
+    pub beta: f64,
+    /// η ∈ (0, 1).
+    pub eta: f64,
+    /// Singularity guard ε_sing.
+    pub eps: f64,
+}
+
+impl PredefinedTime {
+    /// The manifold whose reduced dynamics converge within `tc` seconds.
+    pub fn new(tc: f64, alpha: f64, beta: f64, eta: f64, eps: f64) -> Self {
+        Self {
+            k: PI / (2.0 * eta * tc * (alpha * beta).sqrt()),
+            alpha,
+            beta,
+            eta,
+            eps,
+        }
+    }
+
+    /// Ψ(E). Written as k(α 2^{η/2} ‖E‖^{−η} + β 2^{−η/2} ‖E‖^{η}) E, which is continuous
+    /// and exactly 0 at E = 0 (no underflow of V).
+    pub fn psi(&self, e: &Vec3) -> Vec3 {
+        let n = norm(e);
+        if n == 0.0 {
+            return Vec3::zeros();
+        }
+        let h = self.eta / 2.0;
+        let g = self.alpha * 2f64.powf(h) * n.powf(-self.eta) + self.beta * 2f64.powf(-h) * n.powf(self.eta);
+        e * (self.k * g)
+    }
+
+    /// Ψ̇ = k [g′(V)(EᵀĖ) E + g(V) Ė] with V evaluated at max(‖E‖, ε_sing) (spec §4).
+    pub fn psi_dot(&self, e: &Vec3, e_dot: &Vec3) -> Vec3 {
+        let n = norm(e).max(self.eps);
+        let v = 0.5 * n * n;
+        let h = self.eta / 2.0;
+        let g = self.alpha * v.powf(-h) + self.beta * v.powf(h);
+        let gp = h * (self.beta * v.powf(h - 1.0) - self.alpha * v.powf(-h - 1.0));
+        (e * (gp * e.dot(e_dot)) + e_dot * g) * self.k
+    }
+}
+
+/// The predefined-time reaching term k′(α V^{−η/2} + c β V^{η/2}) S with V = ½‖S‖²
+/// (eq 30 with c = 2^{η/2}; eq 53 with c = 1). Continuous and 0 at S = 0.
+fn reaching(s: &Vec3, k: f64, alpha: f64, beta: f64, eta: f64, c: f64) -> Vec3 {
+    let n = norm(s);
+    if n == 0.0 {
+        return Vec3::zeros();
+    }
+    let h = eta / 2.0;
+    let g = alpha * 2f64.powf(h) * n.powf(-eta) + c * beta * 2f64.powf(-h) * n.powf(eta);
+    s * (k * g)
+}
+
+/// Position-loop PTSMC gains (paper §4.1 values by default).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PtsmcPosition {
+    /// Predefined time of the error on the surface, T_c1 (s). Paper: 0.5.
+    pub tc1: f64,
+    /// Predefined time of the reaching phase, T_c2 (s). Paper: 5.
+    pub tc2: f64,
+    /// α₁. Paper: 2.
+    pub alpha1: f64,
+    /// β₁. Paper: 2.
+    pub beta1: f64,
+    /// α₂. Paper: 1.
+    pub alpha2: f64,
+    /// β₂. Paper: 2.
+    pub beta2: f64,
+    /// η₁ ∈ (0, 1). Paper: 0.35.
+    pub eta1: f64,
+    /// η₂ ∈ (0, 1). Paper: 0.35.
+    pub eta2: f64,
+    /// Switching gain ε_N (m/s²) of −ε_N sign(S). [choice] 0.2.
+    pub epsilon_n: f64,
+    /// Boundary layer δ: `sat(S/δ)` replaces `sign(S)` when set. Default: exact sign.
+    pub boundary_layer: Option<f64>,
+    /// Singularity guard ε_sing (m). Default 1e-6.
+    pub eps_sing: f64,
+}
+
+impl Default for PtsmcPosition {
+    fn default() -> Self {
+        Self {
+            tc1: 0.5,
+            tc2: 5.0,
+            alpha1: 2.0,
+            beta1: 2.0,
+            alpha2: 1.0,
+            beta2: 2.0,
+            eta1: 0.35,
+            eta2: 0.35,
+            epsilon_n: 0.2,
+            boundary_layer: None,
+            eps_sing: EPS_SING,
+        }
+    }
+}
+
+impl PtsmcPosition {
+    /// The manifold Ψ of eq 25.
+    pub fn manifold(&self) -> PredefinedTime {
+        PredefinedTime::new(self.tc1, self.alpha1, self.beta1, self.eta1, self.eps_sing)
+    }
+
+    /// k₂′ = π / (2 η₂ T_c2 √(α₂β₂)) (eq 30).
+    pub fn k2_prime(&self) -> f64 {
+        PI / (2.0 * self.eta2 * self.tc2 * (self.alpha2 * self.beta2).sqrt())
+    }
+}
+
+impl PositionControl for PtsmcPosition {
+    fn surface(&self, k: &Kinematics, d: &RefPoint) -> Surface {
+        let e = k.position - d.p; // eq 24
+        let e_dot = k.velocity - d.v;
+        let s = e_dot + self.manifold().psi(&e); // eq 28
+        Surface { e, e_dot, s }
+    }
+
+    fn control(
+        &self,
+        model: &NominalModel,
+        s: &Surface,
+        k: &Kinematics,
+        d: &RefPoint,
+        f_hat: &Vec3,
+    ) -> Vec3 {
+        let c = 2f64.powf(self.eta2 / 2.0);
+        let reach = reaching(&s.s, self.k2_prime(), self.alpha2, self.beta2, self.eta2, c);
+        // eq 30 (with the sign of the switching term corrected, errata 1)
+        -reach + d.a + model.drag_per_mass.component_mul(&k.velocity) + model.gravity_vector()
+            - self.manifold().psi_dot(&s.e, &s.e_dot)
+            - f_hat
+            - switch3(&s.s, self.boundary_layer) * self.epsilon_n
+    }
+
+    fn settling_bound(&self) -> f64 {
+        self.tc1 + self.tc2
+    }
+}
+
+/// Attitude-loop PTSMC gains (paper §4.1 values by default).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PtsmcAttitude {
+    /// T_c3 (s). Paper: 1.
+    pub tc3: f64,
+    /// T_c4 (s). Paper: 0.5.
+    pub tc4: f64,
+    /// α₃. Paper: 50.
+    pub alpha3: f64,
+    /// β₃. Paper: 150.
+    pub beta3: f64,
+    /// α₄. Paper: 100.
+    pub alpha4: f64,
+    /// β₄. Paper: 200.
+    pub beta4: f64,
+    /// η₃ ∈ (0, 1). Paper: 0.25.
+    pub eta3: f64,
+    /// η₄ ∈ (0, 1). Paper: 0.15.
+    pub eta4: f64,
+    /// Singularity guard ε_sing (rad). Default 1e-6.
+    pub eps_sing: f64,
+}
+
+impl Default for PtsmcAttitude {
+    fn default() -> Self {
+        Self {
+            tc3: 1.0,
+            tc4: 0.5,
+            alpha3: 50.0,
+            beta3: 150.0,
+            alpha4: 100.0,
+            beta4: 200.0,
+            eta3: 0.25,
+            eta4: 0.15,
+            eps_sing: EPS_SING,
+        }
+    }
+}
+
+impl PtsmcAttitude {
+    /// The manifold Ψ_A (eq 47).
+    pub fn manifold(&self) -> PredefinedTime {
+        PredefinedTime::new(self.tc3, self.alpha3, self.beta3, self.eta3, self.eps_sing)
+    }
+
+    /// k₄′ = π / (2 η₄ T_c4 √(α₄β₄)) (eq 53).
+    pub fn k4_prime(&self) -> f64 {
+        PI / (2.0 * self.eta4 * self.tc4 * (self.alpha4 * self.beta4).sqrt())
+    }
+}
+
+impl AttitudeControl for PtsmcAttitude {
+    fn surface(&self, k: &Kinematics, r: &AttitudeTarget) -> Surface {
+        let e = k.attitude - r.a; // eq 46
+        let e_dot = k.attitude_rate - r.a_dot;
+        let s = e_dot + self.manifold().psi(&e);
+        Surface { e, e_dot, s }
+    }
+
+    fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
+        let reach = reaching(&s.s, self.k4_prime(), self.alpha4, self.beta4, self.eta4, 1.0);
+        // eq 53 with F_A = 0 for the paper model
+        r.a_ddot - self.manifold().psi_dot(&s.e, &s.e_dot) - reach
+    }
+
+    fn settling_bound(&self) -> f64 {
+        self.tc3 + self.tc4
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::VehicleParams;
+    use proptest::prelude::*;
+
+    /// Integrates Ė = −Ψ(E) with RK4 and a step proportional to ‖E‖/‖Ψ‖; returns the
+    /// time at which ‖E‖ < 1e-6.
+    fn time_to_converge(m: &PredefinedTime, e0: Vec3, horizon: f64) -> Option<f64> {
+        let mut e = e0;
+        let mut t = 0.0;
+        while t < horizon {
+            if norm(&e) < 1e-6 {
+                return Some(t);
+            }
+            let rate = norm(&m.psi(&e));
+            let h = (1e-3 * norm(&e) / rate).min(1e-4);
+            let k1 = -m.psi(&e);
+            let k2 = -m.psi(&(e + k1 * (h / 2.0)));
+            let k3 = -m.psi(&(e + k2 * (h / 2.0)));
+            let k4 = -m.psi(&(e + k3 * h));
+            e += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+            t += h;
+        }
+        None
+    }
+
+    fn direction() -> impl Strategy<Value = Vec3> {
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)
+            .prop_filter("non-zero", |(a, b, c)| a * a + b * b + c * c > 1e-4)
+            .prop_map(|(a, b, c)| Vec3::new(a, b, c).normalize())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        #[test]
+        fn position_manifold_converges_before_tc1(d in direction(), log_r in -3.0f64..3.0) {
+            let c = PtsmcPosition::default();
+            let t = time_to_converge(&c.manifold(), d * 10f64.powf(log_r), 2.0 * c.tc1);
+            prop_assert!(t.is_some_and(|t| t < c.tc1), "t = {t:?}, bound {}", c.tc1);
+        }
+
+        #[test]
+        fn attitude_manifold_converges_before_tc3(d in direction(), log_r in -3.0f64..3.0) {
+            let c = PtsmcAttitude::default();
+            let t = time_to_converge(&c.manifold(), d * 10f64.powf(log_r), 2.0 * c.tc3);
+            prop_assert!(t.is_some_and(|t| t < c.tc3), "t = {t:?}, bound {}", c.tc3);
+        }
+
+        #[test]
+        fn psi_dot_matches_finite_difference(e in (-2.0f64..2.0, -2.0f64..2.0, -2.0f64..2.0),
+                                             v in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)) {
+            let e = Vec3::new(e.0, e.1, e.2);
+            prop_assume!(norm(&e) > 1e-2);
+            let v = Vec3::new(v.0, v.1, v.2);
+            let m = PtsmcPosition::default().manifold();
+            let h = 1e-6;
+            let fd = (m.psi(&(e + v * h)) - m.psi(&(e - v * h))) / (2.0 * h);
+            let an = m.psi_dot(&e, &v);
+            prop_assert!((fd - an).norm() <= 1e-6 * (1.0 + an.norm()), "fd {fd:?} an {an:?}");
+        }
+    }
+
+    #[test]
+    fn paper_gains() {
+        let p = PtsmcPosition::default();
+        assert!((p.manifold().k - PI / 0.7).abs() < 1e-12);
+        assert!((p.k2_prime() - PI / (2.0 * 0.35 * 5.0 * 2f64.sqrt())).abs() < 1e-12);
+    }
+
+    #[test]
+    fn zero_error_gives_finite_exact_outputs() {
+        let c = PtsmcPosition::default();
+        let model = VehicleParams::default().nominal();
+        let k = Kinematics::at_rest(Vec3::new(1.0, 2.0, 3.0));
+        let d = RefPoint { p: k.position, v: Vec3::zeros(), a: Vec3::zeros() };
+        let s = c.surface(&k, &d);
+        assert_eq!(s.s, Vec3::zeros());
+        let u = c.control(&model, &s, &k, &d, &Vec3::zeros());
+        // At E = Ė = 0 only gravity is left to cancel.
+        assert_eq!(u, Vec3::new(0.0, 0.0, 9.81));
+
+        // E = 0 with Ė ≠ 0: Ψ̇ is evaluated at ε_sing, finite.
+        let k2 = Kinematics { velocity: Vec3::new(0.0, 0.0, -0.5), ..k };
+        let s2 = c.surface(&k2, &d);
+        let u2 = c.control(&model, &s2, &k2, &d, &Vec3::zeros());
+        assert!(u2.iter().all(|x| x.is_finite()), "{u2:?}");
+
+        let a = PtsmcAttitude::default();
+        let r = AttitudeTarget { a: Vec3::zeros(), a_dot: Vec3::zeros(), a_ddot: Vec3::zeros() };
+        let sa = a.surface(&Kinematics::at_rest(Vec3::zeros()), &r);
+        assert_eq!(a.control(&sa, &r), Vec3::zeros());
+        let ka = Kinematics { attitude_rate: Vec3::new(0.3, 0.0, 0.0), ..Kinematics::at_rest(Vec3::zeros()) };
+        let sa2 = a.surface(&ka, &r);
+        assert!(a.control(&sa2, &r).iter().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn tiny_errors_do_not_overflow() {
+        let m = PtsmcPosition::default().manifold();
+        let p = m.psi(&Vec3::new(1e-300, 0.0, 0.0));
+        assert!(p.x.is_finite() && p.x > 0.0 && p.x < 1e-100);
+    }
+}

@@ -1,0 +1,239 @@
+//! RBF neural-network estimate of f_z (eq 13–14) with the predefined-time adaptive law
+//! of eq 35:
+//!
+//! Ŵ̇ = Γ h(I) s_z − c_w sig(Ŵ)^{1+η₂} − α₂ υ Ŵ,
+//! k₂ = π/(η₂T_c2√(α₂β₂)), C = (2+η₂)/(1+η₂), υ = k₂^{2/(2−η₂)}/2,
+//! c_w = (½)^{1+η₂/2} k₂ 2^{η₂/2} β₂ C n^{η₂/2}.
+
+use crate::control::{PtsmcPosition, Surface};
+use crate::math::sig;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Maximum number of RBF nodes (keeps the per-agent state on the stack).
+pub const MAX_NODES: usize = 64;
+
+/// One input signal of the network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RbfInput {
+    /// Position error e_z (m).
+    Ez,
+    /// Its rate ė_z (m/s).
+    EzDot,
+    /// Sliding variable s_z (m/s).
+    Sz,
+}
+
+impl RbfInput {
+    fn read(self, s: &Surface) -> f64 {
+        match self {
+            RbfInput::Ez => s.e.z,
+            RbfInput::EzDot => s.e_dot.z,
+            RbfInput::Sz => s.s.z,
+        }
+    }
+}
+
+/// Network configuration (paper values by default).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RbfParams {
+    /// Input signals, in the order of the rows of `centers`. Paper: [e_z, ė_z, s_z].
+    pub inputs: Vec<RbfInput>,
+    /// Centres: one row per input, one column per node. Paper: 3 × 5.
+    pub centers: Vec<Vec<f64>>,
+    /// Gaussian width b. Paper: 8.
+    pub width: f64,
+    /// Learning rate Γ multiplying h(I)s_z. [choice] 1 = the paper.
+    pub learning_rate: f64,
+    /// Override of c_w (otherwise derived from the position PTSMC gains).
+    pub c_w: Option<f64>,
+    /// Override of the leakage α₂υ (otherwise derived from the position PTSMC gains).
+    pub leakage: Option<f64>,
+}
+
+impl Default for RbfParams {
+    fn default() -> Self {
+        Self {
+            inputs: vec![RbfInput::Ez, RbfInput::EzDot, RbfInput::Sz],
+            centers: vec![
+                vec![-6.0, -3.0, 0.0, 3.0, 6.0],
+                vec![-4.0, -2.0, 0.0, 2.0, 4.0],
+                vec![-8.0, -4.0, 0.0, 4.0, 8.0],
+            ],
+            width: 8.0,
+            learning_rate: 1.0,
+            c_w: None,
+            leakage: None,
+        }
+    }
+}
+
+impl RbfParams {
+    /// Number of nodes n (columns of `centers`).
+    pub fn nodes(&self) -> usize {
+        self.centers.first().map_or(0, Vec::len)
+    }
+}
+
+/// A ready network: centres laid out node-major, leakage constants resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RbfNetwork {
+    inputs: Vec<RbfInput>,
+    /// centres[j * inputs + i]
+    centers: Vec<f64>,
+    nodes: usize,
+    inv_two_b2: f64,
+    gamma: f64,
+    c_w: f64,
+    leak: f64,
+    power: f64,
+}
+
+impl RbfNetwork {
+    /// Builds the network; the leakage constants follow eq 35 from the position gains
+    /// (T_c2, α₂, β₂, η₂) unless overridden. `params` must be valid (see the scenario checks).
+    pub fn new(params: &RbfParams, gains: &PtsmcPosition) -> Self {
+        let n = params.nodes();
+        let m = params.inputs.len();
+        let mut centers = vec![0.0; n * m];
+        for (i, row) in params.centers.iter().enumerate() {
+            for (j, c) in row.iter().enumerate() {
+                centers[j * m + i] = *c;
+            }
+        }
+        let eta = gains.eta2;
+        let k2 = PI / (eta * gains.tc2 * (gains.alpha2 * gains.beta2).sqrt());
+        let big_c = (2.0 + eta) / (1.0 + eta);
+        let upsilon = k2.powf(2.0 / (2.0 - eta)) / 2.0;
+        let c_w = 0.5f64.powf(1.0 + eta / 2.0) * k2 * 2f64.powf(eta / 2.0) * gains.beta2 * big_c
+            * (n as f64).powf(eta / 2.0);
+        Self {
+            inputs: params.inputs.clone(),
+            centers,
+            nodes: n,
+            inv_two_b2: 1.0 / (2.0 * params.width * params.width),
+            gamma: params.learning_rate,
+            c_w: params.c_w.unwrap_or(c_w),
+            leak: params.leakage.unwrap_or(gains.alpha2 * upsilon),
+            power: 1.0 + eta,
+        }
+    }
+
+    /// Number of nodes.
+    pub fn nodes(&self) -> usize {
+        self.nodes
+    }
+
+    /// c_w of eq 35.
+    pub fn c_w(&self) -> f64 {
+        self.c_w
+    }
+
+    /// α₂υ of eq 35.
+    pub fn leakage(&self) -> f64 {
+        self.leak
+    }
+
+    /// The input vector I read from the position surface.
+    pub fn input(&self, s: &Surface) -> [f64; 3] {
+        let mut x = [0.0; 3];
+        for (k, inp) in self.inputs.iter().enumerate().take(3) {
+            x[k] = inp.read(s);
+        }
+        x
+    }
+
+    /// Hidden layer h_j = exp(−‖I − c_j‖²/(2b²)) (eq 13), written into `h` (length n).
+    pub fn hidden(&self, input: &[f64], h: &mut [f64]) {
+        let m = self.inputs.len();
+        for (j, hj) in h.iter_mut().enumerate().take(self.nodes) {
+            let c = &self.centers[j * m..(j + 1) * m];
+            let d2: f64 = c.iter().zip(input).map(|(c, x)| (x - c) * (x - c)).sum();
+            *hj = (-d2 * self.inv_two_b2).exp();
+        }
+    }
+
+    /// f̂ = Ŵᵀ h (eq 14).
+    pub fn estimate(weights: &[f64], h: &[f64]) -> f64 {
+        weights.iter().zip(h).map(|(w, h)| w * h).sum()
+    }
+
+    /// The driving term Γ h(I) s_z, held over one step, written into `drive`.
+    pub fn drive(&self, h: &[f64], s_z: f64, drive: &mut [f64]) {
+        for (d, h) in drive.iter_mut().zip(h) {
+            *d = self.gamma * h * s_z;
+        }
+    }
+
+    /// Ŵ̇ = drive − c_w sig(Ŵ)^{1+η₂} − α₂υŴ (eq 35), written into `dw`.
+    pub fn weight_rate(&self, drive: &[f64], w: &[f64], dw: &mut [f64]) {
+        for ((d, w), out) in drive.iter().zip(w).zip(dw.iter_mut()) {
+            *out = d - self.c_w * sig(*w, self.power) - self.leak * w;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec3;
+
+    fn net() -> RbfNetwork {
+        RbfNetwork::new(&RbfParams::default(), &PtsmcPosition::default())
+    }
+
+    #[test]
+    fn hidden_layer_matches_hand_computed_gaussians() {
+        let n = net();
+        let mut h = [0.0; 5];
+        n.hidden(&[0.0, 0.0, 0.0], &mut h);
+        // node 3 sits at the origin; node 1 at (−6, −4, −8): ‖·‖² = 116
+        assert!((h[2] - 1.0).abs() < 1e-15);
+        assert!((h[0] - (-116.0f64 / 128.0).exp()).abs() < 1e-15);
+        assert!((h[1] - (-29.0f64 / 128.0).exp()).abs() < 1e-15);
+        n.hidden(&[1.0, -2.0, 0.5], &mut h);
+        // node 4 at (3, 2, 4): (1−3)² + (−2−2)² + (0.5−4)² = 4 + 16 + 12.25
+        assert!((h[3] - (-32.25f64 / 128.0).exp()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn paper_leakage_constants() {
+        let n = net();
+        let eta: f64 = 0.35;
+        let k2 = PI / (eta * 5.0 * 2f64.sqrt());
+        let ups = k2.powf(2.0 / (2.0 - eta)) / 2.0;
+        assert!((n.leakage() - ups).abs() < 1e-12);
+        let cw = 0.5f64.powf(1.175) * k2 * 2f64.powf(0.175) * 2.0 * (2.35 / 1.35) * 5f64.powf(0.175);
+        assert!((n.c_w() - cw).abs() < 1e-12);
+    }
+
+    #[test]
+    fn leakage_is_the_gradient_of_its_potential() {
+        // −(c_w sig(W)^{1+η} + α₂υW) = −dΦ/dW with Φ = c_w|W|^{2+η}/(2+η) + α₂υW²/2.
+        let n = net();
+        let phi = |w: f64| n.c_w() * w.abs().powf(2.35) / 2.35 + n.leakage() * w * w / 2.0;
+        for &w in &[-3.0, -0.4, 0.01, 0.7, 2.5] {
+            let h = 1e-6;
+            let fd = (phi(w + h) - phi(w - h)) / (2.0 * h);
+            let mut dw = [0.0];
+            n.weight_rate(&[0.0], &[w], &mut dw);
+            assert!((dw[0] + fd).abs() < 1e-9 * (1.0 + fd.abs()), "w={w}: {} vs {}", dw[0], -fd);
+        }
+    }
+
+    #[test]
+    fn law_drives_estimate_toward_positive_error() {
+        // s_z > 0 means f_z exceeds f̂_z: the weights must grow.
+        let n = net();
+        let s = Surface { e: Vec3::zeros(), e_dot: Vec3::zeros(), s: Vec3::new(0.0, 0.0, 0.5) };
+        let mut h = [0.0; 5];
+        n.hidden(&n.input(&s), &mut h);
+        let mut drive = [0.0; 5];
+        n.drive(&h, s.s.z, &mut drive);
+        let mut dw = [0.0; 5];
+        n.weight_rate(&drive, &[0.0; 5], &mut dw);
+        assert!(dw.iter().all(|d| *d > 0.0));
+    }
+}

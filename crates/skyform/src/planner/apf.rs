@@ -1,0 +1,297 @@
+//! Artificial-potential-field planner (eq 15–22) with the paper's virtual force.
+//!
+//! Per agent: ξ̇₁ᵈ = ξ₂ᵈ, ξ̇₂ᵈ = Γ (eq 15) with
+//! Γ = c₁(ξ₁ʳ − ξ₁ᵈ) + c₂(ξ₂ʳ − ξ₂ᵈ) + ς + ς_o + ι + ι_o (eq 16).
+
+use crate::math::{angle_between, norm, Vec3};
+use crate::reference::RefPoint;
+use serde::{Deserialize, Serialize};
+
+/// Which rule triggers the virtual force (spec §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VirtualForceRule {
+    /// The text as written: fires when the planned velocity points *along* the repulsion
+    /// (∠(ξ₂ᵈ, ς) < α); ι ∥ ς × ẑ. Does not fire on a head-on approach.
+    Paper,
+    /// [choice, default] fires when the agent approaches straight into the repulsion
+    /// (∠(ξ₂ᵈ, −ς) < α); ι along the part of ẑ perpendicular to ς ("climb over").
+    #[default]
+    HeadOn,
+}
+
+/// Virtual-force settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VirtualForce {
+    /// Switch the virtual force on or off.
+    pub enabled: bool,
+    /// Trigger rule.
+    pub rule: VirtualForceRule,
+    /// Threshold α for inter-agent repulsion (degrees). Paper: 10.
+    pub alpha_deg: f64,
+    /// Threshold β for obstacle repulsion (degrees). Paper: 10.
+    pub beta_deg: f64,
+}
+
+impl Default for VirtualForce {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            rule: VirtualForceRule::HeadOn,
+            alpha_deg: 10.0,
+            beta_deg: 10.0,
+        }
+    }
+}
+
+/// Planner parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ApfParams {
+    /// Position attraction c₁ (1/s²). [choice] 1.
+    pub c1: f64,
+    /// Velocity attraction c₂ (1/s). [choice] 2.
+    pub c2: f64,
+    /// Repulsion gain k_ς (m⁴/s²). [choice] 50.
+    pub k_rep: f64,
+    /// Repulsion range R_ς (m): agents and obstacle surfaces closer than this repel. §4.3: 5.
+    pub range: f64,
+    /// Smallest distance used in the repulsion magnitude (m); inside an obstacle sphere the
+    /// push stays outward at this distance. [choice] 0.1.
+    pub min_distance: f64,
+    /// The virtual force.
+    pub virtual_force: VirtualForce,
+}
+
+impl Default for ApfParams {
+    fn default() -> Self {
+        Self {
+            c1: 1.0,
+            c2: 2.0,
+            k_rep: 50.0,
+            range: 5.0,
+            min_distance: 0.1,
+            virtual_force: VirtualForce::default(),
+        }
+    }
+}
+
+/// A spherical obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    /// Centre O_k (m).
+    pub center: [f64; 3],
+    /// Avoidance radius R_k (m).
+    pub radius: f64,
+}
+
+/// Which virtual forces are active for an agent over the current step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct VfMode {
+    /// ι (inter-agent) active.
+    pub inter: bool,
+    /// ι_o (obstacles) active.
+    pub obstacle: bool,
+}
+
+impl VfMode {
+    /// Either force active (then c₁ = c₂ = 0).
+    pub fn any(&self) -> bool {
+        self.inter || self.obstacle
+    }
+}
+
+/// The planner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Apf {
+    /// Parameters.
+    pub params: ApfParams,
+    /// Obstacles.
+    pub obstacles: Vec<Obstacle>,
+}
+
+impl Apf {
+    /// A planner with the given parameters and obstacles.
+    pub fn new(params: ApfParams, obstacles: Vec<Obstacle>) -> Self {
+        Self { params, obstacles }
+    }
+
+    /// |φ′(X)| = k_ς (1/X − 1/R_ς)/X² for X ≤ R_ς, else 0 (eq 17, with its square, errata 3).
+    pub fn magnitude(&self, x: f64) -> f64 {
+        let r = self.params.range;
+        if x >= r {
+            return 0.0;
+        }
+        let x = x.max(self.params.min_distance);
+        self.params.k_rep * (1.0 / x - 1.0 / r) / (x * x)
+    }
+
+    /// Push ς_i on an agent at `p` from a neighbour at `q` (eq 18–19).
+    pub fn pair_push(&self, p: &Vec3, q: &Vec3) -> Vec3 {
+        let d = p - q;
+        let n = norm(&d);
+        if n >= self.params.range || n == 0.0 {
+            return Vec3::zeros();
+        }
+        d * (self.magnitude(n) / n)
+    }
+
+    /// ς_{i,o}: outward push from every obstacle whose sphere is within R_ς (eq 20–22).
+    pub fn obstacle_push(&self, p: &Vec3) -> Vec3 {
+        let mut f = Vec3::zeros();
+        for o in &self.obstacles {
+            let d = p - Vec3::from(o.center);
+            let n = norm(&d);
+            if n == 0.0 {
+                continue;
+            }
+            let x = n - o.radius;
+            if x < self.params.range {
+                f += d * (self.magnitude(x) / n);
+            }
+        }
+        f
+    }
+
+    /// Whether the virtual force for repulsion `push` fires at planned velocity `v`.
+    pub fn triggers(&self, v: &Vec3, push: &Vec3, threshold_deg: f64) -> bool {
+        let vf = &self.params.virtual_force;
+        if !vf.enabled {
+            return false;
+        }
+        let against = match vf.rule {
+            VirtualForceRule::Paper => *push,
+            VirtualForceRule::HeadOn => -push,
+        };
+        angle_between(v, &against).is_some_and(|a| a < threshold_deg.to_radians())
+    }
+
+    /// ι for repulsion `push`: ‖ι‖ = ‖ς‖, ι ⊥ ς, direction by rule.
+    pub fn virtual_force(&self, push: &Vec3) -> Vec3 {
+        let n = norm(push);
+        if n == 0.0 {
+            return Vec3::zeros();
+        }
+        let u = push / n;
+        let dir = match self.params.virtual_force.rule {
+            VirtualForceRule::Paper => {
+                let c = u.cross(&Vec3::z());
+                if norm(&c) < 1e-9 {
+                    u.cross(&Vec3::x())
+                } else {
+                    c
+                }
+            }
+            VirtualForceRule::HeadOn => {
+                let perp = |a: Vec3| a - u * u.dot(&a);
+                let z = perp(Vec3::z());
+                if norm(&z) < 1e-9 {
+                    perp(Vec3::x())
+                } else {
+                    z
+                }
+            }
+        };
+        dir.normalize() * n
+    }
+
+    /// The virtual-force mode for the coming step (evaluated at its start).
+    pub fn mode(&self, v: &Vec3, inter_push: &Vec3, obstacle_push: &Vec3) -> VfMode {
+        let vf = &self.params.virtual_force;
+        VfMode {
+            inter: self.triggers(v, inter_push, vf.alpha_deg),
+            obstacle: self.triggers(v, obstacle_push, vf.beta_deg),
+        }
+    }
+
+    /// Γ (eq 16) for planned state (`p`, `v`), reference `r`, the held inter-agent push
+    /// and mode. The obstacle push is evaluated here, at the given position.
+    pub fn acceleration(&self, p: &Vec3, v: &Vec3, r: &RefPoint, inter_push: &Vec3, mode: VfMode) -> Vec3 {
+        let obs = self.obstacle_push(p);
+        let mut g = inter_push + obs;
+        if mode.any() {
+            if mode.inter {
+                g += self.virtual_force(inter_push);
+            }
+            if mode.obstacle {
+                g += self.virtual_force(&obs);
+            }
+        } else {
+            g += (r.p - p) * self.params.c1 + (r.v - v) * self.params.c2;
+        }
+        g
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn apf() -> Apf {
+        Apf::new(ApfParams::default(), vec![Obstacle { center: [0.0, 10.0, 0.0], radius: 2.0 }])
+    }
+
+    #[test]
+    fn repulsion_is_zero_outside_and_grows_inside() {
+        let a = apf();
+        assert_eq!(a.magnitude(5.0), 0.0);
+        assert!(a.magnitude(4.9) > 0.0);
+        assert!(a.magnitude(1.0) > a.magnitude(2.0));
+        assert!((a.magnitude(1.0) - 50.0 * 0.8).abs() < 1e-12);
+        // Pair push points away from the neighbour.
+        let f = a.pair_push(&Vec3::new(1.0, 0.0, 0.0), &Vec3::zeros());
+        assert!(f.x > 0.0 && f.y == 0.0);
+    }
+
+    #[test]
+    fn obstacle_push_is_outward_even_inside() {
+        let a = apf();
+        let f = a.obstacle_push(&Vec3::new(0.0, 6.0, 0.0)); // 2 m from the sphere
+        assert!(f.y < 0.0 && f.x == 0.0);
+        let inside = a.obstacle_push(&Vec3::new(0.0, 9.0, 0.0));
+        assert!(inside.y < 0.0);
+        assert!((norm(&inside) - a.magnitude(0.1)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn head_on_rule_fires_on_approach_and_paper_rule_does_not() {
+        let a = apf();
+        let p = Vec3::new(0.0, 6.0, 0.0);
+        let push = a.obstacle_push(&p);
+        let approaching = Vec3::new(0.0, 1.0, 0.0);
+        assert!(a.triggers(&approaching, &push, 10.0));
+        let mut paper = a.clone();
+        paper.params.virtual_force.rule = VirtualForceRule::Paper;
+        assert!(!paper.triggers(&approaching, &push, 10.0));
+        assert!(paper.triggers(&-approaching, &push, 10.0));
+        // ι is perpendicular to ς with the same norm.
+        for apf in [&a, &paper] {
+            let iota = apf.virtual_force(&push);
+            assert!(iota.dot(&push).abs() < 1e-9 * push.norm_squared());
+            assert!((iota.norm() - push.norm()).abs() < 1e-9);
+        }
+        // head-on climbs over: ι has a positive z component
+        assert!(a.virtual_force(&push).z > 0.0);
+    }
+
+    #[test]
+    fn no_trigger_without_velocity_or_push() {
+        let a = apf();
+        assert!(!a.triggers(&Vec3::zeros(), &Vec3::x(), 10.0));
+        assert!(!a.triggers(&Vec3::x(), &Vec3::zeros(), 10.0));
+    }
+
+    #[test]
+    fn suspension_drops_attraction() {
+        let a = apf();
+        let r = RefPoint { p: Vec3::new(0.0, 20.0, 0.0), v: Vec3::zeros(), a: Vec3::zeros() };
+        let p = Vec3::new(0.0, 6.0, 0.0);
+        let v = Vec3::new(0.0, 1.0, 0.0);
+        let free = a.acceleration(&p, &v, &r, &Vec3::zeros(), VfMode::default());
+        let held = a.acceleration(&p, &v, &r, &Vec3::zeros(), VfMode { inter: false, obstacle: true });
+        assert!(free.y > 0.0, "attraction wins at 2 m: {free:?}");
+        assert!(held.y < 0.0 && held.z > 0.0, "{held:?}");
+    }
+}

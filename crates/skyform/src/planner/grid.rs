@@ -1,0 +1,129 @@
+//! Uniform neighbour grid: points are bucketed by the hash of their cell (edge = the
+//! search radius) with a counting sort, so building is O(N) and a query visits the
+//! 27 cells around a point. Within a bucket points keep ascending index order, so the
+//! visiting order — and every sum built from it — is deterministic.
+
+use crate::math::Vec3;
+
+/// A uniform grid over a point cloud.
+#[derive(Debug, Clone, Default)]
+pub struct NeighbourGrid {
+    cell: f64,
+    mask: usize,
+    /// bucket b holds entries[start[b]..start[b + 1]]
+    start: Vec<u32>,
+    entries: Vec<u32>,
+    /// cell of each point (by point index)
+    cells: Vec<[i64; 3]>,
+}
+
+fn hash(c: &[i64; 3], mask: usize) -> usize {
+    let h = (c[0].wrapping_mul(73_856_093)) ^ (c[1].wrapping_mul(19_349_663)) ^ (c[2].wrapping_mul(83_492_791));
+    (h as u64 as usize) & mask
+}
+
+impl NeighbourGrid {
+    /// An empty grid.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Rebuilds the grid over `points` with cell edge `cell` (the search radius).
+    /// Non-finite points are left out.
+    pub fn build(&mut self, points: &[Vec3], cell: f64) {
+        let n = points.len();
+        self.cell = cell;
+        let buckets = (2 * n).next_power_of_two().max(16);
+        self.mask = buckets - 1;
+        self.cells.clear();
+        self.cells.extend(points.iter().map(|p| {
+            if p.iter().all(|x| x.is_finite()) {
+                [(p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64]
+            } else {
+                [i64::MIN; 3]
+            }
+        }));
+        self.start.clear();
+        self.start.resize(buckets + 1, 0);
+        for c in &self.cells {
+            if c[0] != i64::MIN {
+                self.start[hash(c, self.mask) + 1] += 1;
+            }
+        }
+        for b in 0..buckets {
+            self.start[b + 1] += self.start[b];
+        }
+        self.entries.clear();
+        self.entries.resize(self.start[buckets] as usize, 0);
+        let mut fill = self.start.clone();
+        for (i, c) in self.cells.iter().enumerate() {
+            if c[0] != i64::MIN {
+                let b = hash(c, self.mask);
+                self.entries[fill[b] as usize] = i as u32;
+                fill[b] += 1;
+            }
+        }
+    }
+
+    /// Calls `f(j)` for every point j ≠ `i` with ‖p_j − p_i‖ < cell edge.
+    pub fn for_each_neighbour(&self, points: &[Vec3], i: usize, mut f: impl FnMut(usize)) {
+        let c = self.cells[i];
+        if c[0] == i64::MIN {
+            return;
+        }
+        let r2 = self.cell * self.cell;
+        let p = points[i];
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let q = [c[0] + dx, c[1] + dy, c[2] + dz];
+                    let b = hash(&q, self.mask);
+                    for &j in &self.entries[self.start[b] as usize..self.start[b + 1] as usize] {
+                        let j = j as usize;
+                        if j != i && self.cells[j] == q && (points[j] - p).norm_squared() < r2 {
+                            f(j);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+        #[test]
+        fn grid_matches_brute_force(
+            pts in proptest::collection::vec((-20.0f64..20.0, -20.0f64..20.0, -5.0f64..5.0), 1..300),
+            radius in 0.5f64..6.0,
+        ) {
+            let points: Vec<Vec3> = pts.iter().map(|&(x, y, z)| Vec3::new(x, y, z)).collect();
+            let mut g = NeighbourGrid::new();
+            g.build(&points, radius);
+            for i in 0..points.len() {
+                let mut got = Vec::new();
+                g.for_each_neighbour(&points, i, |j| got.push(j));
+                got.sort_unstable();
+                let want: Vec<usize> = (0..points.len())
+                    .filter(|&j| j != i && (points[j] - points[i]).norm_squared() < radius * radius)
+                    .collect();
+                prop_assert_eq!(got, want);
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_points_are_skipped() {
+        let pts = vec![Vec3::zeros(), Vec3::new(f64::NAN, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0)];
+        let mut g = NeighbourGrid::new();
+        g.build(&pts, 1.0);
+        let mut got = Vec::new();
+        g.for_each_neighbour(&pts, 0, |j| got.push(j));
+        assert_eq!(got, vec![2]);
+    }
+}

@@ -1,0 +1,136 @@
+//! Quadrotor plants (spec §2).
+//!
+//! A plant owns a flat state vector and exposes the kinematics every controller reads
+//! (P, Ṗ, A, Ȧ). Controllers never see the state layout, so a second plant (for example a
+//! rigid body with quaternion attitude) can be added without touching them.
+
+pub mod paper;
+
+pub use paper::PaperQuadrotor;
+
+use crate::math::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// What a controller measures: position, velocity, Euler attitude `[φ, θ, ψ]` (ZYX) and its rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    /// Position P in the inertial frame (m).
+    pub position: Vec3,
+    /// Velocity Ṗ (m/s).
+    pub velocity: Vec3,
+    /// Attitude A = [roll φ, pitch θ, yaw ψ] (rad).
+    pub attitude: Vec3,
+    /// Attitude rate Ȧ (rad/s).
+    pub attitude_rate: Vec3,
+}
+
+impl Kinematics {
+    /// At rest and level at `position`.
+    pub fn at_rest(position: Vec3) -> Self {
+        Self {
+            position,
+            velocity: Vec3::zeros(),
+            attitude: Vec3::zeros(),
+            attitude_rate: Vec3::zeros(),
+        }
+    }
+}
+
+/// The commands a plant accepts, held over one integration step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Actuation {
+    /// Collective thrust T (N).
+    pub thrust: f64,
+    /// Attitude command τ: angular acceleration of A (rad/s²), eq 9–10.
+    pub tau: Vec3,
+}
+
+/// Physical parameters of one quadrotor (paper §4 values by default).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VehicleParams {
+    /// Mass m (kg). Paper: 1.1.
+    pub mass: f64,
+    /// Gravity g (m/s²). Paper: 9.81.
+    pub gravity: f64,
+    /// Drag coefficients k_x, k_y, k_z (N·s/m); the model uses K = k/m. Paper: 0.1 each.
+    pub drag: [f64; 3],
+    /// Principal inertia J (kg·m²). Paper: 1.22 each (unused by the paper model, where Ä = τ).
+    pub inertia: [f64; 3],
+    /// Arm length l (m). Paper: 0.21 (unused by the paper model).
+    pub arm: f64,
+}
+
+impl Default for VehicleParams {
+    fn default() -> Self {
+        Self {
+            mass: 1.1,
+            gravity: 9.81,
+            drag: [0.1, 0.1, 0.1],
+            inertia: [1.22, 1.22, 1.22],
+            arm: 0.21,
+        }
+    }
+}
+
+impl VehicleParams {
+    /// Drag per unit mass, K = [k_x, k_y, k_z]/m (1/s), eq 7.
+    pub fn drag_per_mass(&self) -> Vec3 {
+        Vec3::from(self.drag) / self.mass
+    }
+
+    /// What the controllers assume about the vehicle (everything but the disturbance).
+    pub fn nominal(&self) -> NominalModel {
+        NominalModel {
+            mass: self.mass,
+            gravity: self.gravity,
+            drag_per_mass: self.drag_per_mass(),
+        }
+    }
+}
+
+/// The model knowledge a position controller uses to cancel known terms (eq 30).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NominalModel {
+    /// Mass m (kg).
+    pub mass: f64,
+    /// Gravity g (m/s²).
+    pub gravity: f64,
+    /// K = k/m (1/s).
+    pub drag_per_mass: Vec3,
+}
+
+impl NominalModel {
+    /// G = [0, 0, g].
+    pub fn gravity_vector(&self) -> Vec3 {
+        Vec3::new(0.0, 0.0, self.gravity)
+    }
+}
+
+/// A quadrotor plant with a flat state vector.
+pub trait Plant: Send + Sync {
+    /// Length of this plant's state vector.
+    fn dim(&self) -> usize;
+    /// Writes the state that has kinematics `k` into `x` (length [`Plant::dim`]).
+    fn init(&self, k: &Kinematics, x: &mut [f64]);
+    /// Reads the kinematics from a state vector.
+    fn kinematics(&self, x: &[f64]) -> Kinematics;
+    /// Time derivative of the state under actuation `u` and external acceleration `f_ext`
+    /// (the unknown disturbance F, m/s²), written into `dx`.
+    fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]);
+    /// What a controller is allowed to know about this plant.
+    fn nominal(&self) -> NominalModel;
+}
+
+/// Direction of the thrust in the inertial frame, R(A)·e₃ for ZYX Euler angles (eq 12).
+#[inline]
+pub fn thrust_direction(attitude: &Vec3) -> Vec3 {
+    let (sphi, cphi) = attitude.x.sin_cos();
+    let (sth, cth) = attitude.y.sin_cos();
+    let (spsi, cpsi) = attitude.z.sin_cos();
+    Vec3::new(
+        cpsi * sth * cphi + spsi * sphi,
+        spsi * sth * cphi - cpsi * sphi,
+        cth * cphi,
+    )
+}

@@ -1,0 +1,102 @@
+//! The paper's model (eq 7–10): translational dynamics with linear drag and an unknown
+//! z force; the attitude loop is a double integrator Ä = τ.
+
+use super::{thrust_direction, Actuation, Kinematics, NominalModel, Plant, VehicleParams};
+use crate::math::Vec3;
+
+/// The quadrotor of the paper. State layout: `[P(3), Ṗ(3), A(3), Ȧ(3)]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperQuadrotor {
+    /// Physical parameters.
+    pub params: VehicleParams,
+}
+
+impl PaperQuadrotor {
+    /// A paper-model plant with the given parameters.
+    pub fn new(params: VehicleParams) -> Self {
+        Self { params }
+    }
+}
+
+fn v3(x: &[f64], i: usize) -> Vec3 {
+    Vec3::new(x[i], x[i + 1], x[i + 2])
+}
+
+fn put(dx: &mut [f64], i: usize, v: &Vec3) {
+    dx[i..i + 3].copy_from_slice(v.as_slice());
+}
+
+impl Plant for PaperQuadrotor {
+    fn dim(&self) -> usize {
+        12
+    }
+
+    fn init(&self, k: &Kinematics, x: &mut [f64]) {
+        put(x, 0, &k.position);
+        put(x, 3, &k.velocity);
+        put(x, 6, &k.attitude);
+        put(x, 9, &k.attitude_rate);
+    }
+
+    fn kinematics(&self, x: &[f64]) -> Kinematics {
+        Kinematics {
+            position: v3(x, 0),
+            velocity: v3(x, 3),
+            attitude: v3(x, 6),
+            attitude_rate: v3(x, 9),
+        }
+    }
+
+    fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]) {
+        let p = &self.params;
+        let vel = v3(x, 3);
+        let att = v3(x, 6);
+        let g = Vec3::new(0.0, 0.0, p.gravity);
+        // eq 7: P̈ = −G + U − K∘Ṗ + F with U = (T/m) R(A) e₃ (eq 12)
+        let acc = -g + thrust_direction(&att) * (u.thrust / p.mass)
+            - p.drag_per_mass().component_mul(&vel)
+            + f_ext;
+        put(dx, 0, &vel);
+        put(dx, 3, &acc);
+        dx[6..9].copy_from_slice(&x[9..12]);
+        // eq 9–10: Ä = τ
+        put(dx, 9, &u.tau);
+    }
+
+    fn nominal(&self) -> NominalModel {
+        self.params.nominal()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hover_thrust_balances_gravity() {
+        let q = PaperQuadrotor::new(VehicleParams::default());
+        let mut x = [0.0; 12];
+        q.init(&Kinematics::at_rest(Vec3::new(1.0, 2.0, 3.0)), &mut x);
+        let u = Actuation {
+            thrust: 1.1 * 9.81,
+            tau: Vec3::zeros(),
+        };
+        let mut dx = [1.0; 12];
+        q.derivative(&x, &u, &Vec3::zeros(), &mut dx);
+        assert!(dx.iter().all(|d| d.abs() < 1e-12), "{dx:?}");
+    }
+
+    #[test]
+    fn drag_opposes_velocity() {
+        let q = PaperQuadrotor::new(VehicleParams::default());
+        let mut x = [0.0; 12];
+        x[3] = 2.0;
+        let u = Actuation {
+            thrust: 1.1 * 9.81,
+            tau: Vec3::zeros(),
+        };
+        let mut dx = [0.0; 12];
+        q.derivative(&x, &u, &Vec3::zeros(), &mut dx);
+        assert!((dx[3] + 0.1 / 1.1 * 2.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,60 @@
+//! Classical fourth-order Runge–Kutta over a small state slice, stack-allocated.
+
+/// Largest state an agent may have (plant + filter + planner + RBF weights).
+pub const MAX_DIM: usize = 128;
+
+/// Advances `x` from `t` by `dt` with RK4; `f(t, x, dx)` writes the derivative.
+/// `x.len()` must not exceed [`MAX_DIM`].
+#[inline]
+pub fn rk4_step(x: &mut [f64], t: f64, dt: f64, f: impl Fn(f64, &[f64], &mut [f64])) {
+    let n = x.len();
+    debug_assert!(n <= MAX_DIM);
+    let mut k1 = [0.0; MAX_DIM];
+    let mut k2 = [0.0; MAX_DIM];
+    let mut k3 = [0.0; MAX_DIM];
+    let mut k4 = [0.0; MAX_DIM];
+    let mut tmp = [0.0; MAX_DIM];
+    let (k1, k2, k3, k4, tmp) = (&mut k1[..n], &mut k2[..n], &mut k3[..n], &mut k4[..n], &mut tmp[..n]);
+    let h2 = dt / 2.0;
+    f(t, x, k1);
+    for i in 0..n {
+        tmp[i] = x[i] + h2 * k1[i];
+    }
+    f(t + h2, tmp, k2);
+    for i in 0..n {
+        tmp[i] = x[i] + h2 * k2[i];
+    }
+    f(t + h2, tmp, k3);
+    for i in 0..n {
+        tmp[i] = x[i] + dt * k3[i];
+    }
+    f(t + dt, tmp, k4);
+    for i in 0..n {
+        x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fourth_order_on_exponential_and_oscillator() {
+        // ẋ = −x: error after 1 s with dt = 0.1 is O(dt⁴).
+        let mut x = [1.0];
+        for k in 0..10 {
+            rk4_step(&mut x, k as f64 * 0.1, 0.1, |_, x, dx| dx[0] = -x[0]);
+        }
+        assert!((x[0] - (-1f64).exp()).abs() < 5e-7);
+        // harmonic oscillator with explicit time: ẍ = −x + 0·t
+        let mut y = [1.0, 0.0];
+        let dt = 1e-3;
+        for k in 0..6283 {
+            rk4_step(&mut y, k as f64 * dt, dt, |_, y, dy| {
+                dy[0] = y[1];
+                dy[1] = -y[0];
+            });
+        }
+        assert!((y[0] - (6.283f64).cos()).abs() < 1e-10);
+    }
+}
