@@ -147,7 +147,10 @@ impl Disturbance {
                     f[*i] -= c * v * v.abs();
                 }
                 Term::Gust(i, comps) => {
-                    f[*i] += comps.iter().map(|(a, w, p)| a * (w * t + p).cos()).sum::<f64>();
+                    f[*i] += comps
+                        .iter()
+                        .map(|(a, w, p)| a * (w * t + p).cos())
+                        .sum::<f64>();
                 }
             }
         }

@@ -1,0 +1,521 @@
+//! Numbers that summarise a run: settling times, errors, effort and chattering, the
+//! disturbance estimate, and formation safety. [`MetricsObserver`] accumulates them
+//! step by step (every dt, not only at output times) and [`RunSummary`] is what
+//! `summary.json` contains.
+
+use crate::math::Vec3;
+use crate::planner::{NeighbourGrid, Obstacle};
+use crate::sim::{Divergence, Observer, Outcome, SimError, StepView};
+use serde::{Deserialize, Serialize};
+
+/// Metric settings (scenario table `[metrics]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricsConfig {
+    /// Position settling tolerance (m). Default 0.01.
+    pub position_tol: f64,
+    /// Attitude settling tolerance (rad). Default 0.01.
+    pub attitude_tol: f64,
+    /// Window [start, end] (s) for the steady-state max |e_z|. Default [10, 20].
+    pub steady_window: [f64; 2],
+    /// An agent is stuck when its progress along the reference stalls this long (s). Default 10.
+    pub stuck_time: f64,
+    /// Progress stalls while the planned velocity along the reference direction is below
+    /// this fraction of the reference speed… Default 0.1.
+    pub stall_fraction: f64,
+    /// …and the plan lags the reference by more than this (m). Default 1.
+    pub stall_lag: f64,
+    /// Inter-agent distances are tracked below this range (m). Default 10.
+    pub pair_range: f64,
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        Self {
+            position_tol: 0.01,
+            attitude_tol: 0.01,
+            steady_window: [10.0, 20.0],
+            stuck_time: 10.0,
+            stall_fraction: 0.1,
+            stall_lag: 1.0,
+            pair_range: 10.0,
+        }
+    }
+}
+
+/// Statistics of one error signal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ErrorStats {
+    /// Last time |e| exceeded the tolerance (s); 0 if never; `null` if it still did at the end.
+    pub settling_time: Option<f64>,
+    /// max |e| over the run.
+    pub max_abs: f64,
+    /// max |e| after the convergence bound (0 if the run ended before it).
+    pub max_abs_after_bound: f64,
+    /// RMS of e over the run.
+    pub rms: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct ErrorAcc {
+    last_exceed: Option<f64>,
+    exceeding_now: bool,
+    max_abs: f64,
+    max_after: f64,
+    sum_sq: f64,
+    n: u64,
+}
+
+impl ErrorAcc {
+    fn add(&mut self, t: f64, e: f64, tol: f64, bound: f64) {
+        let a = e.abs();
+        self.exceeding_now = a > tol;
+        if self.exceeding_now {
+            self.last_exceed = Some(t);
+        }
+        self.max_abs = self.max_abs.max(a);
+        if t > bound {
+            self.max_after = self.max_after.max(a);
+        }
+        self.sum_sq += e * e;
+        self.n += 1;
+    }
+
+    fn stats(&self) -> ErrorStats {
+        ErrorStats {
+            settling_time: if self.exceeding_now {
+                None
+            } else {
+                Some(self.last_exceed.unwrap_or(0.0))
+            },
+            max_abs: self.max_abs,
+            max_abs_after_bound: self.max_after,
+            rms: if self.n > 0 {
+                (self.sum_sq / self.n as f64).sqrt()
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+/// One stretch of time during which a virtual force was active.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Activation {
+    /// Agent index.
+    pub agent: usize,
+    /// "inter-agent" or "obstacle".
+    pub kind: &'static str,
+    /// Start (s).
+    pub start: f64,
+    /// End (s); the end of the run if still active.
+    pub end: f64,
+}
+
+/// Formation and safety numbers of one agent.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FormationMetrics {
+    /// Minimum distance of the flown position to each obstacle centre (m).
+    pub min_obstacle_center_distance: Vec<f64>,
+    /// Minimum distance of the flown position to each obstacle sphere (m, negative inside).
+    pub min_obstacle_surface_distance: Vec<f64>,
+    /// Minimum distance of the planned position to each obstacle sphere (m).
+    pub min_planned_surface_distance: Vec<f64>,
+    /// Minimum flown distance to any other agent within `pair_range` (m); `null` if none came that close.
+    pub min_agent_distance: Option<f64>,
+    /// max ‖ξ̈_d‖ = ‖Γ‖ over the run (m/s²).
+    pub max_planned_acceleration: f64,
+    /// ‖ξ_d − ξ_r‖ at the end (m).
+    pub final_plan_offset: f64,
+    /// max ‖ξ_d − ξ_r‖ over the run (m).
+    pub max_plan_offset: f64,
+    /// Longest stall of progress along the reference (s).
+    pub longest_stall: f64,
+    /// The longest stall exceeded `stuck_time`.
+    pub stuck: bool,
+    /// Number of steps with a virtual force active.
+    pub vf_steps: u64,
+}
+
+/// All metrics of one agent.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AgentMetrics {
+    /// Agent index.
+    pub agent: usize,
+    /// Position error P − ξ_d per axis.
+    pub position: [ErrorStats; 3],
+    /// Attitude error against the filtered reference the controller tracks, per axis.
+    pub attitude: [ErrorStats; 3],
+    /// Attitude error against the raw A_d of eq 12, per axis.
+    pub attitude_raw: [ErrorStats; 3],
+    /// max(|roll|, |pitch|) after the position bound (rad): the amplitude of any
+    /// limit cycle the loops settle into.
+    pub max_tilt_after_bound: f64,
+    /// Peak thrust (N).
+    pub peak_thrust: f64,
+    /// Peak thrust after t = 1 s (N).
+    pub peak_thrust_after_1s: f64,
+    /// Peak |τ| per axis (rad/s²).
+    pub peak_tau: [f64; 3],
+    /// Σ|τ_k − τ_{k−1}| / duration per axis (rad/s³): a chattering measure.
+    pub tau_variation_per_s: [f64; 3],
+    /// max |e_z| inside the steady window (m); `null` if the run did not reach it.
+    pub steady_max_abs_ez: Option<f64>,
+    /// RMS of f̂_z − f_z (m/s²).
+    pub fz_estimate_rms_error: f64,
+    /// max |Ŵ_j| over the run.
+    pub max_abs_weight: f64,
+    /// Steps in which the command guard changed the command.
+    pub guarded_steps: u64,
+    /// Steps in which the command as written was infeasible (u_z ≤ 0).
+    pub infeasible_steps: u64,
+    /// Formation numbers (only with a planner).
+    pub formation: Option<FormationMetrics>,
+}
+
+/// Convergence bounds of the configured laws.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Bounds {
+    /// Position bound (s): T_c1 + T_c2 for PTSMC.
+    pub position: f64,
+    /// Attitude bound (s): T_c3 + T_c4 for PTSMC.
+    pub attitude: f64,
+}
+
+/// Everything `summary.json` holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// "completed" or "diverged".
+    pub status: &'static str,
+    /// What diverged, when, where.
+    pub divergence: Option<Divergence>,
+    /// Time of the last observed sample (s).
+    pub t_end: f64,
+    /// Steps observed.
+    pub steps: u64,
+    /// Step dt (s).
+    pub dt: f64,
+    /// Convergence bounds of the laws.
+    pub bounds: Bounds,
+    /// Per-agent metrics, in agent order.
+    pub agents: Vec<AgentMetrics>,
+    /// Every virtual-force activation.
+    pub vf_activations: Vec<Activation>,
+}
+
+impl RunSummary {
+    /// The worst settling time over the agents' position axes (`None` if any is unsettled).
+    pub fn position_settling(&self) -> Option<f64> {
+        worst(self.agents.iter().flat_map(|a| a.position.iter()))
+    }
+    /// The worst settling time over the agents' attitude axes (filtered reference).
+    pub fn attitude_settling(&self) -> Option<f64> {
+        worst(self.agents.iter().flat_map(|a| a.attitude.iter()))
+    }
+}
+
+fn worst<'a>(it: impl Iterator<Item = &'a ErrorStats>) -> Option<f64> {
+    it.map(|s| s.settling_time)
+        .try_fold(0.0f64, |m, s| s.map(|s| m.max(s)))
+}
+
+#[derive(Debug, Clone, Default)]
+struct AgentAcc {
+    pos: [ErrorAcc; 3],
+    att: [ErrorAcc; 3],
+    att_raw: [ErrorAcc; 3],
+    peak_thrust: f64,
+    peak_thrust_1s: f64,
+    max_tilt_after: f64,
+    peak_tau: [f64; 3],
+    tau_tv: [f64; 3],
+    last_tau: Option<Vec3>,
+    steady: Option<f64>,
+    fz_sq: f64,
+    n: u64,
+    max_w: f64,
+    guarded: u64,
+    infeasible: u64,
+    min_center: Vec<f64>,
+    min_surface: Vec<f64>,
+    min_planned_surface: Vec<f64>,
+    min_agent: Option<f64>,
+    max_gamma: f64,
+    final_offset: f64,
+    max_offset: f64,
+    stall: f64,
+    longest_stall: f64,
+    vf_steps: u64,
+    vf_open: [Option<f64>; 2],
+}
+
+/// Accumulates [`AgentMetrics`] over a run.
+pub struct MetricsObserver {
+    cfg: MetricsConfig,
+    bounds: Bounds,
+    obstacles: Option<Vec<Obstacle>>,
+    agents: Vec<AgentAcc>,
+    activations: Vec<Activation>,
+    t_first: f64,
+    t_last: f64,
+    dt: f64,
+    steps: u64,
+    grid: NeighbourGrid,
+    positions: Vec<Vec3>,
+    summary: Option<RunSummary>,
+}
+
+impl MetricsObserver {
+    /// A metrics observer. `obstacles` is `Some` when the world has a planner.
+    pub fn new(cfg: MetricsConfig, bounds: Bounds, obstacles: Option<Vec<Obstacle>>) -> Self {
+        Self {
+            cfg,
+            bounds,
+            obstacles,
+            agents: Vec::new(),
+            activations: Vec::new(),
+            t_first: 0.0,
+            t_last: 0.0,
+            dt: 0.0,
+            steps: 0,
+            grid: NeighbourGrid::new(),
+            positions: Vec::new(),
+            summary: None,
+        }
+    }
+
+    /// The summary, available after the run finished.
+    pub fn summary(&self) -> Option<&RunSummary> {
+        self.summary.as_ref()
+    }
+
+    /// Takes the summary out.
+    pub fn into_summary(self) -> Option<RunSummary> {
+        self.summary
+    }
+
+    fn agent_metrics(&self, i: usize, a: &AgentAcc) -> AgentMetrics {
+        let duration = (self.t_last - self.t_first).max(self.dt);
+        let stats = |acc: &[ErrorAcc; 3]| [acc[0].stats(), acc[1].stats(), acc[2].stats()];
+        AgentMetrics {
+            agent: i,
+            position: stats(&a.pos),
+            attitude: stats(&a.att),
+            attitude_raw: stats(&a.att_raw),
+            max_tilt_after_bound: a.max_tilt_after,
+            peak_thrust: a.peak_thrust,
+            peak_thrust_after_1s: a.peak_thrust_1s,
+            peak_tau: a.peak_tau,
+            tau_variation_per_s: a.tau_tv.map(|v| v / duration),
+            steady_max_abs_ez: a.steady,
+            fz_estimate_rms_error: if a.n > 0 {
+                (a.fz_sq / a.n as f64).sqrt()
+            } else {
+                0.0
+            },
+            max_abs_weight: a.max_w,
+            guarded_steps: a.guarded,
+            infeasible_steps: a.infeasible,
+            formation: self.obstacles.as_ref().map(|_| FormationMetrics {
+                min_obstacle_center_distance: a.min_center.clone(),
+                min_obstacle_surface_distance: a.min_surface.clone(),
+                min_planned_surface_distance: a.min_planned_surface.clone(),
+                min_agent_distance: a.min_agent,
+                max_planned_acceleration: a.max_gamma,
+                final_plan_offset: a.final_offset,
+                max_plan_offset: a.max_offset,
+                longest_stall: a.longest_stall,
+                stuck: a.longest_stall > self.cfg.stuck_time,
+                vf_steps: a.vf_steps,
+            }),
+        }
+    }
+}
+
+impl Observer for MetricsObserver {
+    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
+        let t = step.t;
+        if self.agents.is_empty() {
+            let k = self.obstacles.as_ref().map_or(0, Vec::len);
+            self.agents = vec![
+                AgentAcc {
+                    min_center: vec![f64::INFINITY; k],
+                    min_surface: vec![f64::INFINITY; k],
+                    min_planned_surface: vec![f64::INFINITY; k],
+                    ..AgentAcc::default()
+                };
+                step.samples.len()
+            ];
+            self.t_first = t;
+        }
+        self.t_last = t;
+        self.dt = step.dt;
+        self.steps += 1;
+        let cfg = self.cfg;
+        let b = self.bounds;
+        if let Some(obstacles) = &self.obstacles {
+            self.positions.clear();
+            self.positions
+                .extend(step.samples.iter().map(|s| s.kin.position));
+            self.grid.build(&self.positions, cfg.pair_range);
+            for (i, acc) in self.agents.iter_mut().enumerate() {
+                let p = self.positions[i];
+                let mut min_d = acc.min_agent;
+                self.grid.for_each_neighbour(&self.positions, i, |j| {
+                    let d = (self.positions[j] - p).norm();
+                    min_d = Some(min_d.map_or(d, |m: f64| m.min(d)));
+                });
+                acc.min_agent = min_d;
+                let s = &step.samples[i];
+                for (k, o) in obstacles.iter().enumerate() {
+                    let c = Vec3::from(o.center);
+                    let d = (p - c).norm();
+                    acc.min_center[k] = acc.min_center[k].min(d);
+                    acc.min_surface[k] = acc.min_surface[k].min(d - o.radius);
+                    acc.min_planned_surface[k] =
+                        acc.min_planned_surface[k].min((s.desired.p - c).norm() - o.radius);
+                }
+                acc.max_gamma = acc.max_gamma.max(s.desired.a.norm());
+                let offset = (s.desired.p - s.reference.p).norm();
+                acc.final_offset = offset;
+                acc.max_offset = acc.max_offset.max(offset);
+                let speed = s.reference.v.norm();
+                let stalled = speed > 0.0
+                    && s.desired.v.dot(&s.reference.v) / speed < cfg.stall_fraction * speed
+                    && offset > cfg.stall_lag;
+                if stalled {
+                    acc.stall += step.dt;
+                    acc.longest_stall = acc.longest_stall.max(acc.stall);
+                } else {
+                    acc.stall = 0.0;
+                }
+                for (slot, (on, kind)) in [(s.vf.inter, "inter-agent"), (s.vf.obstacle, "obstacle")]
+                    .into_iter()
+                    .enumerate()
+                {
+                    match (on, acc.vf_open[slot]) {
+                        (true, None) => acc.vf_open[slot] = Some(t),
+                        (false, Some(start)) => {
+                            self.activations.push(Activation {
+                                agent: i,
+                                kind,
+                                start,
+                                end: t,
+                            });
+                            acc.vf_open[slot] = None;
+                        }
+                        _ => {}
+                    }
+                }
+                if s.vf.any() {
+                    acc.vf_steps += 1;
+                }
+            }
+        }
+        for (acc, s) in self.agents.iter_mut().zip(step.samples) {
+            for k in 0..3 {
+                acc.pos[k].add(t, s.e[k], cfg.position_tol, b.position);
+                acc.att[k].add(t, s.attitude_err[k], cfg.attitude_tol, b.attitude);
+                acc.att_raw[k].add(
+                    t,
+                    s.kin.attitude[k] - s.attitude_cmd[k],
+                    cfg.attitude_tol,
+                    b.attitude,
+                );
+                acc.peak_tau[k] = acc.peak_tau[k].max(s.tau[k].abs());
+            }
+            if let Some(last) = acc.last_tau {
+                for k in 0..3 {
+                    acc.tau_tv[k] += (s.tau[k] - last[k]).abs();
+                }
+            }
+            acc.last_tau = Some(s.tau);
+            acc.peak_thrust = acc.peak_thrust.max(s.thrust);
+            if t > b.position {
+                acc.max_tilt_after = acc
+                    .max_tilt_after
+                    .max(s.kin.attitude.x.abs().max(s.kin.attitude.y.abs()));
+            }
+            if t > 1.0 {
+                acc.peak_thrust_1s = acc.peak_thrust_1s.max(s.thrust);
+            }
+            if t >= cfg.steady_window[0] && t <= cfg.steady_window[1] {
+                acc.steady = Some(acc.steady.unwrap_or(0.0).max(s.e.z.abs()));
+            }
+            acc.fz_sq += (s.f_hat.z - s.disturbance.z).powi(2);
+            acc.n += 1;
+            acc.max_w = acc.max_w.max(s.weight_max);
+            acc.guarded += u64::from(s.guarded);
+            acc.infeasible += u64::from(s.infeasible);
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self, outcome: &Outcome) -> Result<(), SimError> {
+        let t_end = self.t_last;
+        for (i, acc) in self.agents.iter().enumerate() {
+            for (slot, kind) in [(0, "inter-agent"), (1, "obstacle")] {
+                if let Some(start) = acc.vf_open[slot] {
+                    self.activations.push(Activation {
+                        agent: i,
+                        kind,
+                        start,
+                        end: t_end,
+                    });
+                }
+            }
+        }
+        self.activations.sort_by(|a, b| {
+            (a.agent, a.start)
+                .partial_cmp(&(b.agent, b.start))
+                .expect("finite times")
+        });
+        let agents = self
+            .agents
+            .iter()
+            .enumerate()
+            .map(|(i, a)| self.agent_metrics(i, a))
+            .collect();
+        let (status, divergence) = match outcome {
+            Outcome::Completed { .. } => ("completed", None),
+            Outcome::Diverged(d) => ("diverged", Some(d.clone())),
+        };
+        self.summary = Some(RunSummary {
+            status,
+            divergence,
+            t_end,
+            steps: self.steps,
+            dt: self.dt,
+            bounds: self.bounds,
+            agents,
+            vf_activations: std::mem::take(&mut self.activations),
+        });
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settling_is_last_exceedance() {
+        let mut a = ErrorAcc::default();
+        for (k, e) in [0.5, 0.2, -0.02, 0.005, 0.011, 0.001, 0.0]
+            .iter()
+            .enumerate()
+        {
+            a.add(k as f64, *e, 0.01, 3.0);
+        }
+        let s = a.stats();
+        assert_eq!(s.settling_time, Some(4.0));
+        assert_eq!(s.max_abs, 0.5);
+        assert_eq!(s.max_abs_after_bound, 0.011);
+        let mut b = ErrorAcc::default();
+        b.add(0.0, 1.0, 0.01, 1.0);
+        assert_eq!(b.stats().settling_time, None);
+        let mut c = ErrorAcc::default();
+        c.add(0.0, 0.0, 0.01, 1.0);
+        assert_eq!(c.stats().settling_time, Some(0.0));
+    }
+}

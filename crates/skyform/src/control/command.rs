@@ -5,12 +5,14 @@ use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// Limits applied to U before extraction. Default: u_z floored at 1 m/s², no tilt or
-/// thrust limit. `uz_min = None` (scenario: `uz_min = false`… see docs) is the paper as written.
+/// thrust limit. `uz_floor = false` with no limits is the paper as written.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CommandGuard {
-    /// Floor of the u_z used for T and A_d (m/s²). `None` switches the guard off. [choice] 1.
-    pub uz_min: Option<f64>,
+    /// Floor the u_z used for T and A_d at `uz_min`. [choice] on.
+    pub uz_floor: bool,
+    /// The floor (m/s²). [choice] 1.
+    pub uz_min: f64,
     /// Limit on |φ_d| and |θ_d| (degrees). Default: none.
     pub max_tilt_deg: Option<f64>,
     /// Limit on T (N). Default: none.
@@ -20,7 +22,8 @@ pub struct CommandGuard {
 impl Default for CommandGuard {
     fn default() -> Self {
         Self {
-            uz_min: Some(1.0),
+            uz_floor: true,
+            uz_min: 1.0,
             max_tilt_deg: None,
             max_thrust: None,
         }
@@ -31,7 +34,8 @@ impl CommandGuard {
     /// No guard at all: the paper as written.
     pub fn off() -> Self {
         Self {
-            uz_min: None,
+            uz_floor: false,
+            uz_min: 1.0,
             max_tilt_deg: None,
             max_thrust: None,
         }
@@ -56,11 +60,9 @@ pub struct Command {
 pub fn extract(u: &Vec3, yaw_d: f64, mass: f64, guard: &CommandGuard) -> Command {
     let mut guarded = false;
     let mut uu = *u;
-    if let Some(min) = guard.uz_min {
-        if uu.z < min {
-            uu.z = min;
-            guarded = true;
-        }
+    if guard.uz_floor && uu.z < guard.uz_min {
+        uu.z = guard.uz_min;
+        guarded = true;
     }
     let infeasible = uu.z <= 0.0;
     let t = mass * uu.norm();
@@ -120,7 +122,11 @@ mod tests {
         let u = Vec3::new(3.0, 0.0, -2.0);
         let off = extract(&u, 0.0, 1.1, &CommandGuard::off());
         assert!(off.infeasible);
-        assert!(off.attitude.y > std::f64::consts::FRAC_PI_2, "inverted pitch {}", off.attitude.y);
+        assert!(
+            off.attitude.y > std::f64::consts::FRAC_PI_2,
+            "inverted pitch {}",
+            off.attitude.y
+        );
         let on = extract(&u, 0.0, 1.1, &CommandGuard::default());
         assert!(on.guarded && !on.infeasible);
         assert!((on.attitude.y - 3f64.atan2(1.0)).abs() < 1e-12);
@@ -136,7 +142,12 @@ mod tests {
 
     #[test]
     fn tilt_and_thrust_limits() {
-        let g = CommandGuard { uz_min: Some(1.0), max_tilt_deg: Some(20.0), max_thrust: Some(15.0) };
+        let g = CommandGuard {
+            uz_floor: true,
+            uz_min: 1.0,
+            max_tilt_deg: Some(20.0),
+            max_thrust: Some(15.0),
+        };
         let c = extract(&Vec3::new(30.0, 0.0, 9.81), 0.0, 1.1, &g);
         assert!(c.guarded);
         assert!((c.attitude.y - 20f64.to_radians()).abs() < 1e-12);

@@ -47,7 +47,8 @@ impl PredefinedTime {
             return Vec3::zeros();
         }
         let h = self.eta / 2.0;
-        let g = self.alpha * 2f64.powf(h) * n.powf(-self.eta) + self.beta * 2f64.powf(-h) * n.powf(self.eta);
+        let g = self.alpha * 2f64.powf(h) * n.powf(-self.eta)
+            + self.beta * 2f64.powf(-h) * n.powf(self.eta);
         e * (self.k * g)
     }
 
@@ -223,7 +224,14 @@ impl AttitudeControl for PtsmcAttitude {
     }
 
     fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
-        let reach = reaching(&s.s, self.k4_prime(), self.alpha4, self.beta4, self.eta4, 1.0);
+        let reach = reaching(
+            &s.s,
+            self.k4_prime(),
+            self.alpha4,
+            self.beta4,
+            self.eta4,
+            1.0,
+        );
         // eq 53 with F_A = 0 for the paper model
         r.a_ddot - self.manifold().psi_dot(&s.e, &s.e_dot) - reach
     }
@@ -308,7 +316,11 @@ mod tests {
         let c = PtsmcPosition::default();
         let model = VehicleParams::default().nominal();
         let k = Kinematics::at_rest(Vec3::new(1.0, 2.0, 3.0));
-        let d = RefPoint { p: k.position, v: Vec3::zeros(), a: Vec3::zeros() };
+        let d = RefPoint {
+            p: k.position,
+            v: Vec3::zeros(),
+            a: Vec3::zeros(),
+        };
         let s = c.surface(&k, &d);
         assert_eq!(s.s, Vec3::zeros());
         let u = c.control(&model, &s, &k, &d, &Vec3::zeros());
@@ -316,16 +328,26 @@ mod tests {
         assert_eq!(u, Vec3::new(0.0, 0.0, 9.81));
 
         // E = 0 with Ė ≠ 0: Ψ̇ is evaluated at ε_sing, finite.
-        let k2 = Kinematics { velocity: Vec3::new(0.0, 0.0, -0.5), ..k };
+        let k2 = Kinematics {
+            velocity: Vec3::new(0.0, 0.0, -0.5),
+            ..k
+        };
         let s2 = c.surface(&k2, &d);
         let u2 = c.control(&model, &s2, &k2, &d, &Vec3::zeros());
         assert!(u2.iter().all(|x| x.is_finite()), "{u2:?}");
 
         let a = PtsmcAttitude::default();
-        let r = AttitudeTarget { a: Vec3::zeros(), a_dot: Vec3::zeros(), a_ddot: Vec3::zeros() };
+        let r = AttitudeTarget {
+            a: Vec3::zeros(),
+            a_dot: Vec3::zeros(),
+            a_ddot: Vec3::zeros(),
+        };
         let sa = a.surface(&Kinematics::at_rest(Vec3::zeros()), &r);
         assert_eq!(a.control(&sa, &r), Vec3::zeros());
-        let ka = Kinematics { attitude_rate: Vec3::new(0.3, 0.0, 0.0), ..Kinematics::at_rest(Vec3::zeros()) };
+        let ka = Kinematics {
+            attitude_rate: Vec3::new(0.3, 0.0, 0.0),
+            ..Kinematics::at_rest(Vec3::zeros())
+        };
         let sa2 = a.surface(&ka, &r);
         assert!(a.control(&sa2, &r).iter().all(|x| x.is_finite()));
     }

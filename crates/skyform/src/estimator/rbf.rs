@@ -107,7 +107,11 @@ impl RbfNetwork {
         let k2 = PI / (eta * gains.tc2 * (gains.alpha2 * gains.beta2).sqrt());
         let big_c = (2.0 + eta) / (1.0 + eta);
         let upsilon = k2.powf(2.0 / (2.0 - eta)) / 2.0;
-        let c_w = 0.5f64.powf(1.0 + eta / 2.0) * k2 * 2f64.powf(eta / 2.0) * gains.beta2 * big_c
+        let c_w = 0.5f64.powf(1.0 + eta / 2.0)
+            * k2
+            * 2f64.powf(eta / 2.0)
+            * gains.beta2
+            * big_c
             * (n as f64).powf(eta / 2.0);
         Self {
             inputs: params.inputs.clone(),
@@ -205,7 +209,8 @@ mod tests {
         let k2 = PI / (eta * 5.0 * 2f64.sqrt());
         let ups = k2.powf(2.0 / (2.0 - eta)) / 2.0;
         assert!((n.leakage() - ups).abs() < 1e-12);
-        let cw = 0.5f64.powf(1.175) * k2 * 2f64.powf(0.175) * 2.0 * (2.35 / 1.35) * 5f64.powf(0.175);
+        let cw =
+            0.5f64.powf(1.175) * k2 * 2f64.powf(0.175) * 2.0 * (2.35 / 1.35) * 5f64.powf(0.175);
         assert!((n.c_w() - cw).abs() < 1e-12);
     }
 
@@ -219,7 +224,12 @@ mod tests {
             let fd = (phi(w + h) - phi(w - h)) / (2.0 * h);
             let mut dw = [0.0];
             n.weight_rate(&[0.0], &[w], &mut dw);
-            assert!((dw[0] + fd).abs() < 1e-9 * (1.0 + fd.abs()), "w={w}: {} vs {}", dw[0], -fd);
+            assert!(
+                (dw[0] + fd).abs() < 1e-9 * (1.0 + fd.abs()),
+                "w={w}: {} vs {}",
+                dw[0],
+                -fd
+            );
         }
     }
 
@@ -227,7 +237,11 @@ mod tests {
     fn law_drives_estimate_toward_positive_error() {
         // s_z > 0 means f_z exceeds f̂_z: the weights must grow.
         let n = net();
-        let s = Surface { e: Vec3::zeros(), e_dot: Vec3::zeros(), s: Vec3::new(0.0, 0.0, 0.5) };
+        let s = Surface {
+            e: Vec3::zeros(),
+            e_dot: Vec3::zeros(),
+            s: Vec3::new(0.0, 0.0, 0.5),
+        };
         let mut h = [0.0; 5];
         n.hidden(&n.input(&s), &mut h);
         let mut drive = [0.0; 5];

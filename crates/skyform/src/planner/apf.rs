@@ -208,7 +208,14 @@ impl Apf {
 
     /// Γ (eq 16) for planned state (`p`, `v`), reference `r`, the held inter-agent push
     /// and mode. The obstacle push is evaluated here, at the given position.
-    pub fn acceleration(&self, p: &Vec3, v: &Vec3, r: &RefPoint, inter_push: &Vec3, mode: VfMode) -> Vec3 {
+    pub fn acceleration(
+        &self,
+        p: &Vec3,
+        v: &Vec3,
+        r: &RefPoint,
+        inter_push: &Vec3,
+        mode: VfMode,
+    ) -> Vec3 {
         let obs = self.obstacle_push(p);
         let mut g = inter_push + obs;
         if mode.any() {
@@ -230,7 +237,13 @@ mod tests {
     use super::*;
 
     fn apf() -> Apf {
-        Apf::new(ApfParams::default(), vec![Obstacle { center: [0.0, 10.0, 0.0], radius: 2.0 }])
+        Apf::new(
+            ApfParams::default(),
+            vec![Obstacle {
+                center: [0.0, 10.0, 0.0],
+                radius: 2.0,
+            }],
+        )
     }
 
     #[test]
@@ -286,11 +299,24 @@ mod tests {
     #[test]
     fn suspension_drops_attraction() {
         let a = apf();
-        let r = RefPoint { p: Vec3::new(0.0, 20.0, 0.0), v: Vec3::zeros(), a: Vec3::zeros() };
+        let r = RefPoint {
+            p: Vec3::new(0.0, 20.0, 0.0),
+            v: Vec3::zeros(),
+            a: Vec3::zeros(),
+        };
         let p = Vec3::new(0.0, 6.0, 0.0);
         let v = Vec3::new(0.0, 1.0, 0.0);
         let free = a.acceleration(&p, &v, &r, &Vec3::zeros(), VfMode::default());
-        let held = a.acceleration(&p, &v, &r, &Vec3::zeros(), VfMode { inter: false, obstacle: true });
+        let held = a.acceleration(
+            &p,
+            &v,
+            &r,
+            &Vec3::zeros(),
+            VfMode {
+                inter: false,
+                obstacle: true,
+            },
+        );
         assert!(free.y > 0.0, "attraction wins at 2 m: {free:?}");
         assert!(held.y < 0.0 && held.z > 0.0, "{held:?}");
     }

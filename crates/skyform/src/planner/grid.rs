@@ -18,7 +18,9 @@ pub struct NeighbourGrid {
 }
 
 fn hash(c: &[i64; 3], mask: usize) -> usize {
-    let h = (c[0].wrapping_mul(73_856_093)) ^ (c[1].wrapping_mul(19_349_663)) ^ (c[2].wrapping_mul(83_492_791));
+    let h = (c[0].wrapping_mul(73_856_093))
+        ^ (c[1].wrapping_mul(19_349_663))
+        ^ (c[2].wrapping_mul(83_492_791));
     (h as u64 as usize) & mask
 }
 
@@ -38,7 +40,11 @@ impl NeighbourGrid {
         self.cells.clear();
         self.cells.extend(points.iter().map(|p| {
             if p.iter().all(|x| x.is_finite()) {
-                [(p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64]
+                [
+                    (p.x / cell).floor() as i64,
+                    (p.y / cell).floor() as i64,
+                    (p.z / cell).floor() as i64,
+                ]
             } else {
                 [i64::MIN; 3]
             }
@@ -119,7 +125,11 @@ mod tests {
 
     #[test]
     fn non_finite_points_are_skipped() {
-        let pts = vec![Vec3::zeros(), Vec3::new(f64::NAN, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0)];
+        let pts = vec![
+            Vec3::zeros(),
+            Vec3::new(f64::NAN, 0.0, 0.0),
+            Vec3::new(0.5, 0.0, 0.0),
+        ];
         let mut g = NeighbourGrid::new();
         g.build(&pts, 1.0);
         let mut got = Vec::new();

@@ -1,0 +1,408 @@
+//! Scenario files (TOML): typed sections with the paper's defaults, parsed from text,
+//! validated field by field, and built into [`WorldSetup`]s.
+//!
+//! A file describes one setup and optionally several `[[variants]]`; each variant is a
+//! table deep-merged over the file (for example another `controller.estimator`), so a
+//! comparison runs every variant on the same vehicle, reference, disturbance and seed.
+//! Errors name the field path, the value, the allowed range and the line and column.
+
+mod locate;
+mod validate;
+
+use crate::control::{AttitudeLaw, CommandFilter, CommandGuard, PositionLaw, PtsmcPosition};
+use crate::disturbance::{Disturbance, DisturbanceTerm};
+use crate::estimator::{RbfNetwork, RbfParams};
+use crate::math::Vec3;
+use crate::metrics::{Bounds, MetricsConfig};
+use crate::planner::{Apf, ApfParams, Obstacle};
+use crate::plant::{Kinematics, PaperQuadrotor, VehicleParams};
+use crate::reference::Reference;
+use crate::sim::{AgentSetup, ControllerSetup, Limits, WorldSetup};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+pub use validate::FieldError;
+
+/// Simulation settings (`[simulation]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationFile {
+    /// Step dt (s). [choice] 0.001.
+    pub dt: f64,
+    /// Simulated time (s). Default 20.
+    pub duration: f64,
+    /// Write every n-th step to the time series. Default 10 (every 10 ms).
+    pub output_every: u64,
+    /// Advance agents in parallel (results are identical). Default true.
+    pub parallel: bool,
+    /// Divergence bounds.
+    pub limits: Limits,
+}
+
+impl Default for SimulationFile {
+    fn default() -> Self {
+        Self {
+            dt: 1e-3,
+            duration: 20.0,
+            output_every: 10,
+            parallel: true,
+            limits: Limits::default(),
+        }
+    }
+}
+
+/// Initial state of the leader (`[initial]`); followers start shifted by their offset.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InitialFile {
+    /// Position (m). Default origin.
+    pub position: [f64; 3],
+    /// Velocity (m/s). Default 0.
+    pub velocity: [f64; 3],
+    /// Attitude [roll, pitch, yaw] (degrees). Default level.
+    pub attitude_deg: [f64; 3],
+}
+
+/// The disturbance estimator (`[controller.estimator]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum EstimatorFile {
+    /// RBF neural network (spec §7).
+    Rbf(RbfParams),
+}
+
+/// The controller chain (`[controller]`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerFile {
+    /// Position law (default PTSMC with the paper's gains).
+    pub position: PositionLaw,
+    /// Attitude law (default PTSMC with the paper's gains).
+    pub attitude: AttitudeLaw,
+    /// Command guard (default: u_z floor at 1 m/s²).
+    pub guard: CommandGuard,
+    /// Command filter (default ω_f = 40 rad/s).
+    pub filter: CommandFilter,
+    /// Disturbance estimator (default none).
+    pub estimator: Option<EstimatorFile>,
+    /// Desired yaw ψ_d (degrees). Paper: 0.
+    pub yaw_deg: f64,
+}
+
+/// A lattice of followers (`[formation.lattice]`), for swarms.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LatticeFile {
+    /// Agents along x, y, z (the leader is the first lattice point).
+    pub count: [u64; 3],
+    /// Spacing (m).
+    pub spacing: f64,
+}
+
+/// The formation (`[formation]`): the leader flies the reference, follower i flies it
+/// shifted by `offsets[i]`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FormationFile {
+    /// Follower offsets from the leader (m).
+    pub offsets: Vec<[f64; 3]>,
+    /// Number of followers; if given it must equal the number of offsets.
+    pub followers: Option<u64>,
+    /// A lattice of agents instead of explicit offsets.
+    pub lattice: Option<LatticeFile>,
+}
+
+/// The whole file as written (every section optional, paper defaults).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScenarioFile {
+    /// Short name (used in reports).
+    pub name: Option<String>,
+    /// One-line description.
+    pub description: Option<String>,
+    /// Seed of every random element (gusts). Default 0.
+    pub seed: u64,
+    /// Simulation settings.
+    pub simulation: SimulationFile,
+    /// Vehicle parameters.
+    pub vehicle: VehicleParams,
+    /// Leader reference.
+    pub reference: Reference,
+    /// Initial state.
+    pub initial: InitialFile,
+    /// Disturbance terms, summed.
+    pub disturbance: Vec<DisturbanceTerm>,
+    /// Controller chain.
+    pub controller: ControllerFile,
+    /// APF planner; absent means ξ_d = ξ_r (single-agent experiments).
+    pub planner: Option<ApfParams>,
+    /// Spherical obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Formation.
+    pub formation: FormationFile,
+    /// Metric settings.
+    pub metrics: MetricsConfig,
+    /// Variants, each deep-merged over the rest of the file (read separately).
+    #[serde(skip_serializing)]
+    pub variants: Vec<toml::Table>,
+}
+
+/// Largest number of agents a scenario may ask for.
+pub const MAX_AGENTS: u64 = 10_000_000;
+/// Largest number of steps a scenario may ask for.
+pub const MAX_STEPS: u64 = 1_000_000_000;
+
+/// Why a scenario could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The text is not TOML.
+    #[error("{0}")]
+    Syntax(String),
+    /// Fields are missing, unknown, of the wrong type, or out of range.
+    #[error("{}", .0.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n"))]
+    Invalid(Vec<FieldError>),
+}
+
+/// One runnable variant: a validated file and the world it builds.
+#[derive(Clone)]
+pub struct Variant {
+    /// Variant name ("default" when the file has no variants).
+    pub name: String,
+    /// The validated file, with the variant merged in.
+    pub file: ScenarioFile,
+}
+
+/// A parsed, validated scenario.
+#[derive(Clone)]
+pub struct Scenario {
+    /// Name from the file (or empty).
+    pub name: String,
+    /// The variants to run (one when the file declares none).
+    pub variants: Vec<Variant>,
+    /// True when the file declared `[[variants]]` (outputs go to one folder each).
+    pub has_variants: bool,
+}
+
+impl Scenario {
+    /// Parses and validates scenario text.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        Self::from_toml_with(text, &[])
+    }
+
+    /// Parses and validates scenario text after setting dotted `path = value` overrides
+    /// (used by sweeps), applied to the file before variants are merged.
+    pub fn from_toml_with(
+        text: &str,
+        overrides: &[(String, toml::Value)],
+    ) -> Result<Self, ScenarioError> {
+        let mut root: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ScenarioError::Syntax(e.to_string()))?;
+        for (path, value) in overrides {
+            set_path(&mut root, path, value.clone())
+                .map_err(|m| ScenarioError::Invalid(vec![FieldError::new(path, m)]))?;
+        }
+        let variants = match root.remove("variants") {
+            None => Vec::new(),
+            Some(toml::Value::Array(a)) => a,
+            Some(_) => {
+                return Err(ScenarioError::Invalid(vec![FieldError::new(
+                    "variants",
+                    "must be an array of tables ([[variants]])".into(),
+                )]))
+            }
+        };
+        let mut errors = Vec::new();
+        let mut out = Vec::new();
+        let has_variants = !variants.is_empty();
+        let list: Vec<(Option<usize>, toml::Table)> = if has_variants {
+            variants
+                .into_iter()
+                .enumerate()
+                .map(|(k, v)| (Some(k), v.as_table().cloned().unwrap_or_default()))
+                .collect()
+        } else {
+            vec![(None, toml::Table::new())]
+        };
+        let mut names = Vec::new();
+        for (k, mut over) in list {
+            let prefix = k.map(|k| format!("variants[{k}]"));
+            let name = match over.remove("name") {
+                Some(toml::Value::String(s)) if validate::valid_name(&s) => s,
+                Some(v) => {
+                    errors.push(FieldError::new(
+                        &format!("{}.name", prefix.as_deref().unwrap_or("variants")),
+                        format!(
+                            "= {v}: must be a non-empty name of letters, digits, '-', '_' or '.'"
+                        ),
+                    ));
+                    continue;
+                }
+                None if k.is_none() => "default".to_string(),
+                None => {
+                    errors.push(FieldError::new(
+                        &format!("{}.name", prefix.as_deref().unwrap_or_default()),
+                        "is missing: every variant needs a name".into(),
+                    ));
+                    continue;
+                }
+            };
+            if names.contains(&name) {
+                errors.push(FieldError::new(
+                    &format!("{}.name", prefix.as_deref().unwrap_or_default()),
+                    format!("= \"{name}\": variant names must be unique"),
+                ));
+                continue;
+            }
+            names.push(name.clone());
+            let mut merged = root.clone();
+            merge(&mut merged, over.clone());
+            let file: ScenarioFile =
+                match serde_path_to_error::deserialize(toml::Value::Table(merged)) {
+                    Ok(f) => f,
+                    Err(e) => {
+                        let path = e.path().to_string();
+                        let mut fe = FieldError::new(&path, e.into_inner().message().to_string());
+                        fe.variant = k.map(|_| name.clone());
+                        fe.in_variant = k.filter(|_| locate::has_path(&over, &path));
+                        errors.push(fe);
+                        continue;
+                    }
+                };
+            for mut fe in validate::check(&file) {
+                fe.variant = k.map(|_| name.clone());
+                fe.in_variant = k.filter(|_| locate::has_path(&over, &fe.path));
+                errors.push(fe);
+            }
+            out.push(Variant { name, file });
+        }
+        if !errors.is_empty() {
+            locate::attach_positions(text, &mut errors);
+            return Err(ScenarioError::Invalid(errors));
+        }
+        Ok(Scenario {
+            name: root
+                .get("name")
+                .and_then(|v| v.as_str())
+                .unwrap_or_default()
+                .to_string(),
+            variants: out,
+            has_variants,
+        })
+    }
+}
+
+/// Deep merge: tables merge key by key, anything else replaces.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Sets a dotted path (tables created as needed).
+fn set_path(root: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
+    let mut parts: Vec<&str> = path.split('.').collect();
+    let last = parts
+        .pop()
+        .filter(|s| !s.is_empty())
+        .ok_or("is not a dotted key path")?;
+    let mut t = root;
+    for p in parts {
+        let entry = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("cannot set: `{p}` is not a table"))?;
+    }
+    t.insert(last.to_string(), value);
+    Ok(())
+}
+
+impl ScenarioFile {
+    /// Number of agents (leader + followers).
+    pub fn agent_offsets(&self) -> Vec<Vec3> {
+        if let Some(l) = &self.formation.lattice {
+            let mut v = Vec::with_capacity((l.count[0] * l.count[1] * l.count[2]) as usize);
+            for k in 0..l.count[2] {
+                for j in 0..l.count[1] {
+                    for i in 0..l.count[0] {
+                        v.push(Vec3::new(i as f64, j as f64, k as f64) * l.spacing);
+                    }
+                }
+            }
+            return v;
+        }
+        std::iter::once(Vec3::zeros())
+            .chain(self.formation.offsets.iter().map(|o| Vec3::from(*o)))
+            .collect()
+    }
+
+    /// Number of steps to simulate.
+    pub fn steps(&self) -> u64 {
+        (self.simulation.duration / self.simulation.dt).round() as u64
+    }
+
+    /// Convergence bounds of the configured laws.
+    pub fn bounds(&self) -> Bounds {
+        use crate::control::{AttitudeControl, PositionControl};
+        Bounds {
+            position: self.controller.position.settling_bound(),
+            attitude: self.controller.attitude.settling_bound(),
+        }
+    }
+
+    /// Builds the world setup (the file must have passed validation).
+    pub fn world_setup(&self) -> WorldSetup {
+        let c = &self.controller;
+        let estimator = c.estimator.as_ref().map(|EstimatorFile::Rbf(p)| {
+            let gains = match &c.position {
+                PositionLaw::Ptsmc(g) => *g,
+                PositionLaw::Ftsmc(_) => PtsmcPosition::default(),
+            };
+            RbfNetwork::new(p, &gains)
+        });
+        let controller = ControllerSetup {
+            position: c.position,
+            attitude: c.attitude,
+            guard: c.guard,
+            filter: c.filter,
+            estimator,
+            yaw_d: c.yaw_deg.to_radians(),
+        };
+        let init = &self.initial;
+        let agents = self
+            .agent_offsets()
+            .into_iter()
+            .enumerate()
+            .map(|(i, offset)| AgentSetup {
+                reference: self.reference,
+                offset,
+                initial: Kinematics {
+                    position: Vec3::from(init.position) + offset,
+                    velocity: Vec3::from(init.velocity),
+                    attitude: Vec3::from(init.attitude_deg).map(f64::to_radians),
+                    attitude_rate: Vec3::zeros(),
+                },
+                disturbance: Disturbance::new(&self.disturbance, self.seed, i as u64),
+            })
+            .collect();
+        WorldSetup {
+            dt: self.simulation.dt,
+            plant: Arc::new(PaperQuadrotor::new(self.vehicle)),
+            controller,
+            planner: self.planner.map(|p| Apf::new(p, self.obstacles.clone())),
+            agents,
+            limits: self.simulation.limits,
+            parallel: self.simulation.parallel,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

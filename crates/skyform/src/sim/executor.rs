@@ -52,18 +52,29 @@ pub trait Observer {
 /// Runs `world` for `steps` steps (samples at t = 0, dt, …, steps·dt), calling every
 /// observer at each sample. Divergence ends the run as [`Outcome::Diverged`]; observer
 /// errors are returned as errors.
-pub fn run(world: &mut World, steps: u64, observers: &mut [&mut dyn Observer]) -> Result<Outcome, SimError> {
+pub fn run(
+    world: &mut World,
+    steps: u64,
+    observers: &mut [&mut dyn Observer],
+) -> Result<Outcome, SimError> {
     let dt = world.setup().dt;
     let outcome = loop {
         if let Err(d) = world.evaluate() {
             break Outcome::Diverged(d);
         }
-        let view = StepView { step: world.steps(), t: world.time(), dt, samples: world.samples() };
+        let view = StepView {
+            step: world.steps(),
+            t: world.time(),
+            dt,
+            samples: world.samples(),
+        };
         for o in observers.iter_mut() {
             o.observe(&view)?;
         }
         if world.steps() >= steps {
-            break Outcome::Completed { t_end: world.time() };
+            break Outcome::Completed {
+                t_end: world.time(),
+            };
         }
         world.advance();
     };

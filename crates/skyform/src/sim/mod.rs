@@ -13,8 +13,8 @@ pub mod rk4;
 pub use executor::{run, Observer, Outcome, SimError, StepView};
 
 use crate::control::{
-    extract, AttitudeControl, AttitudeLaw, AttitudeTarget, CommandFilter, CommandGuard, PositionControl,
-    PositionLaw,
+    extract, AttitudeControl, AttitudeLaw, AttitudeTarget, CommandFilter, CommandGuard,
+    PositionControl, PositionLaw,
 };
 use crate::disturbance::Disturbance;
 use crate::estimator::rbf::MAX_NODES;
@@ -170,7 +170,10 @@ struct Held {
 impl Default for Held {
     fn default() -> Self {
         Self {
-            act: Actuation { thrust: 0.0, tau: Vec3::zeros() },
+            act: Actuation {
+                thrust: 0.0,
+                tau: Vec3::zeros(),
+            },
             attitude_cmd: Vec3::zeros(),
             inter_push: Vec3::zeros(),
             mode: VfMode::default(),
@@ -209,6 +212,12 @@ pub struct World {
     grid: NeighbourGrid,
 }
 
+/// One agent's slice of the world during [`World::evaluate`].
+type AgentSlot<'a> = (
+    usize,
+    ((&'a [f64], &'a mut Held), (&'a mut [f64], &'a mut Sample)),
+);
+
 /// Agents below this count are stepped on one thread (parallel overhead dominates).
 const PARALLEL_MIN_AGENTS: usize = 64;
 
@@ -216,10 +225,22 @@ impl World {
     /// Builds the world at t = 0: plants at their initial kinematics, the command filter at
     /// rest at A(0), planned state at ξ_r(0) with zero velocity, RBF weights zero.
     pub fn new(setup: WorldSetup) -> Self {
-        let nodes = setup.controller.estimator.as_ref().map_or(0, RbfNetwork::nodes);
-        assert!(nodes <= MAX_NODES, "RBF node count is validated by the scenario");
+        let nodes = setup
+            .controller
+            .estimator
+            .as_ref()
+            .map_or(0, RbfNetwork::nodes);
+        assert!(
+            nodes <= MAX_NODES,
+            "RBF node count is validated by the scenario"
+        );
         let dp = setup.plant.dim();
-        let layout = Layout { filter: dp, plan: dp + 6, weights: dp + 12, dim: dp + 12 + nodes };
+        let layout = Layout {
+            filter: dp,
+            plan: dp + 6,
+            weights: dp + 12,
+            dim: dp + 12 + nodes,
+        };
         assert!(layout.dim <= rk4::MAX_DIM);
         let n = setup.agents.len();
         let mut state = vec![0.0; n * layout.dim];
@@ -292,16 +313,15 @@ impl World {
         let planned = &self.planned;
         let grid = &self.grid;
         let nodes = self.nodes;
-        let work = |(i, ((x, held), (drive, sample))): (usize, ((&[f64], &mut Held), (&mut [f64], &mut Sample)))| {
+        let work = |(i, ((x, held), (drive, sample))): AgentSlot<'_>| {
             evaluate_agent(setup, l, planned, grid, i, t, x, held, drive, sample)
         };
-        let drive_chunks = self.drive.chunks_mut(nodes.max(1));
+        let drive: Vec<&mut [f64]> = if nodes == 0 {
+            (0..n).map(|_| &mut [][..]).collect()
+        } else {
+            self.drive.chunks_mut(nodes).collect()
+        };
         let result: Option<Divergence> = if setup.parallel && n >= PARALLEL_MIN_AGENTS {
-            let drive: Vec<&mut [f64]> = if nodes == 0 {
-                (0..n).map(|_| &mut [][..]).collect()
-            } else {
-                drive_chunks.collect()
-            };
             self.state
                 .par_chunks(l.dim)
                 .zip(self.held.par_iter_mut())
@@ -310,11 +330,6 @@ impl World {
                 .filter_map(work)
                 .min_by_key(|d| d.agent)
         } else {
-            let drive: Vec<&mut [f64]> = if nodes == 0 {
-                (0..n).map(|_| &mut [][..]).collect()
-            } else {
-                drive_chunks.collect()
-            };
             self.state
                 .chunks(l.dim)
                 .zip(self.held.iter_mut())
@@ -339,7 +354,11 @@ impl World {
         let drive = &self.drive;
         let held = &self.held;
         let work = |(i, x): (usize, &mut [f64])| {
-            let d = if nodes == 0 { &[][..] } else { &drive[i * nodes..(i + 1) * nodes] };
+            let d = if nodes == 0 {
+                &[][..]
+            } else {
+                &drive[i * nodes..(i + 1) * nodes]
+            };
             advance_agent(setup, l, i, t, x, &held[i], d);
         };
         if setup.parallel && n >= PARALLEL_MIN_AGENTS {
@@ -394,7 +413,12 @@ fn evaluate_agent(
     out: &mut Sample,
 ) -> Option<Divergence> {
     let diverged = |quantity: &str, value: f64| {
-        Some(Divergence { t, agent: i, quantity: quantity.to_string(), value })
+        Some(Divergence {
+            t,
+            agent: i,
+            quantity: quantity.to_string(),
+            value,
+        })
     };
     let c = &setup.controller;
     let agent = &setup.agents[i];
@@ -425,7 +449,10 @@ fn evaluate_agent(
             RefPoint { p, v, a }
         }
     };
-    for (name, v) in [("planned position", desired.p), ("planned acceleration", desired.a)] {
+    for (name, v) in [
+        ("planned position", desired.p),
+        ("planned acceleration", desired.a),
+    ] {
         if let Some(bad) = non_finite(&v) {
             return diverged(name, bad);
         }
@@ -451,11 +478,18 @@ fn evaluate_agent(
     // thrust and desired attitude (eq 11–12), command filter, attitude loop (eq 46–53)
     let cmd = extract(&u, c.yaw_d, model.mass, &c.guard);
     if cmd.thrust == 0.0 {
-        return diverged("thrust command T (U = 0 leaves the attitude undefined)", 0.0);
+        return diverged(
+            "thrust command T (U = 0 leaves the attitude undefined)",
+            0.0,
+        );
     }
     let xf = v3(x, l.filter);
     let vf = v3(x, l.filter + 3);
-    let target = AttitudeTarget { a: xf, a_dot: vf, a_ddot: c.filter.accel(&cmd.attitude, &xf, &vf) };
+    let target = AttitudeTarget {
+        a: xf,
+        a_dot: vf,
+        a_ddot: c.filter.accel(&cmd.attitude, &xf, &vf),
+    };
     let att_surface = c.attitude.surface(&kin, &target);
     let tau = c.attitude.control(&att_surface, &target);
     if let Some(bad) = non_finite(&tau) {
@@ -475,7 +509,15 @@ fn evaluate_agent(
         return diverged("tilt max(|roll|, |pitch|) (deg)", tilt.to_degrees());
     }
 
-    *held = Held { act: Actuation { thrust: cmd.thrust, tau }, attitude_cmd: cmd.attitude, inter_push, mode };
+    *held = Held {
+        act: Actuation {
+            thrust: cmd.thrust,
+            tau,
+        },
+        attitude_cmd: cmd.attitude,
+        inter_push,
+        mode,
+    };
     *out = Sample {
         agent: i,
         kin,
@@ -499,7 +541,15 @@ fn evaluate_agent(
     None
 }
 
-fn advance_agent(setup: &WorldSetup, l: Layout, i: usize, t: f64, x: &mut [f64], held: &Held, drive: &[f64]) {
+fn advance_agent(
+    setup: &WorldSetup,
+    l: Layout,
+    i: usize,
+    t: f64,
+    x: &mut [f64],
+    held: &Held,
+    drive: &[f64],
+) {
     let c = &setup.controller;
     let agent = &setup.agents[i];
     let plant = &*setup.plant;
@@ -510,12 +560,17 @@ fn advance_agent(setup: &WorldSetup, l: Layout, i: usize, t: f64, x: &mut [f64],
         let xf = v3(x, l.filter);
         let vf = v3(x, l.filter + 3);
         put(dx, l.filter, &vf);
-        put(dx, l.filter + 3, &c.filter.accel(&held.attitude_cmd, &xf, &vf));
+        put(
+            dx,
+            l.filter + 3,
+            &c.filter.accel(&held.attitude_cmd, &xf, &vf),
+        );
         match &setup.planner {
             Some(apf) => {
                 let p = v3(x, l.plan);
                 let v = v3(x, l.plan + 3);
-                let a = apf.acceleration(&p, &v, &agent.reference_at(ts), &held.inter_push, held.mode);
+                let a =
+                    apf.acceleration(&p, &v, &agent.reference_at(ts), &held.inter_push, held.mode);
                 put(dx, l.plan, &v);
                 put(dx, l.plan + 3, &a);
             }

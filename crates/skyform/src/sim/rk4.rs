@@ -14,7 +14,13 @@ pub fn rk4_step(x: &mut [f64], t: f64, dt: f64, f: impl Fn(f64, &[f64], &mut [f6
     let mut k3 = [0.0; MAX_DIM];
     let mut k4 = [0.0; MAX_DIM];
     let mut tmp = [0.0; MAX_DIM];
-    let (k1, k2, k3, k4, tmp) = (&mut k1[..n], &mut k2[..n], &mut k3[..n], &mut k4[..n], &mut tmp[..n]);
+    let (k1, k2, k3, k4, tmp) = (
+        &mut k1[..n],
+        &mut k2[..n],
+        &mut k3[..n],
+        &mut k4[..n],
+        &mut tmp[..n],
+    );
     let h2 = dt / 2.0;
     f(t, x, k1);
     for i in 0..n {

@@ -1,0 +1,552 @@
+//! Range and consistency checks of a deserialized scenario. Every message names the
+//! field path, the value and the allowed range.
+
+use super::{EstimatorFile, ScenarioFile, MAX_AGENTS, MAX_STEPS};
+use crate::control::{AttitudeLaw, PositionLaw};
+use crate::disturbance::DisturbanceTerm;
+use crate::estimator::rbf::MAX_NODES;
+use crate::reference::Reference;
+use std::fmt;
+
+/// One problem with one field.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FieldError {
+    /// Dotted path of the field, e.g. `controller.position.eta1`.
+    pub path: String,
+    /// What is wrong, with the value and the allowed range.
+    pub message: String,
+    /// The variant whose merged setup is wrong, if the file has variants.
+    pub variant: Option<String>,
+    /// Index of the `[[variants]]` table that sets the field, if one does.
+    pub in_variant: Option<usize>,
+    /// 1-based line of the field in the file, when it is written there.
+    pub line: Option<usize>,
+    /// 1-based column.
+    pub column: Option<usize>,
+}
+
+impl FieldError {
+    /// An error without position.
+    pub fn new(path: &str, message: String) -> Self {
+        Self {
+            path: path.to_string(),
+            message,
+            variant: None,
+            in_variant: None,
+            line: None,
+            column: None,
+        }
+    }
+}
+
+impl fmt::Display for FieldError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let (Some(l), Some(c)) = (self.line, self.column) {
+            write!(f, "line {l}, column {c}: ")?;
+        }
+        let path = if self.path.is_empty() {
+            "(top level)"
+        } else {
+            &self.path
+        };
+        write!(f, "`{path}` {}", self.message)?;
+        if let Some(v) = &self.variant {
+            write!(f, " (variant \"{v}\")")?;
+        }
+        Ok(())
+    }
+}
+
+/// Variant names become folder names.
+pub(super) fn valid_name(s: &str) -> bool {
+    !s.is_empty()
+        && s.len() <= 64
+        && s != "."
+        && s != ".."
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+}
+
+#[derive(Clone, Copy)]
+enum B {
+    Open(f64),
+    Closed(f64),
+    None,
+}
+
+struct Checker {
+    errors: Vec<FieldError>,
+}
+
+impl Checker {
+    fn push(&mut self, path: &str, msg: String) {
+        self.errors.push(FieldError::new(path, msg));
+    }
+
+    fn interval(lo: B, hi: B) -> String {
+        let l = match lo {
+            B::Open(v) => format!("({v}"),
+            B::Closed(v) => format!("[{v}"),
+            B::None => "(-inf".into(),
+        };
+        let h = match hi {
+            B::Open(v) => format!("{v})"),
+            B::Closed(v) => format!("{v}]"),
+            B::None => "inf)".into(),
+        };
+        format!("{l}, {h}")
+    }
+
+    fn range(&mut self, path: &str, v: f64, lo: B, hi: B, unit: &str) {
+        let ok = v.is_finite()
+            && match lo {
+                B::Open(l) => v > l,
+                B::Closed(l) => v >= l,
+                B::None => true,
+            }
+            && match hi {
+                B::Open(h) => v < h,
+                B::Closed(h) => v <= h,
+                B::None => true,
+            };
+        if !ok {
+            let unit = if unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {unit}")
+            };
+            let what = if v.is_finite() {
+                "is out of range"
+            } else {
+                "is not a finite number"
+            };
+            self.push(
+                path,
+                format!(
+                    "= {v}{unit} {what}; allowed {}{unit}",
+                    Self::interval(lo, hi)
+                ),
+            );
+        }
+    }
+
+    fn positive(&mut self, path: &str, v: f64, unit: &str) {
+        self.range(path, v, B::Open(0.0), B::None, unit);
+    }
+
+    fn non_negative(&mut self, path: &str, v: f64, unit: &str) {
+        self.range(path, v, B::Closed(0.0), B::None, unit);
+    }
+
+    fn finite(&mut self, path: &str, v: f64, unit: &str) {
+        self.range(path, v, B::None, B::None, unit);
+    }
+
+    fn vec3(&mut self, path: &str, v: &[f64; 3], unit: &str) {
+        for (k, x) in v.iter().enumerate() {
+            self.finite(&format!("{path}[{k}]"), *x, unit);
+        }
+    }
+
+    fn eta(&mut self, path: &str, v: f64) {
+        self.range(path, v, B::Open(0.0), B::Open(1.0), "");
+    }
+}
+
+/// Checks every field of a deserialized file; returns all problems found.
+pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
+    let mut c = Checker { errors: Vec::new() };
+    let s = &f.simulation;
+    c.range("simulation.dt", s.dt, B::Open(0.0), B::Closed(0.1), "s");
+    c.range(
+        "simulation.duration",
+        s.duration,
+        B::Open(0.0),
+        B::Closed(1e7),
+        "s",
+    );
+    if s.dt.is_finite() && s.duration.is_finite() && s.dt > 0.0 {
+        if s.dt > s.duration {
+            c.push(
+                "simulation.dt",
+                format!(
+                    "= {} s is larger than simulation.duration = {} s; allowed dt <= duration",
+                    s.dt, s.duration
+                ),
+            );
+        } else if s.duration / s.dt > MAX_STEPS as f64 {
+            c.push(
+                "simulation.duration",
+                format!(
+                    "= {} s needs {:.3e} steps of dt = {} s; allowed at most {MAX_STEPS} steps",
+                    s.duration,
+                    s.duration / s.dt,
+                    s.dt
+                ),
+            );
+        }
+    }
+    if s.output_every < 1 {
+        c.push(
+            "simulation.output_every",
+            format!(
+                "= {} is out of range; allowed an integer >= 1",
+                s.output_every
+            ),
+        );
+    }
+    c.positive("simulation.limits.max_error", s.limits.max_error, "m");
+    c.positive("simulation.limits.max_speed", s.limits.max_speed, "m/s");
+    c.range(
+        "simulation.limits.max_tilt_deg",
+        s.limits.max_tilt_deg,
+        B::Open(0.0),
+        B::Closed(180.0),
+        "deg",
+    );
+
+    let v = &f.vehicle;
+    c.positive("vehicle.mass", v.mass, "kg");
+    c.non_negative("vehicle.gravity", v.gravity, "m/s^2");
+    for k in 0..3 {
+        c.non_negative(&format!("vehicle.drag[{k}]"), v.drag[k], "N*s/m");
+        c.positive(&format!("vehicle.inertia[{k}]"), v.inertia[k], "kg*m^2");
+    }
+    c.positive("vehicle.arm", v.arm, "m");
+
+    match &f.reference {
+        Reference::Hover { position } => c.vec3("reference.position", position, "m"),
+        Reference::Line { start, velocity } => {
+            c.vec3("reference.start", start, "m");
+            c.vec3("reference.velocity", velocity, "m/s");
+        }
+        Reference::Helix {
+            center,
+            radius,
+            rate,
+            climb,
+            phase,
+        } => {
+            c.vec3("reference.center", center, "m");
+            c.non_negative("reference.radius", *radius, "m");
+            c.finite("reference.rate", *rate, "rad/s");
+            c.finite("reference.climb", *climb, "m/s");
+            c.finite("reference.phase", *phase, "rad");
+        }
+    }
+
+    c.vec3("initial.position", &f.initial.position, "m");
+    c.vec3("initial.velocity", &f.initial.velocity, "m/s");
+    for k in 0..2 {
+        c.range(
+            &format!("initial.attitude_deg[{k}]"),
+            f.initial.attitude_deg[k],
+            B::Open(-90.0),
+            B::Open(90.0),
+            "deg",
+        );
+    }
+    c.finite("initial.attitude_deg[2]", f.initial.attitude_deg[2], "deg");
+
+    for (k, d) in f.disturbance.iter().enumerate() {
+        let p = format!("disturbance[{k}]");
+        match *d {
+            DisturbanceTerm::Constant { value, .. } => {
+                c.finite(&format!("{p}.value"), value, "m/s^2")
+            }
+            DisturbanceTerm::Sine {
+                amplitude,
+                frequency,
+                phase,
+                ..
+            } => {
+                c.finite(&format!("{p}.amplitude"), amplitude, "m/s^2");
+                c.non_negative(&format!("{p}.frequency"), frequency, "rad/s");
+                c.finite(&format!("{p}.phase"), phase, "rad");
+            }
+            DisturbanceTerm::QuadraticDrag { coefficient, .. } => {
+                c.finite(&format!("{p}.coefficient"), coefficient, "1/m")
+            }
+            DisturbanceTerm::Gust { sigma, tau, .. } => {
+                c.non_negative(&format!("{p}.sigma"), sigma, "m/s^2");
+                c.range(&format!("{p}.tau"), tau, B::Open(0.0), B::Closed(1e6), "s");
+            }
+        }
+    }
+
+    check_controller(&mut c, f);
+
+    if let Some(p) = &f.planner {
+        c.non_negative("planner.c1", p.c1, "1/s^2");
+        c.non_negative("planner.c2", p.c2, "1/s");
+        c.non_negative("planner.k_rep", p.k_rep, "m^4/s^2");
+        c.positive("planner.range", p.range, "m");
+        if p.range.is_finite() && p.range > 0.0 {
+            c.range(
+                "planner.min_distance",
+                p.min_distance,
+                B::Open(0.0),
+                B::Open(p.range),
+                "m",
+            );
+        }
+        c.range(
+            "planner.virtual_force.alpha_deg",
+            p.virtual_force.alpha_deg,
+            B::Open(0.0),
+            B::Open(180.0),
+            "deg",
+        );
+        c.range(
+            "planner.virtual_force.beta_deg",
+            p.virtual_force.beta_deg,
+            B::Open(0.0),
+            B::Open(180.0),
+            "deg",
+        );
+    } else if !f.obstacles.is_empty() {
+        c.push(
+            "obstacles",
+            "are given but there is no [planner] to avoid them; add a [planner] table".into(),
+        );
+    }
+    for (k, o) in f.obstacles.iter().enumerate() {
+        c.vec3(&format!("obstacles[{k}].center"), &o.center, "m");
+        c.positive(&format!("obstacles[{k}].radius"), o.radius, "m");
+    }
+
+    let fm = &f.formation;
+    for (k, o) in fm.offsets.iter().enumerate() {
+        c.vec3(&format!("formation.offsets[{k}]"), o, "m");
+    }
+    if let Some(n) = fm.followers {
+        if n != fm.offsets.len() as u64 {
+            c.push(
+                "formation.followers",
+                format!(
+                    "= {n} does not match the {} entries of formation.offsets; they must be equal",
+                    fm.offsets.len()
+                ),
+            );
+        }
+    }
+    if let Some(l) = &fm.lattice {
+        if !fm.offsets.is_empty() {
+            c.push(
+                "formation.lattice",
+                "cannot be combined with formation.offsets; give one or the other".into(),
+            );
+        }
+        let n = l.count.iter().try_fold(1u64, |a, &b| a.checked_mul(b));
+        if l.count.contains(&0) || n.is_none_or(|n| n > MAX_AGENTS) {
+            c.push(
+                "formation.lattice.count",
+                format!(
+                    "= {:?}: each count must be >= 1 and the product at most {MAX_AGENTS}",
+                    l.count
+                ),
+            );
+        }
+        c.positive("formation.lattice.spacing", l.spacing, "m");
+    }
+    if fm.offsets.len() as u64 + 1 > MAX_AGENTS {
+        c.push(
+            "formation.offsets",
+            format!(
+                "has {} entries; allowed at most {}",
+                fm.offsets.len(),
+                MAX_AGENTS - 1
+            ),
+        );
+    }
+    if (fm.lattice.is_some() || !fm.offsets.is_empty()) && f.planner.is_none() {
+        // allowed: agents then fly their references independently
+    }
+
+    let m = &f.metrics;
+    c.positive("metrics.position_tol", m.position_tol, "m");
+    c.positive("metrics.attitude_tol", m.attitude_tol, "rad");
+    c.non_negative("metrics.steady_window[0]", m.steady_window[0], "s");
+    c.finite("metrics.steady_window[1]", m.steady_window[1], "s");
+    if m.steady_window[0].is_finite()
+        && m.steady_window[1].is_finite()
+        && m.steady_window[1] <= m.steady_window[0]
+    {
+        c.push(
+            "metrics.steady_window",
+            format!("= {:?}: the end must be after the start", m.steady_window),
+        );
+    }
+    c.positive("metrics.stuck_time", m.stuck_time, "s");
+    c.range(
+        "metrics.stall_fraction",
+        m.stall_fraction,
+        B::Closed(0.0),
+        B::Closed(1.0),
+        "",
+    );
+    c.non_negative("metrics.stall_lag", m.stall_lag, "m");
+    c.positive("metrics.pair_range", m.pair_range, "m");
+    c.errors
+}
+
+fn check_controller(c: &mut Checker, f: &ScenarioFile) {
+    let k = &f.controller;
+    match &k.position {
+        PositionLaw::Ptsmc(p) => {
+            let pre = "controller.position";
+            c.positive(&format!("{pre}.tc1"), p.tc1, "s");
+            c.positive(&format!("{pre}.tc2"), p.tc2, "s");
+            for (n, v) in [
+                ("alpha1", p.alpha1),
+                ("beta1", p.beta1),
+                ("alpha2", p.alpha2),
+                ("beta2", p.beta2),
+            ] {
+                c.positive(&format!("{pre}.{n}"), v, "");
+            }
+            c.eta(&format!("{pre}.eta1"), p.eta1);
+            c.eta(&format!("{pre}.eta2"), p.eta2);
+            c.non_negative(&format!("{pre}.epsilon_n"), p.epsilon_n, "m/s^2");
+            if let Some(d) = p.boundary_layer {
+                c.positive(&format!("{pre}.boundary_layer"), d, "m/s");
+            }
+            c.range(
+                &format!("{pre}.eps_sing"),
+                p.eps_sing,
+                B::Open(0.0),
+                B::Closed(1.0),
+                "m",
+            );
+        }
+        PositionLaw::Ftsmc(p) => check_ftsmc(c, "controller.position", &p.gains()),
+    }
+    match &k.attitude {
+        AttitudeLaw::Ptsmc(p) => {
+            let pre = "controller.attitude";
+            c.positive(&format!("{pre}.tc3"), p.tc3, "s");
+            c.positive(&format!("{pre}.tc4"), p.tc4, "s");
+            for (n, v) in [
+                ("alpha3", p.alpha3),
+                ("beta3", p.beta3),
+                ("alpha4", p.alpha4),
+                ("beta4", p.beta4),
+            ] {
+                c.positive(&format!("{pre}.{n}"), v, "");
+            }
+            c.eta(&format!("{pre}.eta3"), p.eta3);
+            c.eta(&format!("{pre}.eta4"), p.eta4);
+            c.range(
+                &format!("{pre}.eps_sing"),
+                p.eps_sing,
+                B::Open(0.0),
+                B::Closed(1.0),
+                "rad",
+            );
+        }
+        AttitudeLaw::Ftsmc(p) => check_ftsmc(c, "controller.attitude", &p.gains()),
+    }
+    c.positive("controller.guard.uz_min", k.guard.uz_min, "m/s^2");
+    if let Some(t) = k.guard.max_tilt_deg {
+        c.range(
+            "controller.guard.max_tilt_deg",
+            t,
+            B::Open(0.0),
+            B::Open(90.0),
+            "deg",
+        );
+    }
+    if let Some(t) = k.guard.max_thrust {
+        c.positive("controller.guard.max_thrust", t, "N");
+    }
+    let dt = f.simulation.dt;
+    if dt.is_finite() && dt > 0.0 {
+        c.range(
+            "controller.filter.omega",
+            k.filter.omega,
+            B::Open(0.0),
+            B::Closed(1.0 / dt),
+            "rad/s",
+        );
+    }
+    c.finite("controller.yaw_deg", k.yaw_deg, "deg");
+    if let Some(EstimatorFile::Rbf(r)) = &k.estimator {
+        let pre = "controller.estimator";
+        let m = r.inputs.len();
+        if m == 0 || m > 3 {
+            c.push(
+                &format!("{pre}.inputs"),
+                format!("has {m} entries; allowed 1 to 3 of \"ez\", \"ez_dot\", \"sz\""),
+            );
+        }
+        for i in 0..m {
+            if r.inputs[..i].contains(&r.inputs[i]) {
+                c.push(
+                    &format!("{pre}.inputs[{i}]"),
+                    format!(
+                        "= {:?} is repeated; each input may appear once",
+                        r.inputs[i]
+                    ),
+                );
+            }
+        }
+        if r.centers.len() != m {
+            c.push(
+                &format!("{pre}.centers"),
+                format!(
+                    "has {} rows but there are {m} inputs; it must be inputs x nodes",
+                    r.centers.len()
+                ),
+            );
+        }
+        let n = r.nodes();
+        if n == 0 || n > MAX_NODES {
+            c.push(
+                &format!("{pre}.centers[0]"),
+                format!("has {n} nodes; allowed 1 to {MAX_NODES}"),
+            );
+        }
+        for (i, row) in r.centers.iter().enumerate() {
+            if row.len() != n {
+                c.push(
+                    &format!("{pre}.centers[{i}]"),
+                    format!(
+                        "has {} entries but row 0 has {n}; every row must have one entry per node",
+                        row.len()
+                    ),
+                );
+            }
+            for (j, x) in row.iter().enumerate() {
+                c.finite(&format!("{pre}.centers[{i}][{j}]"), *x, "");
+            }
+        }
+        c.positive(&format!("{pre}.width"), r.width, "");
+        c.non_negative(&format!("{pre}.learning_rate"), r.learning_rate, "");
+        if let Some(x) = r.c_w {
+            c.non_negative(&format!("{pre}.c_w"), x, "");
+        }
+        if let Some(x) = r.leakage {
+            c.non_negative(&format!("{pre}.leakage"), x, "1/s");
+        }
+    }
+}
+
+fn check_ftsmc(c: &mut Checker, pre: &str, g: &crate::control::ftsmc::FtsmcGains) {
+    for (n, v) in [("k1", g.k1), ("k2", g.k2), ("k3", g.k3), ("k4", g.k4)] {
+        c.positive(&format!("{pre}.{n}"), v, "");
+    }
+    c.range(&format!("{pre}.a"), g.a, B::Open(0.0), B::Open(1.0), "");
+    c.range(&format!("{pre}.p"), g.p, B::Open(0.0), B::Open(1.0), "");
+    c.range(&format!("{pre}.b"), g.b, B::Open(1.0), B::Closed(10.0), "");
+    c.range(&format!("{pre}.q"), g.q, B::Open(1.0), B::Closed(10.0), "");
+    c.range(
+        &format!("{pre}.eps_sing"),
+        g.eps_sing,
+        B::Open(0.0),
+        B::Closed(1.0),
+        "",
+    );
+    if let Some(l) = g.derivative_limit {
+        c.positive(&format!("{pre}.derivative_limit"), l, "");
+    }
+}

@@ -1,0 +1,165 @@
+//! The subcommands. Each composes the library's executor with observers from `output`.
+
+pub mod run;
+pub mod sweep;
+
+use crate::args::{Cli, Command};
+use crate::output::{CsvRecorder, Interrupt, Progress};
+use crate::{exit, Failure};
+use anyhow::{anyhow, Context};
+use serde::Serialize;
+use skyform::metrics::{MetricsObserver, RunSummary};
+use skyform::scenario::{Scenario, ScenarioError, ScenarioFile};
+use skyform::sim::{run as execute, Observer, Outcome, SimError, World};
+use std::path::{Path, PathBuf};
+
+/// Runs the parsed command; returns the exit code.
+pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
+    match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            force,
+            threads,
+            set,
+        } => {
+            set_threads(threads)?;
+            run::run(&scenario, out, force, &set)
+        }
+        Command::Sweep {
+            scenario,
+            param,
+            out,
+            force,
+            threads,
+        } => {
+            set_threads(threads)?;
+            sweep::sweep(&scenario, &param, out, force)
+        }
+    }
+}
+
+fn set_threads(threads: usize) -> Result<(), Failure> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .map_err(|e| Failure::from(anyhow!("cannot start {threads} worker threads: {e}")))
+}
+
+/// Parses `PATH=VALUE` where VALUE is a TOML value (a bare word is taken as a string).
+pub fn parse_assignment(s: &str) -> Result<(String, String), Failure> {
+    let (k, v) = s
+        .split_once('=')
+        .ok_or_else(|| Failure::input(anyhow!("`{s}` is not of the form PATH=VALUE")))?;
+    Ok((k.trim().to_string(), v.trim().to_string()))
+}
+
+/// A TOML value from command-line text.
+pub fn parse_value(path: &str, v: &str) -> Result<toml::Value, Failure> {
+    let doc = format!("x = {v}");
+    match doc.parse::<toml::Table>() {
+        Ok(mut t) => Ok(t.remove("x").expect("key x was written")),
+        Err(_)
+            if !v.is_empty()
+                && v.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') =>
+        {
+            Ok(toml::Value::String(v.to_string()))
+        }
+        Err(_) => Err(Failure::input(anyhow!(
+            "`{path}={v}`: `{v}` is not a TOML value"
+        ))),
+    }
+}
+
+/// Reads and validates a scenario file with overrides.
+pub fn load(path: &Path, overrides: &[(String, toml::Value)]) -> Result<Scenario, Failure> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario file {}", path.display()))
+        .map_err(Failure::input)?;
+    Scenario::from_toml_with(&text, overrides).map_err(|e| {
+        let msg = match e {
+            ScenarioError::Syntax(m) => format!("{}: {m}", path.display()),
+            ScenarioError::Invalid(list) => list
+                .iter()
+                .map(|fe| match (fe.line, fe.column) {
+                    (Some(l), Some(c)) => {
+                        let mut fe = fe.clone();
+                        fe.line = None;
+                        format!("{}:{l}:{c}: {fe}", path.display())
+                    }
+                    _ => format!("{}: {fe}", path.display()),
+                })
+                .collect::<Vec<_>>()
+                .join("\n"),
+        };
+        Failure::input(anyhow!("invalid scenario\n{msg}"))
+    })
+}
+
+/// The default output folder name of a scenario path.
+pub fn stem(path: &Path) -> String {
+    path.file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("run")
+        .to_string()
+}
+
+/// Default `./out/<name>`.
+pub fn default_out(out: Option<PathBuf>, name: &str) -> PathBuf {
+    out.unwrap_or_else(|| PathBuf::from("out").join(name))
+}
+
+/// `summary.json`: the run's metrics with the scenario and the parameters used.
+#[derive(Serialize)]
+pub struct SummaryFile<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// Variant name.
+    pub variant: &'a str,
+    /// The metrics.
+    #[serde(flatten)]
+    pub run: &'a RunSummary,
+    /// Every parameter, defaults included.
+    pub parameters: &'a ScenarioFile,
+}
+
+/// Runs one variant; writes `timeseries.csv` into `dir` when given.
+pub fn run_variant(
+    file: &ScenarioFile,
+    dir: Option<&Path>,
+    label: &str,
+) -> Result<RunSummary, Failure> {
+    let steps = file.steps();
+    let mut world = World::new(file.world_setup());
+    let obstacles = file.planner.map(|_| file.obstacles.clone());
+    let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles);
+    let mut progress = Progress::new(steps, label);
+    let mut csv = match dir {
+        Some(d) => Some(CsvRecorder::create(
+            &d.join("timeseries.csv"),
+            file.simulation.output_every,
+        )?),
+        None => None,
+    };
+    let mut interrupt = Interrupt;
+    let mut observers: Vec<&mut dyn Observer> = vec![&mut metrics, &mut progress, &mut interrupt];
+    if let Some(c) = csv.as_mut() {
+        observers.push(c);
+    }
+    let outcome = execute(&mut world, steps, &mut observers);
+    match outcome {
+        Err(SimError::Interrupted) => {
+            return Err(Failure {
+                code: exit::INTERRUPTED,
+                error: anyhow!("interrupted; no results were kept"),
+            })
+        }
+        Err(e) => return Err(anyhow!(e).context(format!("run `{label}` failed")).into()),
+        Ok(Outcome::Diverged(_)) | Ok(Outcome::Completed { .. }) => {}
+    }
+    if let Some(c) = csv.as_mut() {
+        c.flush()?;
+    }
+    Ok(metrics.into_summary().expect("finish was called"))
+}

@@ -1,0 +1,68 @@
+//! `skyform run`: every variant of a scenario, with CSV, JSON and a printed table.
+
+use super::{default_out, load, parse_assignment, parse_value, run_variant, stem, SummaryFile};
+use crate::output::{write_json, AtomicDir};
+use crate::report;
+use crate::{exit, Failure};
+use std::path::{Path, PathBuf};
+
+/// Runs the scenario at `path`; returns the exit code (3 if any variant diverged).
+pub fn run(path: &Path, out: Option<PathBuf>, force: bool, set: &[String]) -> Result<u8, Failure> {
+    let mut overrides = Vec::new();
+    for s in set {
+        let (k, v) = parse_assignment(s)?;
+        let value = parse_value(&k, &v)?;
+        overrides.push((k, value));
+    }
+    let scenario = load(path, &overrides)?;
+    let out = default_out(out, &stem(path));
+    let dir = AtomicDir::create(&out, force).map_err(Failure::input)?;
+    let name = if scenario.name.is_empty() {
+        stem(path)
+    } else {
+        scenario.name.clone()
+    };
+    let mut results = Vec::new();
+    for v in &scenario.variants {
+        let vdir = if scenario.has_variants {
+            dir.path().join(&v.name)
+        } else {
+            dir.path().to_path_buf()
+        };
+        std::fs::create_dir_all(&vdir)
+            .map_err(|e| Failure::from(anyhow::anyhow!("cannot create {}: {e}", vdir.display())))?;
+        let summary = run_variant(&v.file, Some(&vdir), &v.name)?;
+        write_json(
+            &vdir.join("summary.json"),
+            &SummaryFile {
+                scenario: &name,
+                variant: &v.name,
+                run: &summary,
+                parameters: &v.file,
+            },
+        )?;
+        results.push((v.name.clone(), summary));
+    }
+    if scenario.has_variants {
+        write_json(
+            &dir.path().join("comparison.json"),
+            &report::comparison(&name, &results),
+        )?;
+    }
+    let final_path = dir.commit()?;
+    println!("{}", report::table(&name, &results));
+    for (n, s) in &results {
+        if let Some(d) = &s.divergence {
+            println!(
+                "DIVERGED: variant `{n}`, agent {} at t = {:.3} s: {} = {}",
+                d.agent, d.t, d.quantity, d.value
+            );
+        }
+    }
+    println!("results written to {}", final_path.display());
+    Ok(if results.iter().any(|(_, s)| s.divergence.is_some()) {
+        exit::DIVERGED
+    } else {
+        0
+    })
+}

@@ -1,0 +1,233 @@
+//! Formatting: printed tables, `comparison.json` rows and sweep tables.
+
+use serde::Serialize;
+use skyform::metrics::{AgentMetrics, RunSummary};
+use std::fmt::Write as _;
+
+/// One variant in `comparison.json` (numbers of agent 0, the leader).
+#[derive(Debug, Clone, Serialize)]
+pub struct VariantRow {
+    /// Variant name.
+    pub name: String,
+    /// "completed" or "diverged".
+    pub status: &'static str,
+    /// Worst position settling time over all agents and axes (s).
+    pub position_settling: Option<f64>,
+    /// Position bound (s).
+    pub position_bound: f64,
+    /// Worst attitude settling time against the filtered reference (s).
+    pub attitude_settling: Option<f64>,
+    /// Attitude bound (s).
+    pub attitude_bound: f64,
+    /// Settling time of e_z (s).
+    pub ez_settling: Option<f64>,
+    /// max |e| per axis after the position bound (m).
+    pub max_abs_e_after_bound: [f64; 3],
+    /// RMS position error per axis (m).
+    pub rms_e: [f64; 3],
+    /// max |e_z| in the steady window (m).
+    pub steady_max_abs_ez: Option<f64>,
+    /// The first variant's steady max |e_z| divided by this one's: how many times more
+    /// accurate in z this variant is than the first.
+    pub z_accuracy_ratio_vs_first: Option<f64>,
+    /// Peak thrust (N).
+    pub peak_thrust: f64,
+    /// Peak thrust after 1 s (N).
+    pub peak_thrust_after_1s: f64,
+    /// Peak |τ| per axis (rad/s²).
+    pub peak_tau: [f64; 3],
+    /// Torque total variation per second per axis (rad/s³).
+    pub tau_variation_per_s: [f64; 3],
+    /// RMS of f̂_z − f_z (m/s²).
+    pub fz_estimate_rms_error: f64,
+    /// max |Ŵ| (0 without an estimator).
+    pub max_abs_weight: f64,
+    /// When and where it diverged.
+    pub divergence: Option<skyform::sim::Divergence>,
+}
+
+/// `comparison.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Comparison {
+    /// Scenario name.
+    pub scenario: String,
+    /// One row per variant, in file order; ratios are relative to the first.
+    pub variants: Vec<VariantRow>,
+}
+
+fn leader(s: &RunSummary) -> Option<&AgentMetrics> {
+    s.agents.first()
+}
+
+/// Builds the comparison of variant results (the first is the baseline of the ratios).
+pub fn comparison(scenario: &str, results: &[(String, RunSummary)]) -> Comparison {
+    let base = results
+        .first()
+        .and_then(|(_, s)| leader(s))
+        .and_then(|a| a.steady_max_abs_ez);
+    let variants = results
+        .iter()
+        .map(|(name, s)| {
+            let a = leader(s);
+            let steady = a.and_then(|a| a.steady_max_abs_ez);
+            VariantRow {
+                name: name.clone(),
+                status: s.status,
+                position_settling: s.position_settling(),
+                position_bound: s.bounds.position,
+                attitude_settling: s.attitude_settling(),
+                attitude_bound: s.bounds.attitude,
+                ez_settling: a.and_then(|a| a.position[2].settling_time),
+                max_abs_e_after_bound: a
+                    .map_or([0.0; 3], |a| a.position.map(|p| p.max_abs_after_bound)),
+                rms_e: a.map_or([0.0; 3], |a| a.position.map(|p| p.rms)),
+                steady_max_abs_ez: steady,
+                z_accuracy_ratio_vs_first: match (base, steady) {
+                    (Some(b), Some(x)) if x > 0.0 => Some(b / x),
+                    _ => None,
+                },
+                peak_thrust: a.map_or(0.0, |a| a.peak_thrust),
+                peak_thrust_after_1s: a.map_or(0.0, |a| a.peak_thrust_after_1s),
+                peak_tau: a.map_or([0.0; 3], |a| a.peak_tau),
+                tau_variation_per_s: a.map_or([0.0; 3], |a| a.tau_variation_per_s),
+                fz_estimate_rms_error: a.map_or(0.0, |a| a.fz_estimate_rms_error),
+                max_abs_weight: a.map_or(0.0, |a| a.max_abs_weight),
+                divergence: s.divergence.clone(),
+            }
+        })
+        .collect();
+    Comparison {
+        scenario: scenario.to_string(),
+        variants,
+    }
+}
+
+fn opt(v: Option<f64>, prec: usize) -> String {
+    v.map_or("never".to_string(), |v| format!("{v:.prec$}"))
+}
+
+/// The short table printed after `skyform run`.
+pub fn table(scenario: &str, results: &[(String, RunSummary)]) -> String {
+    let c = comparison(scenario, results);
+    let mut s = String::new();
+    let _ = writeln!(s, "scenario: {scenario}");
+    let _ = writeln!(
+        s,
+        "{:<16} {:<10} {:>14} {:>14} {:>24} {:>12} {:>9} {:>10} {:>12}",
+        "variant",
+        "status",
+        "pos settle s",
+        "att settle s",
+        "max|e| after bound (m)",
+        "steady|ez|",
+        "ratio",
+        "peak T N",
+        "tau TV/s"
+    );
+    for r in &c.variants {
+        let _ = writeln!(
+            s,
+            "{:<16} {:<10} {:>14} {:>14} {:>24} {:>12} {:>9} {:>10.2} {:>12.1}",
+            r.name,
+            r.status,
+            format!("{} / {}", opt(r.position_settling, 3), r.position_bound),
+            format!("{} / {}", opt(r.attitude_settling, 3), r.attitude_bound),
+            format!(
+                "{:.1e} {:.1e} {:.1e}",
+                r.max_abs_e_after_bound[0], r.max_abs_e_after_bound[1], r.max_abs_e_after_bound[2]
+            ),
+            r.steady_max_abs_ez
+                .map_or("-".into(), |v| format!("{v:.2e}")),
+            r.z_accuracy_ratio_vs_first
+                .map_or("-".into(), |v| format!("{v:.2}")),
+            r.peak_thrust,
+            r.tau_variation_per_s.iter().fold(0.0f64, |m, v| m.max(*v)),
+        );
+    }
+    for (name, sum) in results {
+        for a in &sum.agents {
+            if let Some(f) = &a.formation {
+                let min_sphere = f
+                    .min_obstacle_surface_distance
+                    .iter()
+                    .cloned()
+                    .fold(f64::INFINITY, f64::min);
+                let _ = writeln!(
+                    s,
+                    "  {name} agent {}: min distance to obstacle spheres {} m, to other agents {} m, max |P - xi_d| {:.3} m, stuck {}, virtual-force steps {}",
+                    a.agent,
+                    if min_sphere.is_finite() { format!("{min_sphere:.3}") } else { "-".into() },
+                    opt(f.min_agent_distance, 3),
+                    a.position.iter().fold(0.0f64, |m, p| m.max(p.max_abs)),
+                    f.stuck,
+                    f.vf_steps,
+                );
+            }
+        }
+    }
+    s
+}
+
+/// One combination of a sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepRow {
+    /// `path=value …`
+    pub setting: String,
+    /// The comparison of the scenario's variants at this setting.
+    pub comparison: Comparison,
+}
+
+/// `sweep.csv`: one line per setting and variant.
+pub fn sweep_csv(rows: &[SweepRow]) -> String {
+    let mut s = String::from(
+        "setting,variant,status,steady_max_abs_ez,z_accuracy_ratio_vs_first,ez_settling,max_abs_weight,fz_estimate_rms_error,tau_variation_per_s_max,peak_thrust\n",
+    );
+    let o = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    for r in rows {
+        for v in &r.comparison.variants {
+            let _ = writeln!(
+                s,
+                "\"{}\",{},{},{},{},{},{},{},{},{}",
+                r.setting,
+                v.name,
+                v.status,
+                o(v.steady_max_abs_ez),
+                o(v.z_accuracy_ratio_vs_first),
+                o(v.ez_settling),
+                v.max_abs_weight,
+                v.fz_estimate_rms_error,
+                v.tau_variation_per_s.iter().fold(0.0f64, |m, x| m.max(*x)),
+                v.peak_thrust
+            );
+        }
+    }
+    s
+}
+
+/// The printed sweep table.
+pub fn sweep_table(rows: &[SweepRow]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<44} {:<12} {:>12} {:>9} {:>10} {:>9} {:>12}",
+        "setting", "variant", "steady|ez|", "ratio", "ez settle", "max|W|", "tau TV/s"
+    );
+    for r in rows {
+        for v in &r.comparison.variants {
+            let _ = writeln!(
+                s,
+                "{:<44} {:<12} {:>12} {:>9} {:>10} {:>9.3} {:>12.1}",
+                r.setting,
+                v.name,
+                v.steady_max_abs_ez
+                    .map_or("-".into(), |x| format!("{x:.2e}")),
+                v.z_accuracy_ratio_vs_first
+                    .map_or("-".into(), |x| format!("{x:.2}")),
+                opt(v.ez_settling, 3),
+                v.max_abs_weight,
+                v.tau_variation_per_s.iter().fold(0.0f64, |m, x| m.max(*x)),
+            );
+        }
+    }
+    s
+}

@@ -1,0 +1,159 @@
+//! The `skyform` binary: outputs, exit codes, bad input.
+
+use crate::common::scenario_path;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn skyform(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skyform"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("binary runs")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+#[test]
+fn run_writes_csv_and_summary_with_the_documented_columns() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("r");
+    let sc = scenario_path("paper-4.1-ptsmc.toml");
+    let o = skyform(
+        &["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).expect("csv");
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with(
+        "t,agent,x,y,z,vx,vy,vz,xd,yd,zd,roll,pitch,yaw,roll_d,pitch_d,yaw_d,thrust,tau_roll,tau_pitch,tau_yaw,fz,fz_hat"
+    ));
+    // 20 s at 1 ms, every 10th step, t = 0 included
+    assert_eq!(csv.lines().count(), 1 + 2001);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "completed");
+    assert_eq!(summary["bounds"]["position"], 5.5);
+    assert!(text(&o).contains("pos settle"));
+    // a second run onto the same directory refuses without --force
+    let again = skyform(
+        &["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        dir.path(),
+    );
+    assert_eq!(again.status.code(), Some(2), "{}", text(&again));
+    assert!(text(&again).contains("--force"));
+    let forced = skyform(
+        &[
+            "run",
+            sc.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--force",
+        ],
+        dir.path(),
+    );
+    assert!(forced.status.success());
+}
+
+#[test]
+fn faithful_run_exits_3_and_keeps_what_was_recorded() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("f");
+    let sc = scenario_path("paper-4.1-ptsmc-faithful.toml");
+    let o = skyform(
+        &["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    assert!(text(&o).contains("DIVERGED"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "diverged");
+    assert!(summary["divergence"]["t"].as_f64().unwrap() < 1.0);
+    assert_eq!(summary["divergence"]["agent"], 0);
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert!(csv.lines().count() > 2);
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(
+        rows.iter()
+            .all(|r| !r.contains("NaN") && !r.contains("inf")),
+        "non-finite numbers recorded"
+    );
+}
+
+fn bad(body: &str, expect: &[&str]) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sc = dir.path().join("bad.toml");
+    std::fs::write(&sc, body).unwrap();
+    let out = dir.path().join("o");
+    let o = skyform(
+        &["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{body}: {}", text(&o));
+    let t = text(&o);
+    for e in expect {
+        assert!(t.contains(e), "message for {body:?} lacks {e:?}: {t}");
+    }
+    assert!(!out.exists(), "no output directory on bad input");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        leftovers.len(),
+        1,
+        "only the scenario file remains: {leftovers:?}"
+    );
+}
+
+#[test]
+fn bad_scenarios_exit_2_with_field_and_range_and_write_nothing() {
+    bad(
+        "[controller.position]\nkind = \"ptsmc\"\neta1 = 1.2\n",
+        &["controller.position.eta1", "1.2", "(0, 1)", ":3:"],
+    );
+    bad(
+        "[controller.attitude]\nkind = \"ptsmc\"\neta4 = 0.0\n",
+        &["controller.attitude.eta4", "(0, 1)"],
+    );
+    bad(
+        "[controller.position]\nkind = \"ptsmc\"\ntc1 = 0.0\n",
+        &["controller.position.tc1", "(0, inf)"],
+    );
+    bad(
+        "[controller.attitude]\nkind = \"ptsmc\"\ntc4 = -1.0\n",
+        &["controller.attitude.tc4"],
+    );
+    bad("[simulation]\ndt = 0.0\n", &["simulation.dt", "(0, 0.1]"]);
+    bad(
+        "[simulation]\ndt = 0.05\nduration = 0.01\n",
+        &["simulation.dt", "duration"],
+    );
+    bad(
+        "[vehicle]\nmass = -1.1\n",
+        &["vehicle.mass", "-1.1", "(0, inf)"],
+    );
+    bad(
+        "[vehicle]\nmass = nan\n",
+        &["vehicle.mass", "NaN", "finite"],
+    );
+    bad("[vehicle]\nmasss = 1.0\n", &["masss", "unknown field"]);
+    bad("[simulation\n", &["line 1"]);
+}
+
+#[test]
+fn missing_file_exits_2() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = skyform(&["run", "does-not-exist.toml"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("does-not-exist.toml"));
+    assert!(!dir.path().join("out").exists());
+}

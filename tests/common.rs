@@ -1,0 +1,31 @@
+//! Helpers shared by the end-to-end tests.
+
+use skyform::metrics::{MetricsObserver, RunSummary};
+use skyform::scenario::{Scenario, ScenarioFile};
+use skyform::sim::{run, Outcome, World};
+use std::path::PathBuf;
+
+/// Path of a shipped scenario.
+pub fn scenario_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+}
+
+/// Parses a shipped scenario.
+pub fn scenario(name: &str) -> Scenario {
+    let text = std::fs::read_to_string(scenario_path(name)).expect("shipped scenario exists");
+    Scenario::from_toml(&text).expect("shipped scenario is valid")
+}
+
+/// Runs one validated file and returns the outcome and summary.
+pub fn simulate(file: &ScenarioFile) -> (Outcome, RunSummary) {
+    let mut world = World::new(file.world_setup());
+    let mut m = MetricsObserver::new(
+        file.metrics,
+        file.bounds(),
+        file.planner.map(|_| file.obstacles.clone()),
+    );
+    let outcome = run(&mut world, file.steps(), &mut [&mut m]).expect("no observer errors");
+    (outcome, m.into_summary().expect("finished"))
+}

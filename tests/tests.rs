@@ -1,0 +1,6 @@
+//! End-to-end checks of the paper's claims and of the command-line tool
+//! (one test binary, several modules: fewer link steps).
+
+mod cli;
+mod common;
+mod paper41;
