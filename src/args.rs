@@ -28,7 +28,8 @@ pub enum Command {
         /// Worker threads (0 = all cores). Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
-        /// Set a scenario field before validation, e.g. `--set controller.filter.omega=20`.
+        /// Set a scenario field before validation, e.g. `--set controller.filter.omega=20`
+        /// (`VARIANT:PATH=VALUE` for one variant only).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
     },
@@ -36,7 +37,8 @@ pub enum Command {
     Sweep {
         /// Scenario file (TOML).
         scenario: PathBuf,
-        /// The field and its values, e.g. `controller.estimator.learning_rate=1,3,10,30,100`.
+        /// The field and its values, e.g. `controller.filter.omega=20,40,80`; prefix a variant
+        /// name to change only that variant: `rbf-ptsmc:controller.estimator.learning_rate=1,3,10`.
         /// Repeat for a grid over several fields.
         #[arg(long = "param", value_name = "PATH=V1,V2,...", required = true)]
         param: Vec<String>,

@@ -209,16 +209,17 @@ pub fn sweep_table(rows: &[SweepRow]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<44} {:<12} {:>12} {:>9} {:>10} {:>9} {:>12}",
-        "setting", "variant", "steady|ez|", "ratio", "ez settle", "max|W|", "tau TV/s"
+        "{:<44} {:<12} {:<10} {:>12} {:>9} {:>10} {:>9} {:>12}",
+        "setting", "variant", "status", "steady|ez|", "ratio", "ez settle", "max|W|", "tau TV/s"
     );
     for r in rows {
         for v in &r.comparison.variants {
             let _ = writeln!(
                 s,
-                "{:<44} {:<12} {:>12} {:>9} {:>10} {:>9.3} {:>12.1}",
+                "{:<44} {:<12} {:<10} {:>12} {:>9} {:>10} {:>9.3} {:>12.1}",
                 r.setting,
                 v.name,
+                v.status,
                 v.steady_max_abs_ez
                     .map_or("-".into(), |x| format!("{x:.2e}")),
                 v.z_accuracy_ratio_vs_first

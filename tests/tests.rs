@@ -4,3 +4,5 @@
 mod cli;
 mod common;
 mod paper41;
+mod paper42;
+mod paper43;

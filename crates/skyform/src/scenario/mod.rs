@@ -61,6 +61,9 @@ pub struct InitialFile {
     pub velocity: [f64; 3],
     /// Attitude [roll, pitch, yaw] (degrees). Default level.
     pub attitude_deg: [f64; 3],
+    /// Start every agent at rest at its own reference point ξ_r(0) instead of at
+    /// `position` (+ offset). Default false.
+    pub from_reference: bool,
 }
 
 /// The disturbance estimator (`[controller.estimator]`).
@@ -110,6 +113,9 @@ pub struct FormationFile {
     pub followers: Option<u64>,
     /// A lattice of agents instead of explicit offsets.
     pub lattice: Option<LatticeFile>,
+    /// Optional own references of the followers (one per offset, the offset still
+    /// added): lets followers cross or meet head-on instead of flying parallel.
+    pub references: Vec<Reference>,
 }
 
 /// The whole file as written (every section optional, paper defaults).
@@ -190,7 +196,8 @@ impl Scenario {
     }
 
     /// Parses and validates scenario text after setting dotted `path = value` overrides
-    /// (used by sweeps), applied to the file before variants are merged.
+    /// (used by `--set` and sweeps). A path of the form `variant:path` applies to that
+    /// variant only, after it is merged; a plain path applies to the whole file.
     pub fn from_toml_with(
         text: &str,
         overrides: &[(String, toml::Value)],
@@ -198,7 +205,12 @@ impl Scenario {
         let mut root: toml::Table = text
             .parse()
             .map_err(|e: toml::de::Error| ScenarioError::Syntax(e.to_string()))?;
+        let mut targeted: Vec<(&str, &str, &toml::Value)> = Vec::new();
         for (path, value) in overrides {
+            if let Some((variant, p)) = path.split_once(':') {
+                targeted.push((variant, p, value));
+                continue;
+            }
             set_path(&mut root, path, value.clone())
                 .map_err(|m| ScenarioError::Invalid(vec![FieldError::new(path, m)]))?;
         }
@@ -257,6 +269,11 @@ impl Scenario {
             names.push(name.clone());
             let mut merged = root.clone();
             merge(&mut merged, over.clone());
+            for (_, p, value) in targeted.iter().filter(|(v, _, _)| *v == name) {
+                if let Err(m) = set_path(&mut merged, p, (*value).clone()) {
+                    errors.push(FieldError::new(&format!("{name}:{p}"), m));
+                }
+            }
             let file: ScenarioFile =
                 match serde_path_to_error::deserialize(toml::Value::Table(merged)) {
                     Ok(f) => f,
@@ -275,6 +292,14 @@ impl Scenario {
                 errors.push(fe);
             }
             out.push(Variant { name, file });
+        }
+        for (v, p, _) in &targeted {
+            if !names.iter().any(|n| n == v) {
+                errors.push(FieldError::new(
+                    &format!("{v}:{p}"),
+                    format!("names variant \"{v}\", but the scenario's variants are {names:?}"),
+                ));
+            }
         }
         if !errors.is_empty() {
             locate::attach_positions(text, &mut errors);
@@ -380,11 +405,28 @@ impl ScenarioFile {
             .agent_offsets()
             .into_iter()
             .enumerate()
-            .map(|(i, offset)| AgentSetup {
-                reference: self.reference,
+            .map(|(i, offset)| {
+                let reference = match i {
+                    0 => self.reference,
+                    _ => self
+                        .formation
+                        .references
+                        .get(i - 1)
+                        .copied()
+                        .unwrap_or(self.reference),
+                };
+                let position = if init.from_reference {
+                    reference.eval(0.0).p + offset
+                } else {
+                    Vec3::from(init.position) + offset
+                };
+                (i, offset, reference, position)
+            })
+            .map(|(i, offset, reference, position)| AgentSetup {
+                reference,
                 offset,
                 initial: Kinematics {
-                    position: Vec3::from(init.position) + offset,
+                    position,
                     velocity: Vec3::from(init.velocity),
                     attitude: Vec3::from(init.attitude_deg).map(f64::to_radians),
                     attitude_rate: Vec3::zeros(),

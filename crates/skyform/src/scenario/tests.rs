@@ -122,3 +122,23 @@ fn syntax_errors_carry_a_position() {
         _ => panic!(),
     }
 }
+
+#[test]
+fn targeted_overrides_apply_to_one_variant() {
+    let text = "[[variants]]\nname = \"a\"\n[[variants]]\nname = \"b\"\n";
+    let s = Scenario::from_toml_with(
+        text,
+        &[("b:controller.filter.omega".into(), toml::Value::Float(20.0))],
+    )
+    .expect("valid");
+    assert_eq!(s.variants[0].file.controller.filter.omega, 40.0);
+    assert_eq!(s.variants[1].file.controller.filter.omega, 20.0);
+    let e = match Scenario::from_toml_with(
+        text,
+        &[("c:controller.filter.omega".into(), toml::Value::Float(20.0))],
+    ) {
+        Err(ScenarioError::Invalid(e)) => e,
+        _ => panic!(),
+    };
+    assert!(e[0].message.contains("\"c\""), "{}", e[0]);
+}

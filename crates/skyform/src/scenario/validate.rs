@@ -214,26 +214,7 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     }
     c.positive("vehicle.arm", v.arm, "m");
 
-    match &f.reference {
-        Reference::Hover { position } => c.vec3("reference.position", position, "m"),
-        Reference::Line { start, velocity } => {
-            c.vec3("reference.start", start, "m");
-            c.vec3("reference.velocity", velocity, "m/s");
-        }
-        Reference::Helix {
-            center,
-            radius,
-            rate,
-            climb,
-            phase,
-        } => {
-            c.vec3("reference.center", center, "m");
-            c.non_negative("reference.radius", *radius, "m");
-            c.finite("reference.rate", *rate, "rad/s");
-            c.finite("reference.climb", *climb, "m/s");
-            c.finite("reference.phase", *phase, "rad");
-        }
-    }
+    check_reference(&mut c, "reference", &f.reference);
 
     c.vec3("initial.position", &f.initial.position, "m");
     c.vec3("initial.velocity", &f.initial.velocity, "m/s");
@@ -329,6 +310,19 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
                 ),
             );
         }
+    }
+    if !fm.references.is_empty() && fm.references.len() != fm.offsets.len() {
+        c.push(
+            "formation.references",
+            format!(
+                "has {} entries but formation.offsets has {}; give one reference per follower",
+                fm.references.len(),
+                fm.offsets.len()
+            ),
+        );
+    }
+    for (k, r) in fm.references.iter().enumerate() {
+        check_reference(&mut c, &format!("formation.references[{k}]"), r);
     }
     if let Some(l) = &fm.lattice {
         if !fm.offsets.is_empty() {
@@ -548,5 +542,28 @@ fn check_ftsmc(c: &mut Checker, pre: &str, g: &crate::control::ftsmc::FtsmcGains
     );
     if let Some(l) = g.derivative_limit {
         c.positive(&format!("{pre}.derivative_limit"), l, "");
+    }
+}
+
+fn check_reference(c: &mut Checker, pre: &str, r: &Reference) {
+    match r {
+        Reference::Hover { position } => c.vec3(&format!("{pre}.position"), position, "m"),
+        Reference::Line { start, velocity } => {
+            c.vec3(&format!("{pre}.start"), start, "m");
+            c.vec3(&format!("{pre}.velocity"), velocity, "m/s");
+        }
+        Reference::Helix {
+            center,
+            radius,
+            rate,
+            climb,
+            phase,
+        } => {
+            c.vec3(&format!("{pre}.center"), center, "m");
+            c.non_negative(&format!("{pre}.radius"), *radius, "m");
+            c.finite(&format!("{pre}.rate"), *rate, "rad/s");
+            c.finite(&format!("{pre}.climb"), *climb, "m/s");
+            c.finite(&format!("{pre}.phase"), *phase, "rad");
+        }
     }
 }

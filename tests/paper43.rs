@@ -1,0 +1,228 @@
+//! Paper §4.3 and the planner's behaviour on small cases.
+
+use crate::common::{scenario, simulate};
+use skyform::metrics::RunSummary;
+use skyform::scenario::Scenario;
+use skyform::sim::{run, Observer, Outcome, SimError, StepView, World};
+
+/// One agent flying along +y straight at a sphere of radius 10 centred on its path.
+fn head_on(rule: &str, enabled: bool) -> (Outcome, RunSummary) {
+    let text = format!(
+        r#"
+[simulation]
+duration = 120.0
+[reference]
+kind = "line"
+velocity = [0.0, 1.0, 0.0]
+[planner]
+[planner.virtual_force]
+enabled = {enabled}
+rule = "{rule}"
+[[obstacles]]
+center = [0.0, 30.0, 0.0]
+radius = 10.0
+"#
+    );
+    let s = Scenario::from_toml(&text).expect("valid");
+    simulate(&s.variants[0].file)
+}
+
+#[test]
+fn without_virtual_force_a_head_on_agent_is_stuck() {
+    let (outcome, sum) = head_on("head-on", false);
+    assert!(matches!(outcome, Outcome::Completed { .. }));
+    let f = sum.agents[0].formation.as_ref().expect("planner metrics");
+    assert!(f.stuck, "stall {} s", f.longest_stall);
+    assert!(
+        f.final_plan_offset > 50.0,
+        "left behind: {} m",
+        f.final_plan_offset
+    );
+    assert!(f.min_obstacle_surface_distance[0] > 0.0);
+}
+
+#[test]
+fn head_on_rule_passes_the_obstacle_and_returns_to_the_reference() {
+    let (outcome, sum) = head_on("head-on", true);
+    assert!(matches!(outcome, Outcome::Completed { .. }));
+    let f = sum.agents[0].formation.as_ref().expect("planner metrics");
+    assert!(
+        f.min_obstacle_center_distance[0] >= 10.0 - 0.05,
+        "{:?}",
+        f.min_obstacle_center_distance
+    );
+    assert!(
+        f.final_plan_offset < 0.1,
+        "back on the reference: {} m",
+        f.final_plan_offset
+    );
+    let e_end = sum.agents[0]
+        .position
+        .iter()
+        .map(|p| p.max_abs_after_bound)
+        .fold(0.0, f64::max);
+    assert!(e_end < 0.1, "tracking error {e_end}");
+}
+
+#[test]
+fn paper_rule_on_a_head_on_approach_is_reported() {
+    // The paper's trigger cannot fire while approaching head-on: the agent is stuck in
+    // front of the sphere exactly as without a virtual force.
+    let (_, sum) = head_on("paper", true);
+    let f = sum.agents[0].formation.as_ref().expect("planner metrics");
+    assert!(f.stuck);
+    assert!(f.final_plan_offset > 50.0);
+}
+
+const TWO_AGENTS: &str = r#"
+[simulation]
+duration = 60.0
+[reference]
+kind = "line"
+start = [0.0, -20.0, 0.0]
+velocity = [0.0, 1.0, 0.0]
+[formation]
+offsets = [[0.3, 0.0, 0.0]]
+references = [{ kind = "line", start = [0.0, 20.0, 0.0], velocity = [0.0, -1.0, 0.0] }]
+[initial]
+from_reference = true
+[planner]
+"#;
+
+#[test]
+fn two_agents_meeting_head_on_keep_their_distance() {
+    let s = Scenario::from_toml(TWO_AGENTS).expect("valid");
+    let (outcome, sum) = simulate(&s.variants[0].file);
+    assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
+    let d = sum.agents[0]
+        .formation
+        .as_ref()
+        .unwrap()
+        .min_agent_distance
+        .expect("they meet");
+    // R_ς = 5 m; the repulsion keeps the flown positions more than 1 m apart.
+    assert!(d > 1.0, "closest approach {d} m");
+}
+
+/// Records every agent's state bit for bit.
+struct Trace(Vec<Vec<u64>>);
+
+impl Observer for Trace {
+    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
+        if step.step.is_multiple_of(100) {
+            for s in step.samples {
+                let row: Vec<u64> = s
+                    .kin
+                    .position
+                    .iter()
+                    .chain(s.desired.p.iter())
+                    .chain(s.tau.iter())
+                    .map(|x| x.to_bits())
+                    .collect();
+                self.0.push(row);
+            }
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn permuting_agents_gives_the_same_trajectories() {
+    let swapped = r#"
+[simulation]
+duration = 60.0
+[reference]
+kind = "line"
+start = [0.3, 20.0, 0.0]
+velocity = [0.0, -1.0, 0.0]
+[formation]
+offsets = [[-0.3, 0.0, 0.0]]
+references = [{ kind = "line", start = [0.3, -20.0, 0.0], velocity = [0.0, 1.0, 0.0] }]
+[initial]
+from_reference = true
+[planner]
+"#;
+    let trace = |text: &str| {
+        let s = Scenario::from_toml(text).expect("valid");
+        let f = &s.variants[0].file;
+        let mut w = World::new(f.world_setup());
+        let mut t = Trace(Vec::new());
+        run(&mut w, f.steps(), &mut [&mut t]).expect("runs");
+        t.0
+    };
+    let a = trace(TWO_AGENTS);
+    let b = trace(swapped);
+    assert_eq!(a.len(), b.len());
+    // agent 0 of one run is agent 1 of the other; the follower's start is the same point
+    for (ra, rb) in a.chunks(2).zip(b.chunks(2)) {
+        assert_eq!(ra[0], rb[1]);
+        assert_eq!(ra[1], rb[0]);
+    }
+}
+
+#[test]
+fn robust_43_avoids_obstacles_and_tracks_the_plan() {
+    let s = scenario("paper-4.3.toml");
+    let (outcome, sum) = simulate(&s.variants[0].file);
+    assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
+    for a in &sum.agents {
+        let f = a.formation.as_ref().unwrap();
+        // flown path never enters an obstacle sphere
+        assert!(
+            f.min_obstacle_surface_distance.iter().all(|d| *d > 0.0),
+            "agent {}: {:?}",
+            a.agent,
+            f.min_obstacle_surface_distance
+        );
+        // back on the reference at the end
+        assert!(
+            f.final_plan_offset < 0.1,
+            "agent {}: {}",
+            a.agent,
+            f.final_plan_offset
+        );
+        // the planned acceleration stays below 100 m/s² (measured 72.8)
+        assert!(
+            f.max_planned_acceleration < 100.0,
+            "{}",
+            f.max_planned_acceleration
+        );
+        // Each agent stalls in front of its obstacle (measured 49 s) before it slides
+        // around: the head-on trigger only fires while the agent still moves (README).
+        assert!(
+            f.stuck && f.longest_stall < 60.0,
+            "stall {}",
+            f.longest_stall
+        );
+    }
+    // The leader's tracking error after the transient, against the paper's 0.05 m.
+    let leader = &sum.agents[0];
+    let e = leader
+        .position
+        .iter()
+        .map(|p| p.max_abs_after_bound)
+        .fold(0.0, f64::max);
+    assert!(
+        e < 0.05,
+        "leader max |P - xi_d| after the bound: {e} m (paper: <= 0.05 m)"
+    );
+}
+
+#[test]
+fn faithful_43_failure_is_detected_by_the_metrics() {
+    let s = scenario("paper-4.3-faithful.toml");
+    let (outcome, sum) = simulate(&s.variants[0].file);
+    // The `paper` rule lets the leader into its obstacle sphere, from where the capped
+    // repulsion throws it out violently: the run diverges.
+    let Outcome::Diverged(d) = outcome else {
+        panic!("expected divergence, got {outcome:?}")
+    };
+    assert_eq!(d.agent, 0);
+    let f = sum.agents[0].formation.as_ref().unwrap();
+    assert!(
+        f.min_obstacle_surface_distance[0] < 0.0,
+        "entered the sphere: {:?}",
+        f.min_obstacle_surface_distance
+    );
+    assert!(f.stuck);
+}
