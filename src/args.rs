@@ -33,6 +33,18 @@ pub enum Command {
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
     },
+    /// Reproduce the paper: §4.1–§4.3, figures 4–13, report.md with every claim.
+    Paper {
+        /// Output directory [default: ./out/paper].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace the output directory if it exists.
+        #[arg(long)]
+        force: bool,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Run a scenario once per value of a field and tabulate the results.
     Sweep {
         /// Scenario file (TOML).

@@ -4,6 +4,7 @@
 mod args;
 mod commands;
 mod output;
+mod plot;
 mod report;
 
 use std::process::ExitCode;

@@ -1,5 +1,6 @@
 //! The subcommands. Each composes the library's executor with observers from `output`.
 
+pub mod paper;
 pub mod run;
 pub mod sweep;
 
@@ -25,6 +26,14 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
         } => {
             set_threads(threads)?;
             run::run(&scenario, out, force, &set)
+        }
+        Command::Paper {
+            out,
+            force,
+            threads,
+        } => {
+            set_threads(threads)?;
+            paper::paper(out, force)
         }
         Command::Sweep {
             scenario,
@@ -129,6 +138,7 @@ pub fn run_variant(
     file: &ScenarioFile,
     dir: Option<&Path>,
     label: &str,
+    extra: Option<&mut dyn Observer>,
 ) -> Result<RunSummary, Failure> {
     let steps = file.steps();
     let mut world = World::new(file.world_setup());
@@ -146,6 +156,9 @@ pub fn run_variant(
     let mut observers: Vec<&mut dyn Observer> = vec![&mut metrics, &mut progress, &mut interrupt];
     if let Some(c) = csv.as_mut() {
         observers.push(c);
+    }
+    if let Some(x) = extra {
+        observers.push(x);
     }
     let outcome = execute(&mut world, steps, &mut observers);
     match outcome {

@@ -31,7 +31,7 @@ pub fn run(path: &Path, out: Option<PathBuf>, force: bool, set: &[String]) -> Re
         };
         std::fs::create_dir_all(&vdir)
             .map_err(|e| Failure::from(anyhow::anyhow!("cannot create {}: {e}", vdir.display())))?;
-        let summary = run_variant(&v.file, Some(&vdir), &v.name)?;
+        let summary = run_variant(&v.file, Some(&vdir), &v.name, None)?;
         write_json(
             &vdir.join("summary.json"),
             &SummaryFile {

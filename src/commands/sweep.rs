@@ -39,7 +39,7 @@ pub fn sweep(
         let label: Vec<String> = combo.iter().map(|(k, v)| format!("{k}={v}")).collect();
         let mut results = Vec::new();
         for v in &scenario.variants {
-            results.push((v.name.clone(), run_variant(&v.file, None, &v.name)?));
+            results.push((v.name.clone(), run_variant(&v.file, None, &v.name, None)?));
         }
         rows.push(report::SweepRow {
             setting: label.join(" "),

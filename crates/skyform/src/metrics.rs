@@ -157,6 +157,8 @@ pub struct AgentMetrics {
     pub peak_thrust_after_1s: f64,
     /// Peak |τ| per axis (rad/s²).
     pub peak_tau: [f64; 3],
+    /// Peak |τ| over the axes after the attitude bound (rad/s²).
+    pub peak_tau_after_bound: f64,
     /// Σ|τ_k − τ_{k−1}| / duration per axis (rad/s³): a chattering measure.
     pub tau_variation_per_s: [f64; 3],
     /// max |e_z| inside the steady window (m); `null` if the run did not reach it.
@@ -228,6 +230,7 @@ struct AgentAcc {
     peak_thrust_1s: f64,
     max_tilt_after: f64,
     peak_tau: [f64; 3],
+    peak_tau_after: f64,
     tau_tv: [f64; 3],
     last_tau: Option<Vec3>,
     steady: Option<f64>,
@@ -306,6 +309,7 @@ impl MetricsObserver {
             peak_thrust: a.peak_thrust,
             peak_thrust_after_1s: a.peak_thrust_1s,
             peak_tau: a.peak_tau,
+            peak_tau_after_bound: a.peak_tau_after,
             tau_variation_per_s: a.tau_tv.map(|v| v / duration),
             steady_max_abs_ez: a.steady,
             fz_estimate_rms_error: if a.n > 0 {
@@ -431,6 +435,9 @@ impl Observer for MetricsObserver {
             }
             acc.last_tau = Some(s.tau);
             acc.peak_thrust = acc.peak_thrust.max(s.thrust);
+            if t > b.attitude {
+                acc.peak_tau_after = acc.peak_tau_after.max(s.tau.amax());
+            }
             if t > b.position {
                 acc.max_tilt_after = acc
                     .max_tilt_after
