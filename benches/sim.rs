@@ -1,1 +1,136 @@
-fn main() {}
+//! Throughput benchmarks (divan): quadrotor-steps per second.
+//!
+//! `cargo bench` — results and their reading are in docs/performance.md.
+
+use divan::counter::ItemsCount;
+use divan::Bencher;
+use skyform::scenario::Scenario;
+use skyform::sim::{run, World, WorldSetup};
+
+fn main() {
+    divan::main();
+}
+
+fn setup(text: &str) -> (WorldSetup, u64) {
+    let s = Scenario::from_toml(text).expect("valid bench scenario");
+    let f = &s.variants[0].file;
+    (f.world_setup(), f.steps())
+}
+
+const SINGLE_RBF: &str = r#"
+[controller.estimator]
+kind = "rbf"
+[[disturbance]]
+kind = "constant"
+value = 1.0
+[[disturbance]]
+kind = "sine"
+amplitude = 0.5
+frequency = 1.0
+"#;
+
+/// One quadrotor, RBF-PTSMC, paper model, dt = 1 ms: 1 000 steps per iteration.
+#[divan::bench]
+fn single_rbf_ptsmc_1000_steps(b: Bencher) {
+    let (mut s, _) = setup(SINGLE_RBF);
+    s.parallel = false;
+    b.counter(ItemsCount::new(1000usize))
+        .with_inputs(|| {
+            let mut w = World::new(s.clone());
+            w.evaluate().expect("finite");
+            w.advance();
+            w
+        })
+        .bench_local_refs(|w| {
+            for _ in 0..1000 {
+                w.evaluate().expect("finite");
+                w.advance();
+            }
+        });
+}
+
+/// The whole §4.1 run: 20 s simulated (20 001 samples), metrics observer attached.
+#[divan::bench]
+fn paper_41_full_run(b: Bencher) {
+    let text = include_str!("../scenarios/paper-4.1-ptsmc.toml");
+    let s = Scenario::from_toml(text).expect("valid");
+    let f = s.variants[0].file.clone();
+    b.counter(ItemsCount::new(f.steps() as usize)).bench(|| {
+        let mut w = World::new(f.world_setup());
+        let mut m = skyform::metrics::MetricsObserver::new(f.metrics, f.bounds(), None);
+        run(&mut w, f.steps(), &mut [&mut m]).expect("runs")
+    });
+}
+
+/// A vertical lattice of n agents (spacing 4.5 m, inside the 5 m repulsion range, so
+/// neighbours interact) flying +y towards a field of 20 obstacles, RBF-PTSMC with a
+/// constant z disturbance.
+fn swarm(n_side: [u64; 3], parallel: bool) -> WorldSetup {
+    let mut text = format!(
+        r#"
+[simulation]
+parallel = {parallel}
+[reference]
+kind = "line"
+velocity = [0.0, 1.0, 0.0]
+[formation.lattice]
+count = [{}, {}, {}]
+spacing = 4.5
+[planner]
+[controller.estimator]
+kind = "rbf"
+[[disturbance]]
+kind = "constant"
+value = 1.0
+"#,
+        n_side[0], n_side[1], n_side[2]
+    );
+    for k in 0..20 {
+        text.push_str(&format!(
+            "[[obstacles]]\ncenter = [{}.0, {}.0, {}.0]\nradius = 4.0\n",
+            (k * 37) % (4 * n_side[0]),
+            40 + (k * 13) % 50,
+            (k * 7) % (4 * n_side[2])
+        ));
+    }
+    setup(&text).0
+}
+
+const SIZES: [[u64; 3]; 5] = [
+    [3, 1, 1],
+    [10, 1, 10],
+    [32, 1, 32],
+    [100, 1, 100],
+    [317, 1, 316],
+];
+
+fn bench_swarm(b: Bencher, side: [u64; 3], parallel: bool) {
+    let n = (side[0] * side[1] * side[2]) as usize;
+    let steps = (200_000 / n).clamp(2, 1000);
+    let s = swarm(side, parallel);
+    b.counter(ItemsCount::new(n * steps))
+        .with_inputs(|| {
+            let mut w = World::new(s.clone());
+            w.evaluate().expect("finite");
+            w.advance();
+            w
+        })
+        .bench_local_refs(|w| {
+            for _ in 0..steps {
+                w.evaluate().expect("finite");
+                w.advance();
+            }
+        });
+}
+
+/// Formation throughput on one thread: agent-steps per second.
+#[divan::bench(args = SIZES, sample_count = 10)]
+fn swarm_serial(b: Bencher, side: [u64; 3]) {
+    bench_swarm(b, side, false);
+}
+
+/// Formation throughput on all threads (rayon); results are identical to serial.
+#[divan::bench(args = SIZES, sample_count = 10)]
+fn swarm_parallel(b: Bencher, side: [u64; 3]) {
+    bench_swarm(b, side, true);
+}

@@ -145,7 +145,14 @@ pub fn table(scenario: &str, results: &[(String, RunSummary)]) -> String {
         );
     }
     for (name, sum) in results {
-        for a in &sum.agents {
+        if sum.agents.len() > 10 {
+            let _ = writeln!(
+                s,
+                "  {name}: {} agents; per-agent numbers in summary.json (first 10 shown)",
+                sum.agents.len()
+            );
+        }
+        for a in sum.agents.iter().take(10) {
             if let Some(f) = &a.formation {
                 let min_sphere = f
                     .min_obstacle_surface_distance

@@ -7,3 +7,4 @@ mod paper;
 mod paper41;
 mod paper42;
 mod paper43;
+mod reliability;

@@ -16,7 +16,18 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The shipped scenarios the command runs (embedded: it works from any directory).
-const RUNS: &[(&str, &str, &str, &[(&str, bool)])] = &[
+/// (run id, scenario file name, its text, boolean overrides).
+type RunSpec = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static [(&'static str, bool)],
+);
+
+/// A run as used: id, file, overrides.
+type Used = (String, String, Vec<(String, toml::Value)>);
+
+const RUNS: &[RunSpec] = &[
     (
         "4.1-ptsmc",
         "paper-4.1-ptsmc.toml",
@@ -596,11 +607,7 @@ fn claims_table(claims: &[Claim]) -> String {
     s
 }
 
-fn report_md(
-    claims: &[Claim],
-    results: &BTreeMap<String, RunResult>,
-    used: &[(String, String, Vec<(String, toml::Value)>)],
-) -> String {
+fn report_md(claims: &[Claim], results: &BTreeMap<String, RunResult>, used: &[Used]) -> String {
     let mut s = String::from("# skyform paper report\n\n");
     s.push_str("Liu et al., *Adaptive Predefined-Time Sliding Mode Control for Quadrotor Formation with Obstacle and Inter-Quadrotor Avoidance*, Sensors 2023, 23, 2392 — reproduced by `skyform paper`.\n\n");
     s.push_str("*Faithful* is the paper as written (no command guard; the paper's virtual-force trigger; Γ = 1); *robust* is skyform's defaults (u_z floor of 1 m/s²; the head-on trigger; Γ = 1). Every number below is read from the `summary.json` named in `claims.json`.\n\n## Claims\n\n");
