@@ -157,3 +157,26 @@ fn missing_file_exits_2() {
     assert!(text(&o).contains("does-not-exist.toml"));
     assert!(!dir.path().join("out").exists());
 }
+
+#[test]
+fn absurd_gains_diverge_and_are_reported() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sc = dir.path().join("absurd.toml");
+    // T_c1 = 1e-4 s makes Ψ's gain ~10⁴: the first command cannot be followed.
+    std::fs::write(
+        &sc,
+        "[controller.position]\nkind = \"ptsmc\"\ntc1 = 1e-4\ntc2 = 1e-4\n",
+    )
+    .unwrap();
+    let out = dir.path().join("o");
+    let o = skyform(
+        &["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "diverged");
+    assert!(summary["divergence"]["quantity"].as_str().unwrap().len() > 3);
+    assert!(text(&o).contains("agent 0 at t ="));
+}
