@@ -39,40 +39,45 @@ impl PredefinedTime {
         }
     }
 
-    /// Ψ(E). Written as k(α 2^{η/2} ‖E‖^{−η} + β 2^{−η/2} ‖E‖^{η}) E, which is continuous
-    /// and exactly 0 at E = 0 (no underflow of V).
+    /// Ψ(E) = k(αV^{−η/2} + βV^{η/2})E, continuous and exactly 0 at E = 0. One `powf`.
     pub fn psi(&self, e: &Vec3) -> Vec3 {
-        let n = norm(e);
-        if n == 0.0 {
-            return Vec3::zeros();
-        }
-        let h = self.eta / 2.0;
-        let g = self.alpha * 2f64.powf(h) * n.powf(-self.eta)
-            + self.beta * 2f64.powf(-h) * n.powf(self.eta);
-        e * (self.k * g)
+        e * (self.k * power_gain(norm(e), self.alpha, self.beta, self.eta))
     }
 
-    /// Ψ̇ = k [g′(V)(EᵀĖ) E + g(V) Ė] with V evaluated at max(‖E‖, ε_sing) (spec §4).
+    /// Ψ̇ = k [g′(V)(EᵀĖ) E + g(V) Ė] with V evaluated at max(‖E‖, ε_sing) (spec §4),
+    /// g(V) = αV^{−η/2} + βV^{η/2}, g′(V) = (η/2)(βV^{η/2−1} − αV^{−η/2−1}). One `powf`.
     pub fn psi_dot(&self, e: &Vec3, e_dot: &Vec3) -> Vec3 {
         let n = norm(e).max(self.eps);
         let v = 0.5 * n * n;
         let h = self.eta / 2.0;
-        let g = self.alpha * v.powf(-h) + self.beta * v.powf(h);
-        let gp = h * (self.beta * v.powf(h - 1.0) - self.alpha * v.powf(-h - 1.0));
+        let p = v.powf(h); // V^{η/2}
+        let g = self.alpha / p + self.beta * p;
+        let gp = h * (self.beta * p - self.alpha / p) / v;
         (e * (gp * e.dot(e_dot)) + e_dot * g) * self.k
     }
+}
+
+/// α V^{−η/2} + β V^{η/2} with V = ½n², written so that it never overflows: the caller
+/// multiplies it by a vector of norm n, and n·V^{−η/2} ~ n^{1−η} → 0 as n → 0.
+/// Returns 0 at n = 0 (the product's limit).
+#[inline]
+fn power_gain(n: f64, alpha: f64, beta: f64, eta: f64) -> f64 {
+    if n == 0.0 {
+        return 0.0;
+    }
+    let h = eta / 2.0;
+    if n < 1e-150 {
+        // V would underflow: use V^{±η/2} = 2^{∓η/2} n^{±η}
+        return alpha * 2f64.powf(h) * n.powf(-eta) + beta * 2f64.powf(-h) * n.powf(eta);
+    }
+    let p = (0.5 * n * n).powf(h);
+    alpha / p + beta * p
 }
 
 /// The predefined-time reaching term k′(α V^{−η/2} + c β V^{η/2}) S with V = ½‖S‖²
 /// (eq 30 with c = 2^{η/2}; eq 53 with c = 1). Continuous and 0 at S = 0.
 fn reaching(s: &Vec3, k: f64, alpha: f64, beta: f64, eta: f64, c: f64) -> Vec3 {
-    let n = norm(s);
-    if n == 0.0 {
-        return Vec3::zeros();
-    }
-    let h = eta / 2.0;
-    let g = alpha * 2f64.powf(h) * n.powf(-eta) + c * beta * 2f64.powf(-h) * n.powf(eta);
-    s * (k * g)
+    s * (k * power_gain(norm(s), alpha, c * beta, eta))
 }
 
 /// Position-loop PTSMC gains (paper §4.1 values by default).

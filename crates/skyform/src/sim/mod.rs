@@ -206,8 +206,10 @@ pub struct World {
     step: u64,
     state: Vec<f64>,
     held: Vec<Held>,
+    /// RBF driving terms, `nodes.max(1)` per agent
     drive: Vec<f64>,
     samples: Vec<Sample>,
+    scratch: rk4::Rk4Scratch,
     planned: Vec<Vec3>,
     grid: NeighbourGrid,
 }
@@ -241,7 +243,6 @@ impl World {
             weights: dp + 12,
             dim: dp + 12 + nodes,
         };
-        assert!(layout.dim <= rk4::MAX_DIM);
         let n = setup.agents.len();
         let mut state = vec![0.0; n * layout.dim];
         for (a, x) in setup.agents.iter().zip(state.chunks_mut(layout.dim)) {
@@ -254,8 +255,9 @@ impl World {
             nodes,
             step: 0,
             held: vec![Held::default(); n],
-            drive: vec![0.0; n * nodes],
-            samples: Vec::with_capacity(n),
+            drive: vec![0.0; n * nodes.max(1)],
+            samples: vec![blank_sample(); n],
+            scratch: rk4::Rk4Scratch::new(layout.dim),
             planned: vec![Vec3::zeros(); n],
             grid: NeighbourGrid::new(),
             state,
@@ -307,25 +309,34 @@ impl World {
             }
             self.grid.build(&self.planned, apf.params.range);
         }
-        self.samples.clear();
-        self.samples.resize(n, blank_sample());
         let setup = &self.setup;
         let planned = &self.planned;
         let grid = &self.grid;
         let nodes = self.nodes;
         let work = |(i, ((x, held), (drive, sample))): AgentSlot<'_>| {
-            evaluate_agent(setup, l, planned, grid, i, t, x, held, drive, sample)
+            evaluate_agent(
+                setup,
+                l,
+                planned,
+                grid,
+                i,
+                t,
+                x,
+                held,
+                &mut drive[..nodes],
+                sample,
+            )
         };
-        let drive: Vec<&mut [f64]> = if nodes == 0 {
-            (0..n).map(|_| &mut [][..]).collect()
-        } else {
-            self.drive.chunks_mut(nodes).collect()
-        };
+        let stride = nodes.max(1);
         let result: Option<Divergence> = if setup.parallel && n >= PARALLEL_MIN_AGENTS {
             self.state
                 .par_chunks(l.dim)
                 .zip(self.held.par_iter_mut())
-                .zip(drive.into_par_iter().zip(self.samples.par_iter_mut()))
+                .zip(
+                    self.drive
+                        .par_chunks_mut(stride)
+                        .zip(self.samples.par_iter_mut()),
+                )
                 .enumerate()
                 .filter_map(work)
                 .min_by_key(|d| d.agent)
@@ -333,7 +344,7 @@ impl World {
             self.state
                 .chunks(l.dim)
                 .zip(self.held.iter_mut())
-                .zip(drive.into_iter().zip(self.samples.iter_mut()))
+                .zip(self.drive.chunks_mut(stride).zip(self.samples.iter_mut()))
                 .enumerate()
                 .find_map(work)
         };
@@ -349,22 +360,26 @@ impl World {
         let t = self.time();
         let l = self.layout;
         let nodes = self.nodes;
+        let stride = nodes.max(1);
         let setup = &self.setup;
         let n = self.agents();
         let drive = &self.drive;
         let held = &self.held;
-        let work = |(i, x): (usize, &mut [f64])| {
-            let d = if nodes == 0 {
-                &[][..]
-            } else {
-                &drive[i * nodes..(i + 1) * nodes]
-            };
-            advance_agent(setup, l, i, t, x, &held[i], d);
+        let work = |scratch: &mut rk4::Rk4Scratch, (i, x): (usize, &mut [f64])| {
+            let d = &drive[i * stride..i * stride + nodes];
+            advance_agent(setup, l, i, t, x, &held[i], d, scratch);
         };
         if setup.parallel && n >= PARALLEL_MIN_AGENTS {
-            self.state.par_chunks_mut(l.dim).enumerate().for_each(work);
+            self.state
+                .par_chunks_mut(l.dim)
+                .enumerate()
+                .for_each_init(|| rk4::Rk4Scratch::new(l.dim), work);
         } else {
-            self.state.chunks_mut(l.dim).enumerate().for_each(work);
+            let scratch = &mut self.scratch;
+            self.state
+                .chunks_mut(l.dim)
+                .enumerate()
+                .for_each(|a| work(scratch, a));
         }
         self.step += 1;
     }
@@ -541,6 +556,7 @@ fn evaluate_agent(
     None
 }
 
+#[allow(clippy::too_many_arguments)]
 fn advance_agent(
     setup: &WorldSetup,
     l: Layout,
@@ -549,11 +565,12 @@ fn advance_agent(
     x: &mut [f64],
     held: &Held,
     drive: &[f64],
+    scratch: &mut rk4::Rk4Scratch,
 ) {
     let c = &setup.controller;
     let agent = &setup.agents[i];
     let plant = &*setup.plant;
-    rk4::rk4_step(x, t, setup.dt, |ts, x, dx| {
+    rk4::rk4_step(x, t, setup.dt, scratch, |ts, x, dx| {
         let kin = plant.kinematics(&x[..l.filter]);
         let f = agent.disturbance.eval(ts, &kin);
         plant.derivative(&x[..l.filter], &held.act, &f, &mut dx[..l.filter]);
