@@ -73,6 +73,14 @@ impl Default for Reference {
 
 impl Reference {
     /// Evaluates the trajectory and its analytic derivatives at time `t` (s).
+    ///
+    /// ```
+    /// use skyform::reference::Reference;
+    /// let helix = Reference::default(); // [cos 0.5t, sin 0.5t, 0.5t]
+    /// let p = helix.eval(0.0);
+    /// assert_eq!(p.p.x, 1.0);
+    /// assert_eq!(p.v.z, 0.5);
+    /// ```
     pub fn eval(&self, t: f64) -> RefPoint {
         match *self {
             Reference::Hover { position } => RefPoint {

@@ -57,6 +57,15 @@ pub struct Command {
 }
 
 /// Extracts (T, φ_d, θ_d) from U for the yaw ψ_d (eq 11–12, errata 2 applied).
+///
+/// ```
+/// use skyform::control::{extract, CommandGuard};
+/// use skyform::math::Vec3;
+/// // hover: U = [0, 0, g] gives T = m g, level attitude
+/// let c = extract(&Vec3::new(0.0, 0.0, 9.81), 0.0, 1.1, &CommandGuard::default());
+/// assert!((c.thrust - 1.1 * 9.81).abs() < 1e-12);
+/// assert_eq!(c.attitude, Vec3::zeros());
+/// ```
 pub fn extract(u: &Vec3, yaw_d: f64, mass: f64, guard: &CommandGuard) -> Command {
     let mut guarded = false;
     let mut uu = *u;

@@ -40,6 +40,15 @@ impl PredefinedTime {
     }
 
     /// Ψ(E) = k(αV^{−η/2} + βV^{η/2})E, continuous and exactly 0 at E = 0. One `powf`.
+    ///
+    /// ```
+    /// use skyform::control::PtsmcPosition;
+    /// use skyform::math::Vec3;
+    /// let m = PtsmcPosition::default().manifold();
+    /// assert_eq!(m.psi(&Vec3::zeros()), Vec3::zeros());
+    /// // Ψ points along E
+    /// assert!(m.psi(&Vec3::new(0.1, 0.0, 0.0)).x > 0.0);
+    /// ```
     pub fn psi(&self, e: &Vec3) -> Vec3 {
         e * (self.k * power_gain(norm(e), self.alpha, self.beta, self.eta))
     }

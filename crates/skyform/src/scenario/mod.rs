@@ -170,7 +170,7 @@ pub enum ScenarioError {
 }
 
 /// One runnable variant: a validated file and the world it builds.
-#[derive(Clone)]
+#[derive(Debug, Clone)]
 pub struct Variant {
     /// Variant name ("default" when the file has no variants).
     pub name: String,
@@ -179,7 +179,7 @@ pub struct Variant {
 }
 
 /// A parsed, validated scenario.
-#[derive(Clone)]
+#[derive(Debug, Clone)]
 pub struct Scenario {
     /// Name from the file (or empty).
     pub name: String,
@@ -191,6 +191,14 @@ pub struct Scenario {
 
 impl Scenario {
     /// Parses and validates scenario text.
+    ///
+    /// ```
+    /// use skyform::scenario::Scenario;
+    /// let s = Scenario::from_toml("[simulation]\nduration = 2.0\n").unwrap();
+    /// assert_eq!(s.variants[0].file.steps(), 2000);
+    /// let err = Scenario::from_toml("[vehicle]\nmass = -1.0\n").unwrap_err();
+    /// assert!(err.to_string().contains("vehicle.mass"));
+    /// ```
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
         Self::from_toml_with(text, &[])
     }

@@ -49,6 +49,21 @@ pub trait Observer {
     }
 }
 
+/// Runs `world` for `steps` steps (doc example: a 0.5 s hover).
+///
+/// ```
+/// use skyform::metrics::MetricsObserver;
+/// use skyform::scenario::Scenario;
+/// use skyform::sim::{run, Outcome, World};
+/// let s = Scenario::from_toml("[simulation]\nduration = 0.5\n[reference]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n").unwrap();
+/// let f = &s.variants[0].file;
+/// let mut world = World::new(f.world_setup());
+/// let mut metrics = MetricsObserver::new(f.metrics, f.bounds(), None);
+/// let outcome = run(&mut world, f.steps(), &mut [&mut metrics]).unwrap();
+/// assert!(matches!(outcome, Outcome::Completed { .. }));
+/// assert!(metrics.summary().unwrap().agents[0].position[2].max_abs < 1e-9);
+/// ```
+///
 /// Runs `world` for `steps` steps (samples at t = 0, dt, …, steps·dt), calling every
 /// observer at each sample. Divergence ends the run as [`Outcome::Diverged`]; observer
 /// errors are returned as errors.
