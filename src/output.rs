@@ -104,11 +104,16 @@ impl Drop for AtomicDir {
     }
 }
 
-/// Writes `value` as pretty JSON with a trailing newline.
+/// Writes `value` as pretty JSON with a trailing newline, streamed (a 100 000-agent
+/// summary is hundreds of MB and is never held as one string).
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
-    let mut text = serde_json::to_string_pretty(value).context("cannot serialise JSON")?;
-    text.push('\n');
-    fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+    let f = fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut out = BufWriter::with_capacity(1 << 20, f);
+    serde_json::to_writer_pretty(&mut out, value)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    writeln!(out)
+        .and_then(|_| out.flush())
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// The leading columns of `timeseries.csv` (see docs/outputs.md).

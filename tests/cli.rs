@@ -180,3 +180,46 @@ fn absurd_gains_diverge_and_are_reported() {
     assert!(summary["divergence"]["quantity"].as_str().unwrap().len() > 3);
     assert!(text(&o).contains("agent 0 at t ="));
 }
+
+#[test]
+fn ctrl_c_leaves_no_directory_that_looks_complete() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sc = dir.path().join("long.toml");
+    // long enough to be interrupted: 10 000 s of a three-agent formation
+    let text = std::fs::read_to_string(scenario_path("paper-4.3.toml"))
+        .unwrap()
+        .replace("duration = 200.0", "duration = 10000.0");
+    std::fs::write(&sc, text).unwrap();
+    let out = dir.path().join("o");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skyform"))
+        .args(["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .current_dir(dir.path())
+        .spawn()
+        .expect("starts");
+    // wait until the run has started writing into its partial directory
+    let started = std::time::Instant::now();
+    while !std::fs::read_dir(dir.path())
+        .unwrap()
+        .any(|e| e.unwrap().file_name().to_string_lossy().contains("partial"))
+    {
+        assert!(
+            started.elapsed().as_secs() < 30,
+            "no partial directory appeared"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(kill.success());
+    let status = child.wait().expect("exits");
+    assert_eq!(status.code(), Some(130));
+    assert!(!out.exists(), "no output directory after Ctrl-C");
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "only the scenario remains: {left:?}");
+}

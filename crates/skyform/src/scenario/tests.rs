@@ -142,3 +142,91 @@ fn targeted_overrides_apply_to_one_variant() {
     };
     assert!(e[0].message.contains("\"c\""), "{}", e[0]);
 }
+
+/// Every validation rule: a snippet that breaks it and the field the error must name.
+#[test]
+fn each_rule_names_its_field() {
+    let cases: &[(&str, &str)] = &[
+        ("[simulation]\ndt = -1.0\n", "simulation.dt"),
+        ("[simulation]\ndt = 0.2\n", "simulation.dt"),
+        ("[simulation]\nduration = 0.0\n", "simulation.duration"),
+        ("[simulation]\ndt = 1e-9\nduration = 1e6\n", "simulation.duration"),
+        ("[simulation]\noutput_every = 0\n", "simulation.output_every"),
+        ("[simulation.limits]\nmax_error = 0.0\n", "simulation.limits.max_error"),
+        ("[simulation.limits]\nmax_speed = -1.0\n", "simulation.limits.max_speed"),
+        ("[simulation.limits]\nmax_tilt_deg = 200.0\n", "simulation.limits.max_tilt_deg"),
+        ("[vehicle]\nmass = 0.0\n", "vehicle.mass"),
+        ("[vehicle]\ngravity = -9.81\n", "vehicle.gravity"),
+        ("[vehicle]\ndrag = [0.1, -0.1, 0.1]\n", "vehicle.drag[1]"),
+        ("[vehicle]\ninertia = [1.0, 1.0, 0.0]\n", "vehicle.inertia[2]"),
+        ("[vehicle]\narm = 0.0\n", "vehicle.arm"),
+        ("[reference]\nkind = \"helix\"\nradius = -1.0\nrate = 1.0\n", "reference.radius"),
+        ("[reference]\nkind = \"line\"\nvelocity = [inf, 0.0, 0.0]\n", "reference.velocity[0]"),
+        ("[reference]\nkind = \"hover\"\nposition = [0.0, nan, 0.0]\n", "reference.position[1]"),
+        ("[initial]\nattitude_deg = [95.0, 0.0, 0.0]\n", "initial.attitude_deg[0]"),
+        ("[initial]\nvelocity = [0.0, 0.0, nan]\n", "initial.velocity[2]"),
+        ("[[disturbance]]\nkind = \"sine\"\namplitude = 1.0\nfrequency = -1.0\n", "disturbance[0].frequency"),
+        ("[[disturbance]]\nkind = \"gust\"\nsigma = 1.0\ntau = 0.0\n", "disturbance[0].tau"),
+        ("[[disturbance]]\nkind = \"gust\"\nsigma = -1.0\ntau = 1.0\n", "disturbance[0].sigma"),
+        ("[[disturbance]]\nkind = \"constant\"\nvalue = nan\n", "disturbance[0].value"),
+        ("[controller.position]\nkind = \"ptsmc\"\nalpha1 = 0.0\n", "controller.position.alpha1"),
+        ("[controller.position]\nkind = \"ptsmc\"\neta2 = 1.0\n", "controller.position.eta2"),
+        ("[controller.position]\nkind = \"ptsmc\"\nepsilon_n = -0.1\n", "controller.position.epsilon_n"),
+        ("[controller.position]\nkind = \"ptsmc\"\nboundary_layer = 0.0\n", "controller.position.boundary_layer"),
+        ("[controller.position]\nkind = \"ptsmc\"\neps_sing = 0.0\n", "controller.position.eps_sing"),
+        ("[controller.position]\nkind = \"ftsmc\"\na = 1.5\n", "controller.position.a"),
+        ("[controller.position]\nkind = \"ftsmc\"\nq = 1.0\n", "controller.position.q"),
+        ("[controller.position]\nkind = \"ftsmc\"\nk3 = 0.0\n", "controller.position.k3"),
+        ("[controller.position]\nkind = \"ftsmc\"\nderivative_limit = -1.0\n", "controller.position.derivative_limit"),
+        ("[controller.attitude]\nkind = \"ptsmc\"\nbeta4 = -2.0\n", "controller.attitude.beta4"),
+        ("[controller.attitude]\nkind = \"ptsmc\"\neta3 = 0.0\n", "controller.attitude.eta3"),
+        ("[controller.attitude]\nkind = \"ftsmc\"\nb = 0.5\n", "controller.attitude.b"),
+        ("[controller.guard]\nuz_min = 0.0\n", "controller.guard.uz_min"),
+        ("[controller.guard]\nmax_tilt_deg = 90.0\n", "controller.guard.max_tilt_deg"),
+        ("[controller.guard]\nmax_thrust = 0.0\n", "controller.guard.max_thrust"),
+        ("[controller.filter]\nomega = 2000.0\n", "controller.filter.omega"),
+        ("[controller]\nyaw_deg = nan\n", "controller.yaw_deg"),
+        ("[controller.estimator]\nkind = \"rbf\"\ninputs = []\ncenters = []\n", "controller.estimator.inputs"),
+        ("[controller.estimator]\nkind = \"rbf\"\ninputs = [\"ez\", \"ez\"]\ncenters = [[0.0], [0.0]]\n", "controller.estimator.inputs[1]"),
+        ("[controller.estimator]\nkind = \"rbf\"\ncenters = [[0.0], [0.0]]\n", "controller.estimator.centers"),
+        ("[controller.estimator]\nkind = \"rbf\"\nwidth = 0.0\n", "controller.estimator.width"),
+        ("[controller.estimator]\nkind = \"rbf\"\nlearning_rate = -1.0\n", "controller.estimator.learning_rate"),
+        ("[planner]\nc1 = -1.0\n", "planner.c1"),
+        ("[planner]\nrange = 0.0\n", "planner.range"),
+        ("[planner]\nmin_distance = 6.0\n", "planner.min_distance"),
+        ("[planner.virtual_force]\nalpha_deg = 0.0\n", "planner.virtual_force.alpha_deg"),
+        ("[planner.virtual_force]\nbeta_deg = 180.0\n", "planner.virtual_force.beta_deg"),
+        ("[[obstacles]]\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n", "obstacles"),
+        ("[planner]\n[[obstacles]]\ncenter = [0.0, nan, 0.0]\nradius = 1.0\n", "obstacles[0].center[1]"),
+        ("[formation]\noffsets = [[0.0, nan, 0.0]]\n", "formation.offsets[0][1]"),
+        ("[formation]\noffsets = [[1.0, 0.0, 0.0]]\n[[formation.references]]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n[[formation.references]]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n", "formation.references"),
+        ("[formation.lattice]\ncount = [0, 1, 1]\nspacing = 1.0\n", "formation.lattice.count"),
+        ("[formation.lattice]\ncount = [1, 1, 1]\nspacing = 0.0\n", "formation.lattice.spacing"),
+        ("[formation]\noffsets = [[1.0, 0.0, 0.0]]\n[formation.lattice]\ncount = [1, 1, 1]\nspacing = 1.0\n", "formation.lattice"),
+        ("[metrics]\nposition_tol = 0.0\n", "metrics.position_tol"),
+        ("[metrics]\nattitude_tol = -1.0\n", "metrics.attitude_tol"),
+        ("[metrics]\nsteady_window = [10.0, 5.0]\n", "metrics.steady_window"),
+        ("[metrics]\nstuck_time = 0.0\n", "metrics.stuck_time"),
+        ("[metrics]\nstall_fraction = 2.0\n", "metrics.stall_fraction"),
+        ("[metrics]\npair_range = 0.0\n", "metrics.pair_range"),
+        ("[[variants]]\nname = \"a b\"\n", "variants[0].name"),
+        ("[[variants]]\nname = \"a\"\n[[variants]]\nname = \"a\"\n", "variants[1].name"),
+    ];
+    for (text, path) in cases {
+        let e = match Scenario::from_toml(text) {
+            Err(ScenarioError::Invalid(e)) => e,
+            Err(e) => panic!("{text}: syntax error {e}"),
+            Ok(_) => panic!("accepted:\n{text}"),
+        };
+        assert!(
+            e.iter().any(|e| e.path == *path),
+            "{text}: expected `{path}`, got {e:?}"
+        );
+        let msg = e
+            .iter()
+            .find(|e| e.path == *path)
+            .map(ToString::to_string)
+            .unwrap_or_default();
+        assert!(msg.contains(path), "{msg}");
+    }
+}
