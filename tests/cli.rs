@@ -223,3 +223,36 @@ fn ctrl_c_leaves_no_directory_that_looks_complete() {
         .collect();
     assert_eq!(left.len(), 1, "only the scenario remains: {left:?}");
 }
+
+#[test]
+fn outputs_are_byte_identical_across_thread_counts() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sc = dir.path().join("swarm.toml");
+    std::fs::write(
+        &sc,
+        "seed = 5\n[simulation]\nduration = 0.3\noutput_every = 5\n[reference]\nkind = \"line\"\nvelocity = [0.0, 1.0, 0.0]\n\
+         [initial]\nfrom_reference = true\n[formation.lattice]\ncount = [10, 1, 10]\nspacing = 4.5\n[planner]\n\
+         [controller.estimator]\nkind = \"rbf\"\n[[disturbance]]\nkind = \"gust\"\nsigma = 0.5\ntau = 1.0\n",
+    )
+    .unwrap();
+    let mut outputs = Vec::new();
+    for (name, extra) in [
+        ("t1", vec!["--threads", "1"]),
+        ("t2", vec!["--threads", "2"]),
+        ("serial", vec!["--set", "simulation.parallel=false"]),
+    ] {
+        let out = dir.path().join(name);
+        let mut args = vec!["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        let o = skyform(&args, dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+        let csv = std::fs::read(out.join("timeseries.csv")).unwrap();
+        let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        // the echoed parameters differ for the serial run by the `parallel` flag only
+        let summary = summary.replace("\"parallel\": false", "\"parallel\": true");
+        outputs.push((csv, summary));
+    }
+    assert!(outputs[0].0.len() > 10_000);
+    assert_eq!(outputs[0], outputs[1], "1 vs 2 threads");
+    assert_eq!(outputs[0], outputs[2], "parallel vs serial");
+}
