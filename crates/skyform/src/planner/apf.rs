@@ -141,16 +141,17 @@ impl Apf {
     /// ς_{i,o}: outward push from every obstacle whose sphere is within R_ς (eq 20–22).
     pub fn obstacle_push(&self, p: &Vec3) -> Vec3 {
         let mut f = Vec3::zeros();
+        let range = self.params.range;
         for o in &self.obstacles {
             let d = p - Vec3::from(o.center);
-            let n = norm(&d);
-            if n == 0.0 {
+            let n2 = d.norm_squared();
+            let reach = o.radius + range;
+            // cheap rejection of obstacles whose field is out of reach
+            if n2 >= reach * reach || n2 == 0.0 {
                 continue;
             }
-            let x = n - o.radius;
-            if x < self.params.range {
-                f += d * (self.magnitude(x) / n);
-            }
+            let n = n2.sqrt();
+            f += d * (self.magnitude(n - o.radius) / n);
         }
         f
     }
