@@ -12,6 +12,21 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// Options shared by every command that writes results.
+#[derive(Debug, clap::Args)]
+pub struct OutputArgs {
+    /// Output directory [default: ./out/<scenario file stem> for run, ./out/sweep-<stem>
+    /// for sweep, ./out/paper for paper].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace the output directory if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Worker threads (0 = all cores). Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -19,15 +34,9 @@ pub enum Command {
     Run {
         /// Scenario file (TOML); see docs/scenarios.md.
         scenario: PathBuf,
-        /// Output directory [default: ./out/<scenario name>].
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Replace the output directory if it exists.
-        #[arg(long)]
-        force: bool,
-        /// Worker threads (0 = all cores). Results do not depend on it.
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
+        /// Output options.
+        #[command(flatten)]
+        output: OutputArgs,
         /// Set a scenario field before validation, e.g. `--set controller.filter.omega=20`
         /// (`VARIANT:PATH=VALUE` for one variant only).
         #[arg(long = "set", value_name = "PATH=VALUE")]
@@ -35,15 +44,9 @@ pub enum Command {
     },
     /// Reproduce the paper: §4.1–§4.3, figures 4–13, report.md with every claim.
     Paper {
-        /// Output directory [default: ./out/paper].
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Replace the output directory if it exists.
-        #[arg(long)]
-        force: bool,
-        /// Worker threads (0 = all cores).
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
+        /// Output options.
+        #[command(flatten)]
+        output: OutputArgs,
     },
     /// Run a scenario once per value of a field and tabulate the results.
     Sweep {
@@ -54,15 +57,9 @@ pub enum Command {
         /// Repeat for a grid over several fields.
         #[arg(long = "param", value_name = "PATH=V1,V2,...", required = true)]
         param: Vec<String>,
-        /// Output directory [default: ./out/sweep-<scenario name>].
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Replace the output directory if it exists.
-        #[arg(long)]
-        force: bool,
-        /// Worker threads (0 = all cores).
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
+        /// Output options.
+        #[command(flatten)]
+        output: OutputArgs,
     },
 }
 

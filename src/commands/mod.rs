@@ -5,12 +5,13 @@ pub mod run;
 pub mod sweep;
 
 use crate::args::{Cli, Command};
+use crate::output::write_json;
 use crate::output::{CsvRecorder, Interrupt, Progress};
 use crate::{exit, Failure};
 use anyhow::{anyhow, Context};
 use serde::Serialize;
 use skyform::metrics::{MetricsObserver, RunSummary};
-use skyform::scenario::{Scenario, ScenarioError, ScenarioFile};
+use skyform::scenario::{Scenario, ScenarioError, ScenarioFile, Variant};
 use skyform::sim::{run as execute, Observer, Outcome, SimError, World};
 use std::path::{Path, PathBuf};
 
@@ -19,31 +20,23 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
     match cli.command {
         Command::Run {
             scenario,
-            out,
-            force,
-            threads,
+            output,
             set,
         } => {
-            set_threads(threads)?;
-            run::run(&scenario, out, force, &set)
+            set_threads(output.threads)?;
+            run::run(&scenario, output.out, output.force, &set)
         }
-        Command::Paper {
-            out,
-            force,
-            threads,
-        } => {
-            set_threads(threads)?;
-            paper::paper(out, force)
+        Command::Paper { output } => {
+            set_threads(output.threads)?;
+            paper::paper(output.out, output.force)
         }
         Command::Sweep {
             scenario,
             param,
-            out,
-            force,
-            threads,
+            output,
         } => {
-            set_threads(threads)?;
-            sweep::sweep(&scenario, &param, out, force)
+            set_threads(output.threads)?;
+            sweep::sweep(&scenario, &param, output.out, output.force)
         }
     }
 }
@@ -131,6 +124,26 @@ pub struct SummaryFile<'a> {
     pub run: &'a RunSummary,
     /// Every parameter, defaults included.
     pub parameters: &'a ScenarioFile,
+}
+
+/// Runs one variant into `dir` (created): `timeseries.csv` and `summary.json`.
+pub fn run_into(
+    dir: &Path,
+    scenario: &str,
+    v: &Variant,
+    label: &str,
+    extra: Option<&mut dyn Observer>,
+) -> Result<RunSummary, Failure> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let summary = run_variant(&v.file, Some(dir), label, extra)?;
+    let file = SummaryFile {
+        scenario,
+        variant: &v.name,
+        run: &summary,
+        parameters: &v.file,
+    };
+    write_json(&dir.join("summary.json"), &file)?;
+    Ok(summary)
 }
 
 /// Runs one variant; writes `timeseries.csv` into `dir` when given.

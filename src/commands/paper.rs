@@ -1,10 +1,10 @@
 //! `skyform paper`: the paper's three experiments, its figures 4–13 and a report that
 //! checks every claim against a measured number.
 
-use super::{default_out, run_variant, SummaryFile};
+use super::{default_out, run_into};
 use crate::output::{write_json, AtomicDir};
 use crate::plot::{self, Figure, Panel, Path3, Series, PALETTE};
-use crate::{exit, Failure};
+use crate::Failure;
 use anyhow::{anyhow, Context};
 use serde::Serialize;
 use skyform::math::Vec3;
@@ -128,7 +128,8 @@ struct RunResult {
     source: String,
 }
 
-/// Runs everything into `out` (default `./out/paper`).
+/// Runs everything into `out` (default `./out/paper`). Exits 0 even though the
+/// faithful runs diverge: their divergence is a measured result, reported in report.md.
 pub fn paper(out: Option<PathBuf>, force: bool) -> Result<u8, Failure> {
     let out = default_out(out, "paper");
     let dir = AtomicDir::create(&out, force).map_err(Failure::input)?;
@@ -149,28 +150,17 @@ pub fn paper(out: Option<PathBuf>, force: bool) -> Result<u8, Failure> {
                 format!("runs/{key}")
             };
             let vdir = dir.path().join(&rel);
-            std::fs::create_dir_all(&vdir)
-                .with_context(|| format!("cannot create {}", vdir.display()))?;
             let mut trace = Trace {
                 every: v.file.simulation.output_every,
                 ..Trace::default()
             };
             let label = format!("{key}/{}", v.name);
-            let summary = run_variant(&v.file, Some(&vdir), &label, Some(&mut trace))?;
             let name = if scenario.name.is_empty() {
                 key.to_string()
             } else {
                 scenario.name.clone()
             };
-            write_json(
-                &vdir.join("summary.json"),
-                &SummaryFile {
-                    scenario: &name,
-                    variant: &v.name,
-                    run: &summary,
-                    parameters: &v.file,
-                },
-            )?;
+            let summary = run_into(&vdir, &name, v, &label, Some(&mut trace))?;
             let id = if scenario.has_variants {
                 format!("{key}/{}", v.name)
             } else {
@@ -202,7 +192,6 @@ pub fn paper(out: Option<PathBuf>, force: bool) -> Result<u8, Failure> {
         "figures, runs and report.md written to {}",
         final_path.display()
     );
-    let _ = exit::DIVERGED; // faithful runs are expected to diverge; that is a result, not a failure
     Ok(0)
 }
 

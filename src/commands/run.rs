@@ -1,6 +1,6 @@
 //! `skyform run`: every variant of a scenario, with CSV, JSON and a printed table.
 
-use super::{default_out, load, parse_assignment, parse_value, run_variant, stem, SummaryFile};
+use super::{default_out, load, parse_assignment, parse_value, run_into, stem};
 use crate::output::{write_json, AtomicDir};
 use crate::report;
 use crate::{exit, Failure};
@@ -29,18 +29,7 @@ pub fn run(path: &Path, out: Option<PathBuf>, force: bool, set: &[String]) -> Re
         } else {
             dir.path().to_path_buf()
         };
-        std::fs::create_dir_all(&vdir)
-            .map_err(|e| Failure::from(anyhow::anyhow!("cannot create {}: {e}", vdir.display())))?;
-        let summary = run_variant(&v.file, Some(&vdir), &v.name, None)?;
-        write_json(
-            &vdir.join("summary.json"),
-            &SummaryFile {
-                scenario: &name,
-                variant: &v.name,
-                run: &summary,
-                parameters: &v.file,
-            },
-        )?;
+        let summary = run_into(&vdir, &name, v, &v.name, None)?;
         results.push((v.name.clone(), summary));
     }
     if scenario.has_variants {
