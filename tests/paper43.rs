@@ -100,7 +100,7 @@ fn two_agents_meeting_head_on_keep_their_distance() {
         .unwrap()
         .min_agent_distance
         .expect("they meet");
-    // R_ς = 5 m; the repulsion keeps the flown positions more than 1 m apart.
+    // R_ς = 5 m; measured closest approach 2.08 m (README); assert more than 1 m.
     assert!(d > 1.0, "closest approach {d} m");
 }
 
