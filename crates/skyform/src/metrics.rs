@@ -4,7 +4,7 @@
 //! `summary.json` contains.
 
 use crate::math::Vec3;
-use crate::planner::{NeighbourGrid, Obstacle};
+use crate::planner::{NeighbourGrid, Obstacle, SphereIndex};
 use crate::sim::{Divergence, Observer, Outcome, SimError, StepView};
 use serde::{Deserialize, Serialize};
 
@@ -115,7 +115,9 @@ pub struct Activation {
 /// Formation and safety numbers of one agent.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FormationMetrics {
-    /// Minimum distance of the flown position to each obstacle centre (m).
+    /// Minimum distance of the flown position to each obstacle centre (m). With more than
+    /// 64 obstacles only approaches within `metrics.pair_range` of a sphere are tracked
+    /// (`null` otherwise).
     pub min_obstacle_center_distance: Vec<f64>,
     /// Minimum distance of the flown position to each obstacle sphere (m, negative inside).
     pub min_obstacle_surface_distance: Vec<f64>,
@@ -252,11 +254,17 @@ struct AgentAcc {
     vf_open: [Option<f64>; 2],
 }
 
+/// Above this many obstacles the per-obstacle minima are tracked only while an agent is
+/// within `pair_range` of the sphere (the others stay `null`), so metrics cost does not
+/// grow with the size of the obstacle field.
+pub const INDEX_OBSTACLES: usize = 64;
+
 /// Accumulates [`AgentMetrics`] over a run.
 pub struct MetricsObserver {
     cfg: MetricsConfig,
     bounds: Bounds,
     obstacles: Option<Vec<Obstacle>>,
+    obstacle_index: Option<SphereIndex>,
     agents: Vec<AgentAcc>,
     activations: Vec<Activation>,
     t_first: f64,
@@ -271,10 +279,21 @@ pub struct MetricsObserver {
 impl MetricsObserver {
     /// A metrics observer. `obstacles` is `Some` when the world has a planner.
     pub fn new(cfg: MetricsConfig, bounds: Bounds, obstacles: Option<Vec<Obstacle>>) -> Self {
+        let obstacle_index = obstacles
+            .as_ref()
+            .filter(|o| o.len() > INDEX_OBSTACLES)
+            .map(|o| {
+                let spheres: Vec<(Vec3, f64)> = o
+                    .iter()
+                    .map(|o| (Vec3::from(o.center), o.radius + cfg.pair_range))
+                    .collect();
+                SphereIndex::new(&spheres)
+            });
         Self {
             cfg,
             bounds,
             obstacles,
+            obstacle_index,
             agents: Vec::new(),
             activations: Vec::new(),
             t_first: 0.0,
@@ -371,13 +390,46 @@ impl Observer for MetricsObserver {
                 });
                 acc.min_agent = min_d;
                 let s = &step.samples[i];
-                for (k, o) in obstacles.iter().enumerate() {
+                let mut visit = |k: usize| {
+                    let o = &obstacles[k];
                     let c = Vec3::from(o.center);
                     let d = (p - c).norm();
                     acc.min_center[k] = acc.min_center[k].min(d);
                     acc.min_surface[k] = acc.min_surface[k].min(d - o.radius);
                     acc.min_planned_surface[k] =
                         acc.min_planned_surface[k].min((s.desired.p - c).norm() - o.radius);
+                };
+                match &self.obstacle_index {
+                    // many obstacles: only those whose sphere is within `pair_range` of the
+                    // flown or the planned position
+                    Some(idx) => {
+                        let (a, b) = (idx.candidates(&p), idx.candidates(&s.desired.p));
+                        let (mut i, mut j) = (0, 0);
+                        while i < a.len() || j < b.len() {
+                            let k = match (a.get(i), b.get(j)) {
+                                (Some(x), Some(y)) if x == y => {
+                                    i += 1;
+                                    j += 1;
+                                    *x
+                                }
+                                (Some(x), Some(y)) if x < y => {
+                                    i += 1;
+                                    *x
+                                }
+                                (Some(x), None) => {
+                                    i += 1;
+                                    *x
+                                }
+                                (_, Some(y)) => {
+                                    j += 1;
+                                    *y
+                                }
+                                (None, None) => break,
+                            };
+                            visit(k as usize);
+                        }
+                    }
+                    None => (0..obstacles.len()).for_each(&mut visit),
                 }
                 acc.max_gamma = acc.max_gamma.max(s.desired.a.norm());
                 let offset = (s.desired.p - s.reference.p).norm();
@@ -524,5 +576,57 @@ mod tests {
         let mut c = ErrorAcc::default();
         c.add(0.0, 0.0, 0.01, 1.0);
         assert_eq!(c.stats().settling_time, Some(0.0));
+    }
+}
+
+#[cfg(test)]
+mod obstacle_field_tests {
+    use super::*;
+    use crate::scenario::Scenario;
+    use crate::sim::{run, World};
+
+    fn formation_metrics(far: usize) -> FormationMetrics {
+        let mut text = String::from(
+            "[simulation]\nduration = 30.0\n[reference]\nkind = \"line\"\nvelocity = [0.0, 1.0, 0.0]\n[planner]\n\
+             [[obstacles]]\ncenter = [4.0, 15.0, 0.0]\nradius = 2.0\n",
+        );
+        for k in 0..far {
+            text.push_str(&format!(
+                "[[obstacles]]\ncenter = [{}.0, 500.0, 0.0]\nradius = 1.0\n",
+                10 * k
+            ));
+        }
+        let s = Scenario::from_toml(&text).expect("valid");
+        let f = &s.variants[0].file;
+        let mut w = World::new(f.world_setup());
+        let mut m = MetricsObserver::new(f.metrics, f.bounds(), Some(f.obstacles.clone()));
+        run(&mut w, f.steps(), &mut [&mut m]).expect("runs");
+        m.into_summary().expect("done").agents[0]
+            .formation
+            .clone()
+            .expect("planner")
+    }
+
+    #[test]
+    fn indexed_metrics_match_exact_ones_near_and_leave_far_obstacles_unknown() {
+        let exact = formation_metrics(3); // 4 obstacles: every distance tracked
+        let indexed = formation_metrics(80); // 81 obstacles: only those within pair_range
+        assert_eq!(
+            exact.min_obstacle_surface_distance[0],
+            indexed.min_obstacle_surface_distance[0]
+        );
+        assert_eq!(
+            exact.min_obstacle_center_distance[0],
+            indexed.min_obstacle_center_distance[0]
+        );
+        assert!(
+            exact.min_obstacle_surface_distance[0] < 5.0,
+            "the agent passes close"
+        );
+        assert!(exact.min_obstacle_center_distance[1].is_finite());
+        assert!(
+            indexed.min_obstacle_center_distance[1].is_infinite(),
+            "far obstacle left unknown"
+        );
     }
 }

@@ -3,6 +3,7 @@
 //! Per agent: ξ̇₁ᵈ = ξ₂ᵈ, ξ̇₂ᵈ = Γ (eq 15) with
 //! Γ = c₁(ξ₁ʳ − ξ₁ᵈ) + c₂(ξ₂ʳ − ξ₂ᵈ) + ς + ς_o + ι + ι_o (eq 16).
 
+use super::grid::SphereIndex;
 use crate::math::{angle_between, norm, Vec3};
 use crate::reference::RefPoint;
 use serde::{Deserialize, Serialize};
@@ -108,14 +109,34 @@ impl VfMode {
 pub struct Apf {
     /// Parameters.
     pub params: ApfParams,
-    /// Obstacles.
-    pub obstacles: Vec<Obstacle>,
+    obstacles: Vec<Obstacle>,
+    /// Spatial index of the obstacles' fields (only for many obstacles).
+    index: Option<SphereIndex>,
 }
+
+/// From this many obstacles on, the planner looks them up in a [`SphereIndex`].
+pub const INDEX_MIN_OBSTACLES: usize = 16;
 
 impl Apf {
     /// A planner with the given parameters and obstacles.
     pub fn new(params: ApfParams, obstacles: Vec<Obstacle>) -> Self {
-        Self { params, obstacles }
+        let index = (obstacles.len() >= INDEX_MIN_OBSTACLES).then(|| {
+            let spheres: Vec<(Vec3, f64)> = obstacles
+                .iter()
+                .map(|o| (Vec3::from(o.center), o.radius + params.range))
+                .collect();
+            SphereIndex::new(&spheres)
+        });
+        Self {
+            params,
+            obstacles,
+            index,
+        }
+    }
+
+    /// The obstacles.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
     }
 
     /// |φ′(X)| = k_ς (1/X − 1/R_ς)/X² for X ≤ R_ς, else 0 (eq 17, with its square, errata 3).
@@ -141,19 +162,32 @@ impl Apf {
     /// ς_{i,o}: outward push from every obstacle whose sphere is within R_ς (eq 20–22).
     pub fn obstacle_push(&self, p: &Vec3) -> Vec3 {
         let mut f = Vec3::zeros();
-        let range = self.params.range;
-        for o in &self.obstacles {
-            let d = p - Vec3::from(o.center);
-            let n2 = d.norm_squared();
-            let reach = o.radius + range;
-            // cheap rejection of obstacles whose field is out of reach
-            if n2 >= reach * reach || n2 == 0.0 {
-                continue;
+        match &self.index {
+            Some(idx) => {
+                for &k in idx.candidates(p) {
+                    self.add_obstacle_push(&self.obstacles[k as usize], p, &mut f);
+                }
             }
-            let n = n2.sqrt();
-            f += d * (self.magnitude(n - o.radius) / n);
+            None => {
+                for o in &self.obstacles {
+                    self.add_obstacle_push(o, p, &mut f);
+                }
+            }
         }
         f
+    }
+
+    #[inline]
+    fn add_obstacle_push(&self, o: &Obstacle, p: &Vec3, f: &mut Vec3) {
+        let d = p - Vec3::from(o.center);
+        let n2 = d.norm_squared();
+        let reach = o.radius + self.params.range;
+        // cheap rejection of obstacles whose field is out of reach
+        if n2 >= reach * reach || n2 == 0.0 {
+            return;
+        }
+        let n = n2.sqrt();
+        *f += d * (self.magnitude(n - o.radius) / n);
     }
 
     /// Whether the virtual force for repulsion `push` fires at planned velocity `v`.
@@ -320,5 +354,43 @@ mod tests {
         );
         assert!(free.y > 0.0, "attraction wins at 2 m: {free:?}");
         assert!(held.y < 0.0 && held.z > 0.0, "{held:?}");
+    }
+}
+
+#[cfg(test)]
+mod index_tests {
+    use super::*;
+
+    #[test]
+    fn indexed_and_linear_pushes_are_bitwise_equal() {
+        let obstacles: Vec<Obstacle> = (0..40)
+            .map(|k| Obstacle {
+                center: [
+                    ((k * 37) % 50) as f64,
+                    ((k * 13) % 60) as f64,
+                    ((k * 7) % 30) as f64,
+                ],
+                radius: 1.0 + (k % 5) as f64,
+            })
+            .collect();
+        let indexed = Apf::new(ApfParams::default(), obstacles.clone());
+        assert!(indexed.index.is_some());
+        let mut linear = indexed.clone();
+        linear.index = None;
+        let mut hits = 0;
+        for i in 0..60 {
+            for j in 0..60 {
+                let p = Vec3::new(
+                    i as f64 * 0.9 - 2.0,
+                    j as f64 * 1.1 - 3.0,
+                    (i * j % 31) as f64,
+                );
+                let a = indexed.obstacle_push(&p);
+                let b = linear.obstacle_push(&p);
+                assert_eq!(a, b, "at {p:?}");
+                hits += usize::from(a != Vec3::zeros());
+            }
+        }
+        assert!(hits > 100, "the field was exercised: {hits}");
     }
 }

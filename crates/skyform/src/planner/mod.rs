@@ -5,4 +5,4 @@ pub mod apf;
 pub mod grid;
 
 pub use apf::{Apf, ApfParams, Obstacle, VfMode, VirtualForce, VirtualForceRule};
-pub use grid::NeighbourGrid;
+pub use grid::{NeighbourGrid, SphereIndex};
