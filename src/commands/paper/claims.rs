@@ -1,199 +1,11 @@
-//! `skyform paper`: the paper's three experiments, its figures 4–13 and a report that
-//! checks every claim against a measured number.
+//! The paper's claims, each checked against a number read from a run's summary, and
+//! `report.md`.
 
-use super::{default_out, run_into};
-use crate::output::{write_json, AtomicDir};
-use crate::plot::{self, Figure, Panel, Path3, Series, PALETTE};
+use super::{RunResult, Used};
 use crate::Failure;
-use anyhow::{anyhow, Context};
 use serde::Serialize;
-use skyform::math::Vec3;
-use skyform::metrics::RunSummary;
-use skyform::scenario::Scenario;
-use skyform::sim::{Observer, SimError, StepView};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-
-/// The shipped scenarios the command runs (embedded: it works from any directory).
-/// (run id, scenario file name, its text, boolean overrides).
-type RunSpec = (
-    &'static str,
-    &'static str,
-    &'static str,
-    &'static [(&'static str, bool)],
-);
-
-/// A run as used: id, file, overrides.
-type Used = (String, String, Vec<(String, toml::Value)>);
-
-const RUNS: &[RunSpec] = &[
-    (
-        "4.1-ptsmc",
-        "paper-4.1-ptsmc.toml",
-        include_str!("../../scenarios/paper-4.1-ptsmc.toml"),
-        &[],
-    ),
-    (
-        "4.1-ptsmc-faithful",
-        "paper-4.1-ptsmc-faithful.toml",
-        include_str!("../../scenarios/paper-4.1-ptsmc-faithful.toml"),
-        &[],
-    ),
-    (
-        "4.1-ftsmc",
-        "paper-4.1-ftsmc.toml",
-        include_str!("../../scenarios/paper-4.1-ftsmc.toml"),
-        &[],
-    ),
-    (
-        "4.1-ftsmc-faithful",
-        "paper-4.1-ftsmc.toml",
-        include_str!("../../scenarios/paper-4.1-ftsmc.toml"),
-        &[("controller.guard.uz_floor", false)],
-    ),
-    (
-        "4.2",
-        "paper-4.2.toml",
-        include_str!("../../scenarios/paper-4.2.toml"),
-        &[],
-    ),
-    (
-        "4.2-faithful",
-        "paper-4.2.toml",
-        include_str!("../../scenarios/paper-4.2.toml"),
-        &[("controller.guard.uz_floor", false)],
-    ),
-    (
-        "4.3",
-        "paper-4.3.toml",
-        include_str!("../../scenarios/paper-4.3.toml"),
-        &[],
-    ),
-    (
-        "4.3-faithful",
-        "paper-4.3-faithful.toml",
-        include_str!("../../scenarios/paper-4.3-faithful.toml"),
-        &[],
-    ),
-];
-
-/// Per-agent signals kept in memory for the figures (at the output decimation).
-#[derive(Default)]
-struct Trace {
-    every: u64,
-    t: Vec<f64>,
-    agents: Vec<AgentTrace>,
-}
-
-#[derive(Default, Clone)]
-struct AgentTrace {
-    e: Vec<Vec3>,
-    att: Vec<Vec3>,
-    thrust: Vec<f64>,
-    tau: Vec<Vec3>,
-    fz: Vec<f64>,
-    fz_hat: Vec<f64>,
-    p: Vec<Vec3>,
-    xd: Vec<Vec3>,
-}
-
-impl Observer for Trace {
-    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
-        if !step.step.is_multiple_of(self.every) {
-            return Ok(());
-        }
-        if self.agents.is_empty() {
-            self.agents = vec![AgentTrace::default(); step.samples.len()];
-        }
-        self.t.push(step.t);
-        for (a, s) in self.agents.iter_mut().zip(step.samples) {
-            a.e.push(s.e);
-            a.att.push(s.attitude_err);
-            a.thrust.push(s.thrust);
-            a.tau.push(s.tau);
-            a.fz.push(s.disturbance.z);
-            a.fz_hat.push(s.f_hat.z);
-            a.p.push(s.kin.position);
-            a.xd.push(s.desired.p);
-        }
-        Ok(())
-    }
-}
-
-struct RunResult {
-    summary: RunSummary,
-    trace: Trace,
-    /// summary.json relative to the output directory
-    source: String,
-}
-
-/// Runs everything into `out` (default `./out/paper`). Exits 0 even though the
-/// faithful runs diverge: their divergence is a measured result, reported in report.md.
-pub fn paper(out: Option<PathBuf>, force: bool) -> Result<u8, Failure> {
-    let out = default_out(out, "paper");
-    let dir = AtomicDir::create(&out, force).map_err(Failure::input)?;
-    let mut results: BTreeMap<String, RunResult> = BTreeMap::new();
-    let mut used = Vec::new();
-    for (key, file, text, overrides) in RUNS {
-        let ov: Vec<(String, toml::Value)> = overrides
-            .iter()
-            .map(|(k, v)| (k.to_string(), toml::Value::Boolean(*v)))
-            .collect();
-        let scenario = Scenario::from_toml_with(text, &ov)
-            .map_err(|e| anyhow!("shipped scenario {file} is invalid: {e}"))?;
-        used.push((key.to_string(), file.to_string(), ov));
-        for v in &scenario.variants {
-            let rel = if scenario.has_variants {
-                format!("runs/{key}/{}", v.name)
-            } else {
-                format!("runs/{key}")
-            };
-            let vdir = dir.path().join(&rel);
-            let mut trace = Trace {
-                every: v.file.simulation.output_every,
-                ..Trace::default()
-            };
-            let label = format!("{key}/{}", v.name);
-            let name = if scenario.name.is_empty() {
-                key.to_string()
-            } else {
-                scenario.name.clone()
-            };
-            let summary = run_into(&vdir, &name, v, &label, Some(&mut trace))?;
-            let id = if scenario.has_variants {
-                format!("{key}/{}", v.name)
-            } else {
-                key.to_string()
-            };
-            results.insert(
-                id,
-                RunResult {
-                    summary,
-                    trace,
-                    source: format!("{rel}/summary.json"),
-                },
-            );
-        }
-    }
-    let get = |k: &str| {
-        results
-            .get(k)
-            .ok_or_else(|| Failure::from(anyhow!("run {k} missing")))
-    };
-    figures(dir.path(), &results).map_err(Failure::from)?;
-    let claims = claims(&get)?;
-    write_json(&dir.path().join("claims.json"), &claims)?;
-    let report = report_md(&claims, &results, &used);
-    std::fs::write(dir.path().join("report.md"), &report).context("cannot write report.md")?;
-    let final_path = dir.commit()?;
-    println!("{}", claims_table(&claims));
-    println!(
-        "figures, runs and report.md written to {}",
-        final_path.display()
-    );
-    Ok(0)
-}
 
 /// One measured number and where it comes from.
 #[derive(Debug, Clone, Serialize)]
@@ -295,7 +107,9 @@ fn max_after(r: &RunResult, agent: usize) -> (usize, f64) {
         .fold((0, -1.0), |b, (k, v)| if v > b.1 { (k, v) } else { b })
 }
 
-fn claims<'a>(get: &dyn Fn(&str) -> Result<&'a RunResult, Failure>) -> Result<Vec<Claim>, Failure> {
+pub(super) fn claims<'a>(
+    get: &dyn Fn(&str) -> Result<&'a RunResult, Failure>,
+) -> Result<Vec<Claim>, Failure> {
     let (p41, p41f, f41, f41f) = (
         get("4.1-ptsmc")?,
         get("4.1-ptsmc-faithful")?,
@@ -578,7 +392,7 @@ fn yes(m: &Measured) -> &'static str {
     }
 }
 
-fn claims_table(claims: &[Claim]) -> String {
+pub(super) fn claims_table(claims: &[Claim]) -> String {
     let mut s = String::from("| claim | paper | faithful | robust | holds (faithful / robust) |\n|---|---|---|---|---|\n");
     for c in claims {
         let f = c.faithful.as_ref();
@@ -596,7 +410,11 @@ fn claims_table(claims: &[Claim]) -> String {
     s
 }
 
-fn report_md(claims: &[Claim], results: &BTreeMap<String, RunResult>, used: &[Used]) -> String {
+pub(super) fn report_md(
+    claims: &[Claim],
+    results: &BTreeMap<String, RunResult>,
+    used: &[Used],
+) -> String {
     let mut s = String::from("# skyform paper report\n\n");
     s.push_str("Liu et al., *Adaptive Predefined-Time Sliding Mode Control for Quadrotor Formation with Obstacle and Inter-Quadrotor Avoidance*, Sensors 2023, 23, 2392 — reproduced by `skyform paper`.\n\n");
     s.push_str("*Faithful* is the paper as written (no command guard; the paper's virtual-force trigger; Γ = 1); *robust* is skyform's defaults (u_z floor of 1 m/s²; the head-on trigger; Γ = 1). Every number below is read from the `summary.json` named in `claims.json`.\n\n## Claims\n\n");
@@ -631,243 +449,8 @@ fn report_md(claims: &[Claim], results: &BTreeMap<String, RunResult>, used: &[Us
         );
     }
     s.push_str("\n## Figures\n\n");
-    for (stem, title) in FIGURES {
+    for (stem, title) in super::figures::FIGURES {
         let _ = writeln!(s, "- [{title}]({stem}.png)");
     }
     s
-}
-
-const FIGURES: [(&str, &str); 10] = [
-    (
-        "fig04_position_error",
-        "Fig. 4 — position error, PTSMC vs FTSMC (§4.1)",
-    ),
-    (
-        "fig05_attitude_error",
-        "Fig. 5 — attitude error, PTSMC vs FTSMC (§4.1)",
-    ),
-    ("fig06_lift", "Fig. 6 — lift (thrust) of PTSMC (§4.1)"),
-    (
-        "fig07_torque",
-        "Fig. 7 — attitude command τ of PTSMC (§4.1)",
-    ),
-    (
-        "fig08_disturbance_estimate",
-        "Fig. 8 — f_z and its RBF estimate (§4.2)",
-    ),
-    (
-        "fig09_formation_3d",
-        "Fig. 9 — planned and flown formation paths (§4.3)",
-    ),
-    (
-        "fig10_z_error",
-        "Fig. 10 — z error, PTSMC vs RBF-PTSMC (§4.2)",
-    ),
-    (
-        "fig11_leader_x_error",
-        "Fig. 11 — leader x tracking error (§4.3)",
-    ),
-    (
-        "fig12_leader_y_error",
-        "Fig. 12 — leader y tracking error (§4.3)",
-    ),
-    (
-        "fig13_leader_z_error",
-        "Fig. 13 — leader z tracking error (§4.3)",
-    ),
-];
-
-fn series(name: &str, color: usize, t: &[f64], y: impl Iterator<Item = f64>) -> Series {
-    Series {
-        name: name.to_string(),
-        color: PALETTE[color],
-        points: t.iter().copied().zip(y).collect(),
-    }
-}
-
-fn figures(dir: &Path, results: &BTreeMap<String, RunResult>) -> anyhow::Result<()> {
-    let r = |k: &str| results.get(k).ok_or_else(|| anyhow!("run {k} missing"));
-    let (p, f) = (&r("4.1-ptsmc")?.trace, &r("4.1-ftsmc")?.trace);
-    let axes = ["x", "y", "z"];
-    let angles = ["roll φ", "pitch θ", "yaw ψ"];
-    let two = |title: &str,
-               y: &str,
-               names: [&str; 3],
-               get: &dyn Fn(&AgentTrace, usize) -> Vec<f64>,
-               a: &Trace,
-               b: &Trace,
-               la: &str,
-               lb: &str| Figure {
-        title: title.to_string(),
-        x_label: "t (s)".into(),
-        panels: (0..3)
-            .map(|k| Panel {
-                caption: names[k].to_string(),
-                y_label: y.to_string(),
-                series: vec![
-                    series(la, 0, &a.t, get(&a.agents[0], k).into_iter()),
-                    series(lb, 1, &b.t, get(&b.agents[0], k).into_iter()),
-                ],
-            })
-            .collect(),
-    };
-    let e = |a: &AgentTrace, k: usize| a.e.iter().map(|v| v[k]).collect::<Vec<_>>();
-    let att = |a: &AgentTrace, k: usize| a.att.iter().map(|v| v[k]).collect::<Vec<_>>();
-    plot::save(
-        dir,
-        "fig04_position_error",
-        &two(
-            "Fig. 4: position error (§4.1)",
-            "e (m)",
-            [axes[0], axes[1], axes[2]].map(|a| a),
-            &e,
-            p,
-            f,
-            "PTSMC",
-            "FTSMC",
-        ),
-    )?;
-    plot::save(
-        dir,
-        "fig05_attitude_error",
-        &two(
-            "Fig. 5: attitude error against the filtered reference (§4.1)",
-            "e_A (rad)",
-            angles,
-            &att,
-            p,
-            f,
-            "PTSMC",
-            "FTSMC",
-        ),
-    )?;
-    let a0 = &p.agents[0];
-    plot::save(
-        dir,
-        "fig06_lift",
-        &Figure {
-            title: "Fig. 6: lift of PTSMC (§4.1)".into(),
-            x_label: "t (s)".into(),
-            panels: vec![Panel {
-                caption: "thrust T".into(),
-                y_label: "T (N)".into(),
-                series: vec![series("PTSMC", 0, &p.t, a0.thrust.iter().copied())],
-            }],
-        },
-    )?;
-    plot::save(
-        dir,
-        "fig07_torque",
-        &Figure {
-            title: "Fig. 7: attitude command τ of PTSMC (§4.1)".into(),
-            x_label: "t (s)".into(),
-            panels: (0..3)
-                .map(|k| Panel {
-                    caption: format!("τ {}", angles[k]),
-                    y_label: "τ (rad/s²)".into(),
-                    series: vec![series("PTSMC", 0, &p.t, a0.tau.iter().map(|v| v[k]))],
-                })
-                .collect(),
-        },
-    )?;
-    let (q, rb) = (&r("4.2/ptsmc")?.trace, &r("4.2/rbf-ptsmc")?.trace);
-    let b0 = &rb.agents[0];
-    plot::save(
-        dir,
-        "fig08_disturbance_estimate",
-        &Figure {
-            title: "Fig. 8: disturbance f_z and its RBF estimate (§4.2)".into(),
-            x_label: "t (s)".into(),
-            panels: vec![Panel {
-                caption: "f_z = 1 + 0.5 sin t".into(),
-                y_label: "f (m/s²)".into(),
-                series: vec![
-                    series("f_z (true)", 0, &rb.t, b0.fz.iter().copied()),
-                    series("f̂_z (RBF)", 1, &rb.t, b0.fz_hat.iter().copied()),
-                ],
-            }],
-        },
-    )?;
-    plot::save(
-        dir,
-        "fig10_z_error",
-        &Figure {
-            title: "Fig. 10: z error, PTSMC vs RBF-PTSMC (§4.2)".into(),
-            x_label: "t (s)".into(),
-            panels: vec![Panel {
-                caption: "e_z".into(),
-                y_label: "e_z (m)".into(),
-                series: vec![
-                    series("PTSMC", 0, &q.t, q.agents[0].e.iter().map(|v| v.z)),
-                    series("RBF-PTSMC", 1, &rb.t, b0.e.iter().map(|v| v.z)),
-                ],
-            }],
-        },
-    )?;
-    let fm = &r("4.3")?.trace;
-    let mut paths = Vec::new();
-    for (i, a) in fm.agents.iter().enumerate() {
-        let who = if i == 0 {
-            "leader".to_string()
-        } else {
-            format!("follower {i}")
-        };
-        paths.push(Path3 {
-            name: format!("{who} planned"),
-            color: PALETTE[i % 4],
-            light: true,
-            points: a.xd.iter().map(|v| (v.x, v.y, v.z)).collect(),
-        });
-        paths.push(Path3 {
-            name: format!("{who} flown"),
-            color: PALETTE[i % 4],
-            light: false,
-            points: a.p.iter().map(|v| (v.x, v.y, v.z)).collect(),
-        });
-    }
-    let spheres: Vec<([f64; 3], f64)> = results
-        .get("4.3")
-        .map(|_| {
-            vec![
-                ([0.0, 80.0, 80.0], 50.0),
-                ([60.0, 120.0, 120.0], 50.0),
-                ([-60.0, 120.0, 120.0], 50.0),
-            ]
-        })
-        .unwrap_or_default();
-    plot::save_3d(
-        dir,
-        "fig09_formation_3d",
-        "Fig. 9: planned and flown paths with the obstacle spheres (§4.3)",
-        &paths,
-        &spheres,
-    )?;
-    for (k, (stem, n)) in [
-        ("fig11_leader_x_error", "x"),
-        ("fig12_leader_y_error", "y"),
-        ("fig13_leader_z_error", "z"),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        plot::save(
-            dir,
-            stem,
-            &Figure {
-                title: format!("Fig. {}: leader {n} tracking error P − ξ_d (§4.3)", 11 + k),
-                x_label: "t (s)".into(),
-                panels: vec![Panel {
-                    caption: format!("e_{n}"),
-                    y_label: format!("e_{n} (m)"),
-                    series: vec![series(
-                        "leader",
-                        0,
-                        &fm.t,
-                        fm.agents[0].e.iter().map(|v| v[k]),
-                    )],
-                }],
-            },
-        )?;
-    }
-    Ok(())
 }

@@ -1,0 +1,453 @@
+//! The world: every agent's state vector, the held commands of the current step, and
+//! the two phases of a step — [`World::evaluate`] (the control chain, from the state at
+//! the start of the step) and [`World::advance`] (one RK4 step under zero-order hold).
+
+use super::{rk4, Divergence, Sample, WorldSetup};
+use crate::control::{extract, AttitudeControl, AttitudeTarget, PositionControl};
+use crate::estimator::rbf::MAX_NODES;
+use crate::estimator::RbfNetwork;
+use crate::math::Vec3;
+use crate::planner::{NeighbourGrid, VfMode};
+use crate::plant::{Actuation, Kinematics};
+use crate::reference::RefPoint;
+use rayon::prelude::*;
+
+#[derive(Debug, Clone, Copy)]
+struct Held {
+    act: Actuation,
+    attitude_cmd: Vec3,
+    inter_push: Vec3,
+    mode: VfMode,
+}
+
+impl Default for Held {
+    fn default() -> Self {
+        Self {
+            act: Actuation {
+                thrust: 0.0,
+                tau: Vec3::zeros(),
+            },
+            attitude_cmd: Vec3::zeros(),
+            inter_push: Vec3::zeros(),
+            mode: VfMode::default(),
+        }
+    }
+}
+
+/// Offsets of the parts of one agent's state vector.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    filter: usize,
+    plan: usize,
+    weights: usize,
+    dim: usize,
+}
+
+fn v3(x: &[f64], i: usize) -> Vec3 {
+    Vec3::new(x[i], x[i + 1], x[i + 2])
+}
+
+fn put(x: &mut [f64], i: usize, v: &Vec3) {
+    x[i..i + 3].copy_from_slice(v.as_slice());
+}
+
+/// The simulated world: all agents' states and the held controls of the current step.
+pub struct World {
+    setup: WorldSetup,
+    layout: Layout,
+    nodes: usize,
+    step: u64,
+    state: Vec<f64>,
+    held: Vec<Held>,
+    /// RBF driving terms, `nodes.max(1)` per agent
+    drive: Vec<f64>,
+    samples: Vec<Sample>,
+    scratch: rk4::Rk4Scratch,
+    planned: Vec<Vec3>,
+    grid: NeighbourGrid,
+}
+
+/// One agent's slice of the world during [`World::evaluate`].
+type AgentSlot<'a> = (
+    usize,
+    ((&'a [f64], &'a mut Held), (&'a mut [f64], &'a mut Sample)),
+);
+
+/// Agents below this count are stepped on one thread (parallel overhead dominates).
+const PARALLEL_MIN_AGENTS: usize = 64;
+
+impl World {
+    /// Builds the world at t = 0: plants at their initial kinematics, the command filter at
+    /// rest at A(0), planned state at ξ_r(0) with zero velocity, RBF weights zero.
+    pub fn new(setup: WorldSetup) -> Self {
+        let nodes = setup
+            .controller
+            .estimator
+            .as_ref()
+            .map_or(0, RbfNetwork::nodes);
+        assert!(
+            nodes <= MAX_NODES,
+            "RBF node count is validated by the scenario"
+        );
+        let dp = setup.plant.dim();
+        let layout = Layout {
+            filter: dp,
+            plan: dp + 6,
+            weights: dp + 12,
+            dim: dp + 12 + nodes,
+        };
+        let n = setup.agents.len();
+        let mut state = vec![0.0; n * layout.dim];
+        for (a, x) in setup.agents.iter().zip(state.chunks_mut(layout.dim)) {
+            setup.plant.init(&a.initial, &mut x[..dp]);
+            put(x, layout.filter, &a.initial.attitude);
+            put(x, layout.plan, &a.reference_at(0.0).p);
+        }
+        Self {
+            layout,
+            nodes,
+            step: 0,
+            held: vec![Held::default(); n],
+            drive: vec![0.0; n * nodes.max(1)],
+            samples: vec![blank_sample(); n],
+            scratch: rk4::Rk4Scratch::new(layout.dim),
+            planned: vec![Vec3::zeros(); n],
+            grid: NeighbourGrid::new(),
+            state,
+            setup,
+        }
+    }
+
+    /// The setup the world was built from.
+    pub fn setup(&self) -> &WorldSetup {
+        &self.setup
+    }
+
+    /// Current time (s).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.setup.dt
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// Number of agents.
+    pub fn agents(&self) -> usize {
+        self.setup.agents.len()
+    }
+
+    /// The samples of the last [`World::evaluate`].
+    pub fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+
+    /// The RBF weights of agent `i`.
+    pub fn weights(&self, i: usize) -> &[f64] {
+        let l = self.layout;
+        &self.state[i * l.dim + l.weights..(i + 1) * l.dim]
+    }
+
+    /// Evaluates the whole control chain at the current state, fills [`World::samples`]
+    /// and holds the commands for the next [`World::advance`]. Returns the first divergence
+    /// (lowest agent index) if any state or command is non-finite or beyond the limits.
+    pub fn evaluate(&mut self) -> Result<(), Divergence> {
+        let t = self.time();
+        let l = self.layout;
+        let n = self.agents();
+        if let Some(apf) = &self.setup.planner {
+            for (p, x) in self.planned.iter_mut().zip(self.state.chunks(l.dim)) {
+                *p = v3(x, l.plan);
+            }
+            self.grid.build(&self.planned, apf.params.range);
+        }
+        let setup = &self.setup;
+        let planned = &self.planned;
+        let grid = &self.grid;
+        let nodes = self.nodes;
+        let work = |(i, ((x, held), (drive, sample))): AgentSlot<'_>| {
+            evaluate_agent(
+                setup,
+                l,
+                planned,
+                grid,
+                i,
+                t,
+                x,
+                held,
+                &mut drive[..nodes],
+                sample,
+            )
+        };
+        let stride = nodes.max(1);
+        let result: Option<Divergence> = if setup.parallel && n >= PARALLEL_MIN_AGENTS {
+            self.state
+                .par_chunks(l.dim)
+                .zip(self.held.par_iter_mut())
+                .zip(
+                    self.drive
+                        .par_chunks_mut(stride)
+                        .zip(self.samples.par_iter_mut()),
+                )
+                .enumerate()
+                .filter_map(work)
+                .min_by_key(|d| d.agent)
+        } else {
+            self.state
+                .chunks(l.dim)
+                .zip(self.held.iter_mut())
+                .zip(self.drive.chunks_mut(stride).zip(self.samples.iter_mut()))
+                .enumerate()
+                .find_map(work)
+        };
+        match result {
+            Some(d) => Err(d),
+            None => Ok(()),
+        }
+    }
+
+    /// Advances every agent by one RK4 step with the commands held by the last
+    /// [`World::evaluate`].
+    pub fn advance(&mut self) {
+        let t = self.time();
+        let l = self.layout;
+        let nodes = self.nodes;
+        let stride = nodes.max(1);
+        let setup = &self.setup;
+        let n = self.agents();
+        let drive = &self.drive;
+        let held = &self.held;
+        let work = |scratch: &mut rk4::Rk4Scratch, (i, x): (usize, &mut [f64])| {
+            let d = &drive[i * stride..i * stride + nodes];
+            advance_agent(setup, l, i, t, x, &held[i], d, scratch);
+        };
+        if setup.parallel && n >= PARALLEL_MIN_AGENTS {
+            self.state
+                .par_chunks_mut(l.dim)
+                .enumerate()
+                .for_each_init(|| rk4::Rk4Scratch::new(l.dim), work);
+        } else {
+            let scratch = &mut self.scratch;
+            self.state
+                .chunks_mut(l.dim)
+                .enumerate()
+                .for_each(|a| work(scratch, a));
+        }
+        self.step += 1;
+    }
+}
+
+fn blank_sample() -> Sample {
+    let z = Vec3::zeros();
+    let r = RefPoint { p: z, v: z, a: z };
+    Sample {
+        agent: 0,
+        kin: Kinematics::at_rest(z),
+        reference: r,
+        desired: r,
+        e: z,
+        s: z,
+        u: z,
+        thrust: 0.0,
+        attitude_cmd: z,
+        attitude_ref: z,
+        attitude_err: z,
+        tau: z,
+        disturbance: z,
+        f_hat: z,
+        weight_max: 0.0,
+        guarded: false,
+        infeasible: false,
+        vf: VfMode::default(),
+    }
+}
+
+fn non_finite(v: &Vec3) -> Option<f64> {
+    v.iter().copied().find(|x| !x.is_finite())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn evaluate_agent(
+    setup: &WorldSetup,
+    l: Layout,
+    planned: &[Vec3],
+    grid: &NeighbourGrid,
+    i: usize,
+    t: f64,
+    x: &[f64],
+    held: &mut Held,
+    drive: &mut [f64],
+    out: &mut Sample,
+) -> Option<Divergence> {
+    let diverged = |quantity: &str, value: f64| {
+        Some(Divergence {
+            t,
+            agent: i,
+            quantity: quantity.to_string(),
+            value,
+        })
+    };
+    let c = &setup.controller;
+    let agent = &setup.agents[i];
+    let kin = setup.plant.kinematics(&x[..l.filter]);
+    for (name, v) in [
+        ("position", kin.position),
+        ("velocity", kin.velocity),
+        ("attitude", kin.attitude),
+        ("attitude rate", kin.attitude_rate),
+    ] {
+        if let Some(bad) = non_finite(&v) {
+            return diverged(name, bad);
+        }
+    }
+    let reference = agent.reference_at(t);
+
+    // planner (eq 15–22)
+    let mut inter_push = Vec3::zeros();
+    let mut mode = VfMode::default();
+    let desired = match &setup.planner {
+        None => reference,
+        Some(apf) => {
+            let p = v3(x, l.plan);
+            let v = v3(x, l.plan + 3);
+            grid.for_each_neighbour(planned, i, |j| inter_push += apf.pair_push(&p, &planned[j]));
+            mode = apf.mode(&v, &inter_push, &apf.obstacle_push(&p));
+            let a = apf.acceleration(&p, &v, &reference, &inter_push, mode);
+            RefPoint { p, v, a }
+        }
+    };
+    for (name, v) in [
+        ("planned position", desired.p),
+        ("planned acceleration", desired.a),
+    ] {
+        if let Some(bad) = non_finite(&v) {
+            return diverged(name, bad);
+        }
+    }
+
+    // position loop + estimator (eq 24–35)
+    let surface = c.position.surface(&kin, &desired);
+    let weights = &x[l.weights..l.dim];
+    let mut f_hat = Vec3::zeros();
+    if let Some(net) = &c.estimator {
+        let mut h = [0.0; MAX_NODES];
+        let h = &mut h[..net.nodes()];
+        net.hidden(&net.input(&surface), h);
+        f_hat.z = RbfNetwork::estimate(weights, h);
+        net.drive(h, surface.s.z, drive);
+    }
+    let model = setup.plant.nominal();
+    let u = c.position.control(&model, &surface, &kin, &desired, &f_hat);
+    if let Some(bad) = non_finite(&u) {
+        return diverged("thrust acceleration U", bad);
+    }
+
+    // thrust and desired attitude (eq 11–12), command filter, attitude loop (eq 46–53)
+    let cmd = extract(&u, c.yaw_d, model.mass, &c.guard);
+    if cmd.thrust == 0.0 {
+        return diverged(
+            "thrust command T (U = 0 leaves the attitude undefined)",
+            0.0,
+        );
+    }
+    let xf = v3(x, l.filter);
+    let vf = v3(x, l.filter + 3);
+    let target = AttitudeTarget {
+        a: xf,
+        a_dot: vf,
+        a_ddot: c.filter.accel(&cmd.attitude, &xf, &vf),
+    };
+    let att_surface = c.attitude.surface(&kin, &target);
+    let tau = c.attitude.control(&att_surface, &target);
+    if let Some(bad) = non_finite(&tau) {
+        return diverged("attitude command tau", bad);
+    }
+
+    let err = surface.e.norm();
+    if err > setup.limits.max_error {
+        return diverged("tracking error |P - xi_d| (m)", err);
+    }
+    let speed = kin.velocity.norm();
+    if speed > setup.limits.max_speed {
+        return diverged("speed |v| (m/s)", speed);
+    }
+    let tilt = kin.attitude.x.abs().max(kin.attitude.y.abs());
+    if tilt > setup.limits.max_tilt_deg.to_radians() {
+        return diverged("tilt max(|roll|, |pitch|) (deg)", tilt.to_degrees());
+    }
+
+    *held = Held {
+        act: Actuation {
+            thrust: cmd.thrust,
+            tau,
+        },
+        attitude_cmd: cmd.attitude,
+        inter_push,
+        mode,
+    };
+    *out = Sample {
+        agent: i,
+        kin,
+        reference,
+        desired,
+        e: surface.e,
+        s: surface.s,
+        u,
+        thrust: cmd.thrust,
+        attitude_cmd: cmd.attitude,
+        attitude_ref: xf,
+        attitude_err: att_surface.e,
+        tau,
+        disturbance: agent.disturbance.eval(t, &kin),
+        f_hat,
+        weight_max: weights.iter().fold(0.0f64, |m, w| m.max(w.abs())),
+        guarded: cmd.guarded,
+        infeasible: cmd.infeasible,
+        vf: mode,
+    };
+    None
+}
+
+#[allow(clippy::too_many_arguments)]
+fn advance_agent(
+    setup: &WorldSetup,
+    l: Layout,
+    i: usize,
+    t: f64,
+    x: &mut [f64],
+    held: &Held,
+    drive: &[f64],
+    scratch: &mut rk4::Rk4Scratch,
+) {
+    let c = &setup.controller;
+    let agent = &setup.agents[i];
+    let plant = &*setup.plant;
+    rk4::rk4_step(x, t, setup.dt, scratch, |ts, x, dx| {
+        let kin = plant.kinematics(&x[..l.filter]);
+        let f = agent.disturbance.eval(ts, &kin);
+        plant.derivative(&x[..l.filter], &held.act, &f, &mut dx[..l.filter]);
+        let xf = v3(x, l.filter);
+        let vf = v3(x, l.filter + 3);
+        put(dx, l.filter, &vf);
+        put(
+            dx,
+            l.filter + 3,
+            &c.filter.accel(&held.attitude_cmd, &xf, &vf),
+        );
+        match &setup.planner {
+            Some(apf) => {
+                let p = v3(x, l.plan);
+                let v = v3(x, l.plan + 3);
+                let a =
+                    apf.acceleration(&p, &v, &agent.reference_at(ts), &held.inter_push, held.mode);
+                put(dx, l.plan, &v);
+                put(dx, l.plan + 3, &a);
+            }
+            None => dx[l.plan..l.plan + 6].fill(0.0),
+        }
+        if let Some(net) = &c.estimator {
+            net.weight_rate(drive, &x[l.weights..l.dim], &mut dx[l.weights..l.dim]);
+        }
+    });
+}
