@@ -63,7 +63,10 @@ fn measured(r: &RunResult, value: f64, pointer: String, holds: bool, unit: &str)
     Measured {
         value,
         holds: ok,
-        text: format!("{} {unit}{}", fmt(value), status_note(r)),
+        text: match value.is_nan() || unit.is_empty() {
+            true => format!("{}{}", fmt(value), status_note(r)),
+            false => format!("{} {unit}{}", fmt(value), status_note(r)),
+        },
         source: r.source.clone(),
         pointer,
         divide_by: None,
@@ -226,7 +229,12 @@ pub(super) fn claims<'a>(
             !v.is_nan() && (w.is_nan() || v < w),
             "s",
         );
-        m.text = format!("{} (PTSMC: {} s)", m.text, fmt(w));
+        let w_text = if w.is_nan() {
+            fmt(w)
+        } else {
+            format!("{} s", fmt(w))
+        };
+        m.text = format!("{} (PTSMC: {w_text})", m.text);
         m
     };
     out.push(Claim {
