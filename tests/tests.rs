@@ -3,6 +3,7 @@
 
 mod cli;
 mod common;
+mod crosscheck;
 mod paper;
 mod paper41;
 mod paper42;

@@ -1,0 +1,73 @@
+//! An independent pure-Python implementation of the single-agent loop
+//! (`benches/python/ptsmc_single.py`) must land on the same state as skyform.
+
+use skyform::scenario::Scenario;
+use skyform::sim::{run, Observer, SimError, StepView, World};
+use std::process::Command;
+
+const SCENARIO: &str = r#"
+[simulation]
+duration = 2.0
+[controller.estimator]
+kind = "rbf"
+[[disturbance]]
+kind = "constant"
+value = 1.0
+[[disturbance]]
+kind = "sine"
+amplitude = 0.5
+frequency = 1.0
+"#;
+
+struct Last([f64; 3]);
+
+impl Observer for Last {
+    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
+        let p = step.samples[0].kin.position;
+        self.0 = [p.x, p.y, p.z];
+        Ok(())
+    }
+}
+
+#[test]
+fn python_reference_reaches_the_same_state() {
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/benches/python/ptsmc_single.py"
+    );
+    let out = Command::new("python3")
+        .args([script, "2"])
+        .output()
+        .expect("python3 runs (CPython is on every machine of this kind)");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().next().expect("state line");
+    let py: Vec<f64> = line
+        .split(',')
+        .map(|part| {
+            part.rsplit('=')
+                .next()
+                .unwrap()
+                .trim()
+                .parse()
+                .expect("number")
+        })
+        .collect();
+    let s = Scenario::from_toml(SCENARIO).expect("valid");
+    let f = &s.variants[0].file;
+    let mut w = World::new(f.world_setup());
+    let mut last = Last([0.0; 3]);
+    run(&mut w, f.steps(), &mut [&mut last]).expect("runs");
+    for k in 0..3 {
+        assert!(
+            (py[k] - last.0[k]).abs() < 1e-9,
+            "axis {k}: python {} vs skyform {}",
+            py[k],
+            last.0[k]
+        );
+    }
+}
