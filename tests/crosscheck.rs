@@ -62,12 +62,7 @@ fn python_reference_reaches_the_same_state() {
     let mut w = World::new(f.world_setup());
     let mut last = Last([0.0; 3]);
     run(&mut w, f.steps(), &mut [&mut last]).expect("runs");
-    for k in 0..3 {
-        assert!(
-            (py[k] - last.0[k]).abs() < 1e-9,
-            "axis {k}: python {} vs skyform {}",
-            py[k],
-            last.0[k]
-        );
+    for (k, (p, r)) in py.iter().zip(last.0).enumerate() {
+        assert!((p - r).abs() < 1e-9, "axis {k}: python {p} vs skyform {r}");
     }
 }
