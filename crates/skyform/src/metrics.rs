@@ -5,7 +5,8 @@
 
 use crate::math::Vec3;
 use crate::planner::{NeighbourGrid, Obstacle, SphereIndex};
-use crate::sim::{Divergence, Observer, Outcome, SimError, StepView};
+use crate::sim::{Divergence, Observer, Outcome, Sample, SimError, StepView};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Metric settings (scenario table `[metrics]`).
@@ -25,7 +26,7 @@ pub struct MetricsConfig {
     pub stall_fraction: f64,
     /// …and the plan lags the reference by more than this (m). Default 1.
     pub stall_lag: f64,
-    /// Inter-agent distances are tracked below this range (m). Default 10.
+    /// Inter-agent distances are tracked below this range (m). Default 5 (the paper's R_ς).
     pub pair_range: f64,
 }
 
@@ -38,7 +39,7 @@ impl Default for MetricsConfig {
             stuck_time: 10.0,
             stall_fraction: 0.1,
             stall_lag: 1.0,
-            pair_range: 10.0,
+            pair_range: 5.0,
         }
     }
 }
@@ -252,6 +253,7 @@ struct AgentAcc {
     longest_stall: f64,
     vf_steps: u64,
     vf_open: [Option<f64>; 2],
+    activations: Vec<Activation>,
 }
 
 /// Above this many obstacles the per-obstacle minima are tracked only while an agent is
@@ -374,148 +376,57 @@ impl Observer for MetricsObserver {
         self.t_last = t;
         self.dt = step.dt;
         self.steps += 1;
-        let cfg = self.cfg;
-        let b = self.bounds;
-        if let Some(obstacles) = &self.obstacles {
-            self.positions.clear();
-            self.positions
-                .extend(step.samples.iter().map(|s| s.kin.position));
-            self.grid.build(&self.positions, cfg.pair_range);
-            for (i, acc) in self.agents.iter_mut().enumerate() {
-                let p = self.positions[i];
-                let mut min_d = acc.min_agent;
-                self.grid.for_each_neighbour(&self.positions, i, |j| {
-                    let d = (self.positions[j] - p).norm();
-                    min_d = Some(min_d.map_or(d, |m: f64| m.min(d)));
-                });
-                acc.min_agent = min_d;
-                let s = &step.samples[i];
-                let mut visit = |k: usize| {
-                    let o = &obstacles[k];
-                    let c = Vec3::from(o.center);
-                    let d = (p - c).norm();
-                    acc.min_center[k] = acc.min_center[k].min(d);
-                    acc.min_surface[k] = acc.min_surface[k].min(d - o.radius);
-                    acc.min_planned_surface[k] =
-                        acc.min_planned_surface[k].min((s.desired.p - c).norm() - o.radius);
-                };
-                match &self.obstacle_index {
-                    // many obstacles: only those whose sphere is within `pair_range` of the
-                    // flown or the planned position
-                    Some(idx) => {
-                        let (a, b) = (idx.candidates(&p), idx.candidates(&s.desired.p));
-                        let (mut i, mut j) = (0, 0);
-                        while i < a.len() || j < b.len() {
-                            let k = match (a.get(i), b.get(j)) {
-                                (Some(x), Some(y)) if x == y => {
-                                    i += 1;
-                                    j += 1;
-                                    *x
-                                }
-                                (Some(x), Some(y)) if x < y => {
-                                    i += 1;
-                                    *x
-                                }
-                                (Some(x), None) => {
-                                    i += 1;
-                                    *x
-                                }
-                                (_, Some(y)) => {
-                                    j += 1;
-                                    *y
-                                }
-                                (None, None) => break,
-                            };
-                            visit(k as usize);
-                        }
-                    }
-                    None => (0..obstacles.len()).for_each(&mut visit),
-                }
-                acc.max_gamma = acc.max_gamma.max(s.desired.a.norm());
-                let offset = (s.desired.p - s.reference.p).norm();
-                acc.final_offset = offset;
-                acc.max_offset = acc.max_offset.max(offset);
-                let speed = s.reference.v.norm();
-                let stalled = speed > 0.0
-                    && s.desired.v.dot(&s.reference.v) / speed < cfg.stall_fraction * speed
-                    && offset > cfg.stall_lag;
-                if stalled {
-                    acc.stall += step.dt;
-                    acc.longest_stall = acc.longest_stall.max(acc.stall);
-                } else {
-                    acc.stall = 0.0;
-                }
-                for (slot, (on, kind)) in [(s.vf.inter, "inter-agent"), (s.vf.obstacle, "obstacle")]
-                    .into_iter()
-                    .enumerate()
-                {
-                    match (on, acc.vf_open[slot]) {
-                        (true, None) => acc.vf_open[slot] = Some(t),
-                        (false, Some(start)) => {
-                            self.activations.push(Activation {
-                                agent: i,
-                                kind,
-                                start,
-                                end: t,
-                            });
-                            acc.vf_open[slot] = None;
-                        }
-                        _ => {}
-                    }
-                }
-                if s.vf.any() {
-                    acc.vf_steps += 1;
-                }
+        let ctx = StepCtx {
+            t,
+            dt: step.dt,
+            cfg: self.cfg,
+            bounds: self.bounds,
+        };
+        let formation = match &self.obstacles {
+            Some(obstacles) => {
+                self.positions.clear();
+                self.positions
+                    .extend(step.samples.iter().map(|s| s.kin.position));
+                self.grid.build(&self.positions, self.cfg.pair_range);
+                Some(Formation {
+                    obstacles,
+                    index: self.obstacle_index.as_ref(),
+                    positions: &self.positions,
+                    grid: &self.grid,
+                })
             }
-        }
-        for (acc, s) in self.agents.iter_mut().zip(step.samples) {
-            for k in 0..3 {
-                acc.pos[k].add(t, s.e[k], cfg.position_tol, b.position);
-                acc.att[k].add(t, s.attitude_err[k], cfg.attitude_tol, b.attitude);
-                acc.att_raw[k].add(
-                    t,
-                    s.kin.attitude[k] - s.attitude_cmd[k],
-                    cfg.attitude_tol,
-                    b.attitude,
-                );
-                acc.peak_tau[k] = acc.peak_tau[k].max(s.tau[k].abs());
+            None => None,
+        };
+        // every agent's accumulator is touched by that agent only: the parallel loop
+        // gives the same numbers as the serial one
+        let work = |(i, (acc, s)): (usize, (&mut AgentAcc, &Sample))| {
+            if let Some(f) = &formation {
+                formation_step(acc, i, s, f, &ctx);
             }
-            if let Some(last) = acc.last_tau {
-                for k in 0..3 {
-                    acc.tau_tv[k] += (s.tau[k] - last[k]).abs();
-                }
-            }
-            acc.last_tau = Some(s.tau);
-            acc.peak_thrust = acc.peak_thrust.max(s.thrust);
-            if t > b.attitude {
-                acc.peak_tau_after = acc.peak_tau_after.max(s.tau.amax());
-            }
-            if t > b.position {
-                acc.max_tilt_after = acc
-                    .max_tilt_after
-                    .max(s.kin.attitude.x.abs().max(s.kin.attitude.y.abs()));
-            }
-            if t > 1.0 {
-                acc.peak_thrust_1s = acc.peak_thrust_1s.max(s.thrust);
-            }
-            if t >= cfg.steady_window[0] && t <= cfg.steady_window[1] {
-                acc.steady = Some(acc.steady.unwrap_or(0.0).max(s.e.z.abs()));
-            }
-            acc.fz_sq += (s.f_hat.z - s.disturbance.z).powi(2);
-            acc.n += 1;
-            acc.max_w = acc.max_w.max(s.weight_max);
-            acc.guarded += u64::from(s.guarded);
-            acc.infeasible += u64::from(s.infeasible);
+            error_step(acc, s, &ctx);
+        };
+        if step.samples.len() >= PARALLEL_MIN_AGENTS {
+            self.agents
+                .par_iter_mut()
+                .zip(step.samples.par_iter())
+                .enumerate()
+                .for_each(work);
+        } else {
+            self.agents
+                .iter_mut()
+                .zip(step.samples.iter())
+                .enumerate()
+                .for_each(work);
         }
         Ok(())
     }
 
     fn finish(&mut self, outcome: &Outcome) -> Result<(), SimError> {
         let t_end = self.t_last;
-        for (i, acc) in self.agents.iter().enumerate() {
+        for (i, acc) in self.agents.iter_mut().enumerate() {
             for (slot, kind) in [(0, "inter-agent"), (1, "obstacle")] {
-                if let Some(start) = acc.vf_open[slot] {
-                    self.activations.push(Activation {
+                if let Some(start) = acc.vf_open[slot].take() {
+                    acc.activations.push(Activation {
                         agent: i,
                         kind,
                         start,
@@ -523,12 +434,10 @@ impl Observer for MetricsObserver {
                     });
                 }
             }
+            // per agent in time order; agents in index order
+            acc.activations.sort_by(|a, b| a.start.total_cmp(&b.start));
+            self.activations.append(&mut acc.activations);
         }
-        self.activations.sort_by(|a, b| {
-            (a.agent, a.start)
-                .partial_cmp(&(b.agent, b.start))
-                .expect("finite times")
-        });
         let agents = self
             .agents
             .iter()
@@ -551,6 +460,155 @@ impl Observer for MetricsObserver {
         });
         Ok(())
     }
+}
+
+/// What every agent's metrics step reads.
+struct StepCtx {
+    t: f64,
+    dt: f64,
+    cfg: MetricsConfig,
+    bounds: Bounds,
+}
+
+/// The formation context of one step (read-only, shared by the agents).
+struct Formation<'a> {
+    obstacles: &'a [Obstacle],
+    index: Option<&'a SphereIndex>,
+    positions: &'a [Vec3],
+    grid: &'a NeighbourGrid,
+}
+
+/// Agents below this count are accumulated on one thread.
+const PARALLEL_MIN_AGENTS: usize = 64;
+
+/// Distances to obstacles and other agents, planned acceleration, progress along the
+/// reference and virtual-force activations.
+fn formation_step(acc: &mut AgentAcc, i: usize, s: &Sample, f: &Formation<'_>, ctx: &StepCtx) {
+    let p = f.positions[i];
+    let mut min_d = acc.min_agent;
+    f.grid.for_each_neighbour(f.positions, i, |j| {
+        let d = (f.positions[j] - p).norm();
+        min_d = Some(min_d.map_or(d, |m: f64| m.min(d)));
+    });
+    acc.min_agent = min_d;
+    let mut visit = |k: usize| {
+        let o = &f.obstacles[k];
+        let c = Vec3::from(o.center);
+        let d = (p - c).norm();
+        acc.min_center[k] = acc.min_center[k].min(d);
+        acc.min_surface[k] = acc.min_surface[k].min(d - o.radius);
+        acc.min_planned_surface[k] =
+            acc.min_planned_surface[k].min((s.desired.p - c).norm() - o.radius);
+    };
+    match f.index {
+        // many obstacles: only those whose sphere is within `pair_range` of the flown or
+        // the planned position (the two ascending candidate lists, merged)
+        Some(idx) => {
+            let (a, b) = (idx.candidates(&p), idx.candidates(&s.desired.p));
+            let (mut x, mut y) = (0, 0);
+            while x < a.len() || y < b.len() {
+                let k = match (a.get(x), b.get(y)) {
+                    (Some(u), Some(v)) if u == v => {
+                        x += 1;
+                        y += 1;
+                        *u
+                    }
+                    (Some(u), Some(v)) if u < v => {
+                        x += 1;
+                        *u
+                    }
+                    (Some(u), None) => {
+                        x += 1;
+                        *u
+                    }
+                    (_, Some(v)) => {
+                        y += 1;
+                        *v
+                    }
+                    (None, None) => break,
+                };
+                visit(k as usize);
+            }
+        }
+        None => (0..f.obstacles.len()).for_each(&mut visit),
+    }
+    acc.max_gamma = acc.max_gamma.max(s.desired.a.norm());
+    let offset = (s.desired.p - s.reference.p).norm();
+    acc.final_offset = offset;
+    acc.max_offset = acc.max_offset.max(offset);
+    let speed = s.reference.v.norm();
+    let stalled = speed > 0.0
+        && s.desired.v.dot(&s.reference.v) / speed < ctx.cfg.stall_fraction * speed
+        && offset > ctx.cfg.stall_lag;
+    if stalled {
+        acc.stall += ctx.dt;
+        acc.longest_stall = acc.longest_stall.max(acc.stall);
+    } else {
+        acc.stall = 0.0;
+    }
+    for (slot, (on, kind)) in [(s.vf.inter, "inter-agent"), (s.vf.obstacle, "obstacle")]
+        .into_iter()
+        .enumerate()
+    {
+        match (on, acc.vf_open[slot]) {
+            (true, None) => acc.vf_open[slot] = Some(ctx.t),
+            (false, Some(start)) => {
+                acc.activations.push(Activation {
+                    agent: i,
+                    kind,
+                    start,
+                    end: ctx.t,
+                });
+                acc.vf_open[slot] = None;
+            }
+            _ => {}
+        }
+    }
+    if s.vf.any() {
+        acc.vf_steps += 1;
+    }
+}
+
+/// Tracking errors, effort, chattering and the estimator.
+fn error_step(acc: &mut AgentAcc, s: &Sample, ctx: &StepCtx) {
+    let (t, cfg, b) = (ctx.t, &ctx.cfg, &ctx.bounds);
+    for k in 0..3 {
+        acc.pos[k].add(t, s.e[k], cfg.position_tol, b.position);
+        acc.att[k].add(t, s.attitude_err[k], cfg.attitude_tol, b.attitude);
+        acc.att_raw[k].add(
+            t,
+            s.kin.attitude[k] - s.attitude_cmd[k],
+            cfg.attitude_tol,
+            b.attitude,
+        );
+        acc.peak_tau[k] = acc.peak_tau[k].max(s.tau[k].abs());
+    }
+    if let Some(last) = acc.last_tau {
+        for k in 0..3 {
+            acc.tau_tv[k] += (s.tau[k] - last[k]).abs();
+        }
+    }
+    acc.last_tau = Some(s.tau);
+    acc.peak_thrust = acc.peak_thrust.max(s.thrust);
+    if t > b.attitude {
+        acc.peak_tau_after = acc.peak_tau_after.max(s.tau.amax());
+    }
+    if t > b.position {
+        acc.max_tilt_after = acc
+            .max_tilt_after
+            .max(s.kin.attitude.x.abs().max(s.kin.attitude.y.abs()));
+    }
+    if t > 1.0 {
+        acc.peak_thrust_1s = acc.peak_thrust_1s.max(s.thrust);
+    }
+    if t >= cfg.steady_window[0] && t <= cfg.steady_window[1] {
+        acc.steady = Some(acc.steady.unwrap_or(0.0).max(s.e.z.abs()));
+    }
+    acc.fz_sq += (s.f_hat.z - s.disturbance.z).powi(2);
+    acc.n += 1;
+    acc.max_w = acc.max_w.max(s.weight_max);
+    acc.guarded += u64::from(s.guarded);
+    acc.infeasible += u64::from(s.infeasible);
 }
 
 #[cfg(test)]
