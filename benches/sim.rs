@@ -17,22 +17,14 @@ fn setup(text: &str) -> (WorldSetup, u64) {
     (f.world_setup(), f.steps())
 }
 
-const SINGLE_RBF: &str = r#"
-[controller.estimator]
-kind = "rbf"
-[[disturbance]]
-kind = "constant"
-value = 1.0
-[[disturbance]]
-kind = "sine"
-amplitude = 0.5
-frequency = 1.0
-"#;
+/// The §4.2 scenario; its second variant is RBF-PTSMC.
+const PAPER_42: &str = include_str!("../scenarios/paper-4.2.toml");
 
 /// One quadrotor, RBF-PTSMC, paper model, dt = 1 ms: 1 000 steps per iteration.
 #[divan::bench]
 fn single_rbf_ptsmc_1000_steps(b: Bencher) {
-    let (mut s, _) = setup(SINGLE_RBF);
+    let scenario = Scenario::from_toml(PAPER_42).expect("valid");
+    let mut s = scenario.variants[1].file.world_setup();
     s.parallel = false;
     b.counter(ItemsCount::new(1000usize))
         .with_inputs(|| {

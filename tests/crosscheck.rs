@@ -5,20 +5,6 @@ use skyform::scenario::Scenario;
 use skyform::sim::{run, Observer, SimError, StepView, World};
 use std::process::Command;
 
-const SCENARIO: &str = r#"
-[simulation]
-duration = 2.0
-[controller.estimator]
-kind = "rbf"
-[[disturbance]]
-kind = "constant"
-value = 1.0
-[[disturbance]]
-kind = "sine"
-amplitude = 0.5
-frequency = 1.0
-"#;
-
 struct Last([f64; 3]);
 
 impl Observer for Last {
@@ -57,8 +43,16 @@ fn python_reference_reaches_the_same_state() {
                 .expect("number")
         })
         .collect();
-    let s = Scenario::from_toml(SCENARIO).expect("valid");
-    let f = &s.variants[0].file;
+    // the RBF-PTSMC variant of §4.2, cut to 2 s: what the Python script implements
+    let text =
+        std::fs::read_to_string(crate::common::scenario_path("paper-4.2.toml")).expect("exists");
+    let s = Scenario::from_toml_with(
+        &text,
+        &[("simulation.duration".into(), toml::Value::Float(2.0))],
+    )
+    .expect("valid");
+    assert_eq!(s.variants[1].name, "rbf-ptsmc");
+    let f = &s.variants[1].file;
     let mut w = World::new(f.world_setup());
     let mut last = Last([0.0; 3]);
     run(&mut w, f.steps(), &mut [&mut last]).expect("runs");

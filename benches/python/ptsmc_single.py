@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Pure-Python reference of skyform's single-agent step, for a speed ratio.
 
-The same closed loop as `benches/sim.rs::single_rbf_ptsmc_1000_steps` and the scenario
-below: paper model, helix reference, position and attitude PTSMC with the u_z floor,
+The same closed loop as `benches/sim.rs::single_rbf_ptsmc_1000_steps` and the
+`rbf-ptsmc` variant of `scenarios/paper-4.2.toml`: paper model, helix reference, position and attitude PTSMC with the u_z floor,
 command filter, RBF estimate of f_z = 1 + 0.5 sin t, RK4 with zero-order hold, dt = 1 ms.
 Written the way a Python simulator is (floats and the math module, no numpy: for
 3-vectors numpy's per-call overhead is larger than the arithmetic).
