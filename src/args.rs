@@ -22,9 +22,9 @@ pub struct OutputArgs {
     /// Replace the output directory if it exists.
     #[arg(long)]
     pub force: bool,
-    /// Worker threads (0 = all cores). Results do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
+    /// Worker threads (0 = all cores, at most 256). Results do not depend on it.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
+    pub threads: u16,
 }
 
 /// Subcommands.

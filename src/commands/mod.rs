@@ -41,9 +41,9 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
     }
 }
 
-fn set_threads(threads: usize) -> Result<(), Failure> {
+fn set_threads(threads: u16) -> Result<(), Failure> {
     rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
+        .num_threads(usize::from(threads))
         .build_global()
         .map_err(|e| Failure::from(anyhow!("cannot start {threads} worker threads: {e}")))
 }

@@ -153,8 +153,8 @@ pub struct ScenarioFile {
     pub variants: Vec<toml::Table>,
 }
 
-/// Largest number of agents a scenario may ask for.
-pub const MAX_AGENTS: u64 = 10_000_000;
+/// Largest number of agents a scenario may ask for (≈ 2.6 KB each: about 5 GB at the limit).
+pub const MAX_AGENTS: u64 = 2_000_000;
 /// Largest number of steps a scenario may ask for.
 pub const MAX_STEPS: u64 = 1_000_000_000;
 

@@ -201,6 +201,7 @@ fn each_rule_names_its_field() {
         ("[formation]\noffsets = [[0.0, nan, 0.0]]\n", "formation.offsets[0][1]"),
         ("[formation]\noffsets = [[1.0, 0.0, 0.0]]\n[[formation.references]]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n[[formation.references]]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n", "formation.references"),
         ("[formation.lattice]\ncount = [0, 1, 1]\nspacing = 1.0\n", "formation.lattice.count"),
+        ("[formation.lattice]\ncount = [2000, 2000, 1]\nspacing = 1.0\n", "formation.lattice.count"),
         ("[formation.lattice]\ncount = [1, 1, 1]\nspacing = 0.0\n", "formation.lattice.spacing"),
         ("[formation]\noffsets = [[1.0, 0.0, 0.0]]\n[formation.lattice]\ncount = [1, 1, 1]\nspacing = 1.0\n", "formation.lattice"),
         ("[metrics]\nposition_tol = 0.0\n", "metrics.position_tol"),
