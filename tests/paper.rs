@@ -83,6 +83,11 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
         .filter(|l| l.starts_with("| §") || l.starts_with("| (skyform)"))
         .collect();
     assert_eq!(rows.len(), claims.len(), "one report row per claim");
+    // a stray `|` inside a cell would break the Markdown table
+    assert!(
+        rows.iter().all(|r| r.matches('|').count() == 6),
+        "every claims row has 5 cells"
+    );
     for (c, row) in claims.iter().zip(&rows) {
         assert!(row.contains(c["claim"].as_str().unwrap()));
         for setup in ["faithful", "robust"] {

@@ -254,7 +254,7 @@ pub(super) fn claims<'a>(
         m.source = p.source.clone();
         m.divide_by = Some((r.source.clone(), "/agents/0/steady_max_abs_ez".into()));
         m.text = format!(
-            "{} (max |e_z| on [10, 20] s: {} m vs {} m)",
+            "{} (max abs(e_z) on [10, 20] s: {} m vs {} m)",
             m.text,
             fmt(a),
             fmt(b)
@@ -435,9 +435,11 @@ pub(super) fn report_md(
     for (k, r) in results {
         let _ = writeln!(
             s,
-            "| {k} | {}{} | {} | {} | {} |",
-            r.summary.status,
-            status_note(r),
+            "| {k} | {} | {} | {} | {} |",
+            match &r.summary.divergence {
+                Some(d) => format!("diverged at t = {:.3} s: {}", d.t, d.quantity),
+                None => r.summary.status.to_string(),
+            },
             fmt(r.summary.t_end),
             fmt(r.summary.bounds.position),
             fmt(r.summary.bounds.attitude)

@@ -366,15 +366,15 @@ fn evaluate_agent(
 
     let err = surface.e.norm();
     if err > setup.limits.max_error {
-        return diverged("tracking error |P - xi_d| (m)", err);
+        return diverged("tracking error norm(P - xi_d) (m)", err);
     }
     let speed = kin.velocity.norm();
     if speed > setup.limits.max_speed {
-        return diverged("speed |v| (m/s)", speed);
+        return diverged("speed norm(v) (m/s)", speed);
     }
     let tilt = kin.attitude.x.abs().max(kin.attitude.y.abs());
     if tilt > setup.limits.max_tilt_deg.to_radians() {
-        return diverged("tilt max(|roll|, |pitch|) (deg)", tilt.to_degrees());
+        return diverged("tilt max(abs(roll), abs(pitch)) (deg)", tilt.to_degrees());
     }
 
     *held = Held {
