@@ -109,7 +109,7 @@ pub struct Divergence {
     pub t: f64,
     /// Agent index.
     pub agent: usize,
-    /// What went wrong, e.g. "tracking error |P − ξd|".
+    /// What went wrong, e.g. "speed norm(v) (m/s)".
     pub quantity: String,
     /// Its value (may be NaN or inf).
     pub value: f64,
