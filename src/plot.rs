@@ -189,30 +189,7 @@ where
         .map_err(e)?;
     let grey = RGBColor(150, 150, 150);
     for (c, r) in spheres {
-        for k in 0..12 {
-            let lon = k as f64 * std::f64::consts::PI / 12.0;
-            let ring = (0..=48).map(|j| {
-                let a = j as f64 * std::f64::consts::TAU / 48.0;
-                (
-                    c[0] + r * a.cos() * lon.cos(),
-                    c[2] + r * a.sin(),
-                    c[1] + r * a.cos() * lon.sin(),
-                )
-            });
-            chart
-                .draw_series(LineSeries::new(ring, grey.mix(0.5)))
-                .map_err(e)?;
-        }
-        for k in 1..6 {
-            let lat = -std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::PI / 6.0;
-            let ring = (0..=48).map(|j| {
-                let a = j as f64 * std::f64::consts::TAU / 48.0;
-                (
-                    c[0] + r * lat.cos() * a.cos(),
-                    c[2] + r * lat.sin(),
-                    c[1] + r * lat.cos() * a.sin(),
-                )
-            });
+        for ring in sphere_rings(c, *r) {
             chart
                 .draw_series(LineSeries::new(ring, grey.mix(0.5)))
                 .map_err(e)?;
@@ -243,6 +220,33 @@ where
         .map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
+}
+
+/// Wireframe of a sphere: 12 meridians and 5 parallels, in plot coordinates (x, z, y).
+fn sphere_rings(c: &[f64; 3], r: f64) -> Vec<Vec<(f64, f64, f64)>> {
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    // each ring: a unit-sphere point for the angle a along it
+    let meridians = (0..12).map(|k| {
+        let lon = k as f64 * PI / 12.0;
+        Box::new(move |a: f64| (a.cos() * lon.cos(), a.cos() * lon.sin(), a.sin()))
+            as Box<dyn Fn(f64) -> (f64, f64, f64)>
+    });
+    let parallels = (1..6).map(|k| {
+        let lat = -FRAC_PI_2 + k as f64 * PI / 6.0;
+        Box::new(move |a: f64| (lat.cos() * a.cos(), lat.cos() * a.sin(), lat.sin()))
+            as Box<dyn Fn(f64) -> (f64, f64, f64)>
+    });
+    meridians
+        .chain(parallels)
+        .map(|unit| {
+            (0..=48)
+                .map(|j| {
+                    let (x, y, z) = unit(j as f64 * TAU / 48.0);
+                    (c[0] + r * x, c[2] + r * z, c[1] + r * y)
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// Writes the 3-D figure as PNG and SVG.
