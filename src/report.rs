@@ -161,12 +161,13 @@ pub fn table(scenario: &str, results: &[(String, RunSummary)]) -> String {
                     .fold(f64::INFINITY, f64::min);
                 let _ = writeln!(
                     s,
-                    "  {name} agent {}: min distance to obstacle spheres {} m, to other agents {} m, max |P - xi_d| {:.3} m, stuck {}, virtual-force steps {}",
+                    "  {name} agent {}: min distance to obstacle spheres {}, to other agents {}, max |P - xi_d| {:.3} m, stuck {} (longest stall {:.1} s), virtual-force steps {}",
                     a.agent,
-                    if min_sphere.is_finite() { format!("{min_sphere:.3}") } else { "-".into() },
-                    opt(f.min_agent_distance, 3),
+                    if min_sphere.is_finite() { format!("{min_sphere:.3} m") } else { "-".into() },
+                    f.min_agent_distance.map_or("never in range".into(), |d| format!("{d:.3} m")),
                     a.position.iter().fold(0.0f64, |m, p| m.max(p.max_abs)),
                     f.stuck,
+                    f.longest_stall,
                     f.vf_steps,
                 );
             }

@@ -41,6 +41,7 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
         "fig07_torque",
         "fig08_disturbance_estimate",
         "fig09_formation_3d",
+        "fig09b_formation_3d_detour",
         "fig10_z_error",
         "fig11_leader_x_error",
         "fig12_leader_y_error",
@@ -85,13 +86,16 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
     assert_eq!(rows.len(), claims.len(), "one report row per claim");
     // a stray `|` inside a cell would break the Markdown table
     assert!(
-        rows.iter().all(|r| r.matches('|').count() == 6),
-        "every claims row has 5 cells"
+        rows.iter().all(|r| r.matches('|').count() == 7),
+        "every claims row has 6 cells"
     );
     for (c, row) in claims.iter().zip(&rows) {
         assert!(row.contains(c["claim"].as_str().unwrap()));
-        for setup in ["faithful", "robust"] {
+        for setup in ["faithful", "robust", "beyond"] {
             let m = &c[setup];
+            if m.is_null() {
+                continue;
+            }
             let mut v = pointer(
                 &out,
                 m["source"].as_str().unwrap(),
@@ -122,4 +126,16 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
         .unwrap();
     assert_eq!(ft["robust"]["holds"], true);
     assert_eq!(ft["faithful"]["holds"], true);
+    // §4.3's local-minimum claim: fails with the spec's rules, holds with skyform's detour.
+    let trap = claims
+        .iter()
+        .find(|c| c["id"] == "4.3-no-local-minimum")
+        .unwrap();
+    assert_eq!(trap["faithful"]["holds"], false);
+    assert_eq!(trap["robust"]["holds"], false);
+    assert_eq!(trap["beyond"]["holds"], true);
+    assert!(trap["beyond"]["source"]
+        .as_str()
+        .unwrap()
+        .contains("4.3-detour"));
 }

@@ -65,6 +65,20 @@ fn head_on_rule_passes_the_obstacle_and_returns_to_the_reference() {
 }
 
 #[test]
+fn detour_rule_also_passes_the_single_obstacle() {
+    let (outcome, sum) = head_on("detour", true);
+    assert!(matches!(outcome, Outcome::Completed { .. }));
+    let f = sum.agents[0].formation.as_ref().expect("planner metrics");
+    assert!(!f.stuck, "stall {} s", f.longest_stall);
+    assert!(
+        f.min_obstacle_center_distance[0] >= 10.0 - 0.05,
+        "{:?}",
+        f.min_obstacle_center_distance
+    );
+    assert!(f.final_plan_offset < 0.1, "{} m", f.final_plan_offset);
+}
+
+#[test]
 fn paper_rule_on_a_head_on_approach_is_reported() {
     // The paper's trigger cannot fire while approaching head-on: the agent is stuck in
     // front of the sphere exactly as without a virtual force.
@@ -123,6 +137,22 @@ impl Observer for Trace {
             }
         }
         Ok(())
+    }
+}
+
+#[test]
+fn two_agents_meeting_head_on_with_the_detour_rule_pass_each_other() {
+    let text = TWO_AGENTS.replace("[planner]", "[planner.virtual_force]\nrule = \"detour\"");
+    let s = Scenario::from_toml(&text).expect("valid");
+    let (outcome, sum) = simulate(&s.variants[0].file);
+    assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
+    for a in &sum.agents {
+        let f = a.formation.as_ref().unwrap();
+        let d = f.min_agent_distance.expect("they meet");
+        // ι keeps right (ς × ẑ, opposite for the two): they swerve apart and get by
+        assert!(d > 1.0, "closest approach {d} m");
+        assert!(!f.stuck, "agent {} stalled {} s", a.agent, f.longest_stall);
+        assert!(f.final_plan_offset < 0.1, "{}", f.final_plan_offset);
     }
 }
 
@@ -188,7 +218,10 @@ fn robust_43_avoids_obstacles_and_tracks_the_plan() {
             f.max_planned_acceleration
         );
         // Each agent stalls in front of its obstacle (measured 49 s) before it slides
-        // around: the head-on trigger only fires while the agent still moves (README).
+        // around: the head-on trigger only fires while the agent still moves, and the
+        // attraction, back once ι stops, pulls the plan to the sphere's front pole while
+        // the reference is in the sphere's front half (README; the detour rule below
+        // is skyform's answer).
         assert!(
             f.stuck && f.longest_stall < 60.0,
             "stall {}",
@@ -225,4 +258,51 @@ fn faithful_43_failure_is_detected_by_the_metrics() {
         f.min_obstacle_surface_distance
     );
     assert!(f.stuck);
+}
+
+#[test]
+fn detour_43_gets_everybody_round_without_a_stall() {
+    let s = scenario("paper-4.3-detour.toml");
+    let (outcome, sum) = simulate(&s.variants[0].file);
+    assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
+    for a in &sum.agents {
+        let f = a.formation.as_ref().unwrap();
+        // planned and flown paths stay outside every sphere (measured 1.70 / 1.69 m)
+        assert!(
+            f.min_planned_surface_distance
+                .iter()
+                .chain(&f.min_obstacle_surface_distance)
+                .all(|d| *d > 1.0),
+            "agent {}: planned {:?}, flown {:?}",
+            a.agent,
+            f.min_planned_surface_distance,
+            f.min_obstacle_surface_distance
+        );
+        // nobody stuck: the longest stall is the start-up (measured 0.8 s)
+        assert!(
+            !f.stuck && f.longest_stall < 2.0,
+            "agent {}: stall {} s",
+            a.agent,
+            f.longest_stall
+        );
+        assert!(
+            f.vf_steps > 10_000,
+            "the detour is the virtual force's doing"
+        );
+        assert!(f.final_plan_offset < 0.1, "{}", f.final_plan_offset);
+        // the planned acceleration stays below half a g (measured 4.43 m/s²)
+        assert!(
+            f.max_planned_acceleration < 4.9,
+            "{}",
+            f.max_planned_acceleration
+        );
+    }
+    let leader = &sum.agents[0];
+    let e = leader
+        .position
+        .iter()
+        .map(|p| p.max_abs_after_bound)
+        .fold(0.0, f64::max);
+    // measured 0.026 m against the paper's 0.05 m
+    assert!(e <= 0.05, "leader max |P - xi_d| after the bound: {e} m");
 }

@@ -24,7 +24,8 @@ pub struct MetricsConfig {
     /// Progress stalls while the planned velocity along the reference direction is below
     /// this fraction of the reference speed… Default 0.1.
     pub stall_fraction: f64,
-    /// …and the plan lags the reference by more than this (m). Default 1.
+    /// …and the plan lags the reference by more than this along the reference's direction
+    /// of travel (m). Default 1.
     pub stall_lag: f64,
     /// Inter-agent distances are tracked below this range (m). Default 5 (the paper's R_ς).
     pub pair_range: f64,
@@ -537,9 +538,10 @@ fn formation_step(acc: &mut AgentAcc, i: usize, s: &Sample, f: &Formation<'_>, c
     acc.final_offset = offset;
     acc.max_offset = acc.max_offset.max(offset);
     let speed = s.reference.v.norm();
+    // along-track: a plan waiting *ahead* of its reference is not stuck
     let stalled = speed > 0.0
         && s.desired.v.dot(&s.reference.v) / speed < ctx.cfg.stall_fraction * speed
-        && offset > ctx.cfg.stall_lag;
+        && (s.reference.p - s.desired.p).dot(&s.reference.v) / speed > ctx.cfg.stall_lag;
     if stalled {
         acc.stall += ctx.dt;
         acc.longest_stall = acc.longest_stall.max(acc.stall);

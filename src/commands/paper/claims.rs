@@ -39,6 +39,9 @@ pub struct Claim {
     pub faithful: Option<Measured>,
     /// Robust defaults.
     pub robust: Measured,
+    /// skyform beyond the paper, where it has a setup of its own (§4.3: the `detour`
+    /// virtual force with a 5 m attraction limit, `scenarios/paper-4.3-detour.toml`).
+    pub beyond: Option<Measured>,
 }
 
 fn fmt(v: f64) -> String {
@@ -123,7 +126,7 @@ pub(super) fn claims<'a>(
         (get("4.2/ptsmc")?, get("4.2/rbf-ptsmc")?),
         (get("4.2-faithful/ptsmc")?, get("4.2-faithful/rbf-ptsmc")?),
     );
-    let (p43, p43f) = (get("4.3")?, get("4.3-faithful")?);
+    let (p43, p43f, p43d) = (get("4.3")?, get("4.3-faithful")?, get("4.3-detour")?);
     let hover = |r: &RunResult| r.summary.agents[0].peak_thrust_after_1s;
     let mut out = Vec::new();
     out.push(Claim {
@@ -133,6 +136,7 @@ pub(super) fn claims<'a>(
         criterion: "worst axis settles to 0.01 m before 2 s",
         faithful: Some(settle(p41f, "position", 2.0)),
         robust: settle(p41, "position", 2.0),
+        beyond: None,
     });
     let faster = |p: &RunResult, f: &RunResult| {
         let mut m = settle(p, "position", f64::INFINITY);
@@ -148,6 +152,7 @@ pub(super) fn claims<'a>(
         criterion: "PTSMC's worst position settling time is below FTSMC's",
         faithful: Some(faster(p41f, f41f)),
         robust: faster(p41, f41),
+        beyond: None,
     });
     let smaller = |p: &RunResult, f: &RunResult| {
         let (k, v) = max_after(p, 0);
@@ -169,6 +174,7 @@ pub(super) fn claims<'a>(
         criterion: "max |e| over the axes after 5.5 s is below FTSMC's",
         faithful: Some(smaller(p41f, f41f)),
         robust: smaller(p41, f41),
+        beyond: None,
     });
     out.push(Claim {
         id: "4.1-attitude-1s",
@@ -177,6 +183,7 @@ pub(super) fn claims<'a>(
         criterion: "worst axis of A − x_f (filtered reference) settles to 0.01 rad before 1 s",
         faithful: Some(settle(p41f, "attitude", 1.0)),
         robust: settle(p41, "attitude", 1.0),
+        beyond: None,
     });
     let smooth = |r: &RunResult| {
         let v = hover(r);
@@ -196,6 +203,7 @@ pub(super) fn claims<'a>(
         criterion: "peak thrust after 1 s below 1.5 × hover thrust (16.2 N)",
         faithful: Some(smooth(p41f)),
         robust: smooth(p41),
+        beyond: None,
     });
     let chatter = |r: &RunResult| {
         let v = r.summary.agents[0].peak_tau_after_bound;
@@ -214,6 +222,7 @@ pub(super) fn claims<'a>(
         criterion: "peak |τ| after 1.5 s below 10 rad/s² (tracking the helix needs < 1)",
         faithful: Some(chatter(p41f)),
         robust: chatter(p41),
+        beyond: None,
     });
     let z_faster = |(p, r): (&RunResult, &RunResult)| {
         let v = r.summary.agents[0].position[2]
@@ -244,6 +253,7 @@ pub(super) fn claims<'a>(
         criterion: "e_z settles to 0.01 m, earlier than without the network",
         faithful: Some(z_faster(r42f)),
         robust: z_faster(r42),
+        beyond: None,
     });
     let ratio = |(p, r): (&RunResult, &RunResult)| {
         let a = p.summary.agents[0].steady_max_abs_ez.unwrap_or(f64::NAN);
@@ -268,6 +278,7 @@ pub(super) fn claims<'a>(
         criterion: "ratio of steady max |e_z| (PTSMC / RBF-PTSMC) at least 100",
         faithful: Some(ratio(r42f)),
         robust: ratio(r42),
+        beyond: None,
     });
     let bounded = |r: &RunResult| {
         let v = r.summary.agents[0].max_abs_weight;
@@ -286,6 +297,7 @@ pub(super) fn claims<'a>(
         criterion: "max |Ŵ_j| over the run finite and below 10",
         faithful: Some(bounded(r42f.1)),
         robust: bounded(r42.1),
+        beyond: None,
     });
     let over_agents = |r: &RunResult,
                        field: &str,
@@ -327,6 +339,7 @@ pub(super) fn claims<'a>(
         criterion: "closest planned approach to any obstacle sphere is outside it",
         faithful: Some(avoid(p43f)),
         robust: avoid(p43),
+        beyond: Some(avoid(p43d)),
     });
     let trap = |r: &RunResult| {
         let (v, p) = over_agents(r, "longest_stall", &|f| vec![f.longest_stall], false);
@@ -339,6 +352,7 @@ pub(super) fn claims<'a>(
         criterion: "longest stall of progress along the reference below 10 s (metrics.stuck_time)",
         faithful: Some(trap(p43f)),
         robust: trap(p43),
+        beyond: Some(trap(p43d)),
     });
     let back = |r: &RunResult| {
         let (v, p) = over_agents(
@@ -356,6 +370,7 @@ pub(super) fn claims<'a>(
         criterion: "final |ξ_d − ξ_r| below 0.1 m for every agent",
         faithful: Some(back(p43f)),
         robust: back(p43),
+        beyond: Some(back(p43d)),
     });
     let lead = |r: &RunResult| {
         let (k, v) = max_after(r, 0);
@@ -374,6 +389,7 @@ pub(super) fn claims<'a>(
         criterion: "leader max |P − ξ_d| per axis after T_c1 + T_c2",
         faithful: Some(lead(p43f)),
         robust: lead(p43),
+        beyond: Some(lead(p43d)),
     });
     let ft_bound = |r: &RunResult| {
         let b = r.summary.bounds.position;
@@ -388,6 +404,7 @@ pub(super) fn claims<'a>(
         criterion: "worst position axis settles before the bound",
         faithful: Some(ft_bound(f41f)),
         robust: ft_bound(f41),
+        beyond: None,
     });
     Ok(out)
 }
@@ -401,18 +418,20 @@ fn yes(m: &Measured) -> &'static str {
 }
 
 pub(super) fn claims_table(claims: &[Claim]) -> String {
-    let mut s = String::from("| claim | paper | faithful | robust | holds (faithful / robust) |\n|---|---|---|---|---|\n");
+    let mut s = String::from("| claim | paper | faithful | robust | beyond (skyform) | holds (faithful / robust / beyond) |\n|---|---|---|---|---|---|\n");
     for c in claims {
-        let f = c.faithful.as_ref();
+        let (f, b) = (c.faithful.as_ref(), c.beyond.as_ref());
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} / {} |",
+            "| {} | {} | {} | {} | {} | {} / {} / {} |",
             c.claim,
             c.paper,
             f.map_or("—".into(), |m| m.text.clone()),
             c.robust.text,
+            b.map_or("—".into(), |m| m.text.clone()),
             f.map_or("—", yes),
-            yes(&c.robust)
+            yes(&c.robust),
+            b.map_or("—", yes)
         );
     }
     s
@@ -425,7 +444,7 @@ pub(super) fn report_md(
 ) -> String {
     let mut s = String::from("# skyform paper report\n\n");
     s.push_str("Liu et al., *Adaptive Predefined-Time Sliding Mode Control for Quadrotor Formation with Obstacle and Inter-Quadrotor Avoidance*, Sensors 2023, 23, 2392 — reproduced by `skyform paper`.\n\n");
-    s.push_str("*Faithful* is the paper as written (no command guard; the paper's virtual-force trigger; Γ = 1); *robust* is skyform's defaults (u_z floor of 1 m/s²; the head-on trigger; Γ = 1). Every number below is read from the `summary.json` named in `claims.json`.\n\n## Claims\n\n");
+    s.push_str("*Faithful* is the paper as written (no command guard; the paper's virtual-force trigger; Γ = 1); *robust* is skyform's defaults (u_z floor of 1 m/s²; the head-on trigger; Γ = 1); *beyond* is a setup of skyform's own where the robust one fails a claim (§4.3: the `detour` virtual force with a 5 m attraction limit, `scenarios/paper-4.3-detour.toml`; not the paper's method). Every number below is read from the `summary.json` named in `claims.json`.\n\n## Claims\n\n");
     s.push_str(&claims_table(claims));
     s.push_str("\n## Criteria\n\n");
     for c in claims {

@@ -6,7 +6,7 @@ use anyhow::anyhow;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-pub(super) const FIGURES: [(&str, &str); 10] = [
+pub(super) const FIGURES: [(&str, &str); 11] = [
     (
         "fig04_position_error",
         "Fig. 4 — position error, PTSMC vs FTSMC (§4.1)",
@@ -27,6 +27,10 @@ pub(super) const FIGURES: [(&str, &str); 10] = [
     (
         "fig09_formation_3d",
         "Fig. 9 — planned and flown formation paths (§4.3)",
+    ),
+    (
+        "fig09b_formation_3d_detour",
+        "Fig. 9b — the same with skyform's detour virtual force (beyond the paper)",
     ),
     (
         "fig10_z_error",
@@ -173,44 +177,44 @@ pub(super) fn figures(dir: &Path, results: &BTreeMap<String, RunResult>) -> anyh
             }],
         },
     )?;
-    let fm = &r("4.3")?.trace;
-    let mut paths = Vec::new();
-    for (i, a) in fm.agents.iter().enumerate() {
-        let who = if i == 0 {
-            "leader".to_string()
-        } else {
-            format!("follower {i}")
-        };
-        paths.push(Path3 {
-            name: format!("{who} planned"),
-            color: PALETTE[i % 4],
-            light: true,
-            points: a.xd.iter().map(|v| (v.x, v.y, v.z)).collect(),
-        });
-        paths.push(Path3 {
-            name: format!("{who} flown"),
-            color: PALETTE[i % 4],
-            light: false,
-            points: a.p.iter().map(|v| (v.x, v.y, v.z)).collect(),
-        });
+    for (key, stem, title) in [
+        (
+            "4.3",
+            "fig09_formation_3d",
+            "Fig. 9: planned and flown paths with the obstacle spheres (§4.3, head-on rule)",
+        ),
+        (
+            "4.3-detour",
+            "fig09b_formation_3d_detour",
+            "Fig. 9b: the same with skyform's detour virtual force (beyond the paper)",
+        ),
+    ] {
+        let run = r(key)?;
+        let mut paths = Vec::new();
+        for (i, a) in run.trace.agents.iter().enumerate() {
+            let who = if i == 0 {
+                "leader".to_string()
+            } else {
+                format!("follower {i}")
+            };
+            paths.push(Path3 {
+                name: format!("{who} planned"),
+                color: PALETTE[i % 4],
+                light: true,
+                points: a.xd.iter().map(|v| (v.x, v.y, v.z)).collect(),
+            });
+            paths.push(Path3 {
+                name: format!("{who} flown"),
+                color: PALETTE[i % 4],
+                light: false,
+                points: a.p.iter().map(|v| (v.x, v.y, v.z)).collect(),
+            });
+        }
+        let spheres: Vec<([f64; 3], f64)> =
+            run.obstacles.iter().map(|o| (o.center, o.radius)).collect();
+        plot::save_3d(dir, stem, title, &paths, &spheres)?;
     }
-    let spheres: Vec<([f64; 3], f64)> = results
-        .get("4.3")
-        .map(|_| {
-            vec![
-                ([0.0, 80.0, 80.0], 50.0),
-                ([60.0, 120.0, 120.0], 50.0),
-                ([-60.0, 120.0, 120.0], 50.0),
-            ]
-        })
-        .unwrap_or_default();
-    plot::save_3d(
-        dir,
-        "fig09_formation_3d",
-        "Fig. 9: planned and flown paths with the obstacle spheres (§4.3)",
-        &paths,
-        &spheres,
-    )?;
+    let (fm, fd) = (&r("4.3")?.trace, &r("4.3-detour")?.trace);
     for (k, (stem, n)) in [
         ("fig11_leader_x_error", "x"),
         ("fig12_leader_y_error", "y"),
@@ -228,12 +232,20 @@ pub(super) fn figures(dir: &Path, results: &BTreeMap<String, RunResult>) -> anyh
                 panels: vec![Panel {
                     caption: format!("e_{n}"),
                     y_label: format!("e_{n} (m)"),
-                    series: vec![series(
-                        "leader",
-                        0,
-                        &fm.t,
-                        fm.agents[0].e.iter().map(|v| v[k]),
-                    )],
+                    series: vec![
+                        series(
+                            "head-on rule",
+                            0,
+                            &fm.t,
+                            fm.agents[0].e.iter().map(|v| v[k]),
+                        ),
+                        series(
+                            "detour rule (skyform)",
+                            1,
+                            &fd.t,
+                            fd.agents[0].e.iter().map(|v| v[k]),
+                        ),
+                    ],
                 }],
             },
         )?;

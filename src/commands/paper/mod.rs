@@ -10,6 +10,7 @@ use crate::Failure;
 use anyhow::{anyhow, Context};
 use skyform::math::Vec3;
 use skyform::metrics::RunSummary;
+use skyform::planner::apf::Obstacle;
 use skyform::scenario::Scenario;
 use skyform::sim::{Observer, SimError, StepView};
 use std::collections::BTreeMap;
@@ -76,6 +77,12 @@ const RUNS: &[RunSpec] = &[
         include_str!("../../../scenarios/paper-4.3-faithful.toml"),
         &[],
     ),
+    (
+        "4.3-detour",
+        "paper-4.3-detour.toml",
+        include_str!("../../../scenarios/paper-4.3-detour.toml"),
+        &[],
+    ),
 ];
 
 /// Per-agent signals kept in memory for the figures (at the output decimation).
@@ -124,6 +131,8 @@ impl Observer for Trace {
 pub(crate) struct RunResult {
     pub(crate) summary: RunSummary,
     pub(crate) trace: Trace,
+    /// The scenario's obstacles (for the 3-D figures).
+    pub(crate) obstacles: Vec<Obstacle>,
     /// summary.json relative to the output directory
     pub(crate) source: String,
 }
@@ -171,6 +180,7 @@ pub fn paper(out: Option<PathBuf>, force: bool) -> Result<u8, Failure> {
                 RunResult {
                     summary,
                     trace,
+                    obstacles: v.file.obstacles.clone(),
                     source: format!("{rel}/summary.json"),
                 },
             );

@@ -19,6 +19,12 @@ pub enum VirtualForceRule {
     /// (∠(ξ₂ᵈ, −ς) < α); ι along the part of ẑ perpendicular to ς ("climb over").
     #[default]
     HeadOn,
+    /// [skyform, beyond the spec] fires while the attraction pushes the plan into a
+    /// repulsion field (attraction · ς < 0, at any speed: the condition under which APF
+    /// has its local minima), keeps the attraction instead of suspending it, and points ι
+    /// along the reference's direction of travel projected onto the plane ⊥ ς (fallback:
+    /// ẑ ⊥ ς for obstacles, ς × ẑ for agents): the plan slides round the obstacle.
+    Detour,
 }
 
 /// Virtual-force settings.
@@ -61,6 +67,10 @@ pub struct ApfParams {
     /// Smallest distance used in the repulsion magnitude (m); inside an obstacle sphere the
     /// push stays outward at this distance. [choice] 0.1.
     pub min_distance: f64,
+    /// [skyform] Beyond this distance from the reference the position attraction keeps the
+    /// magnitude c₁·limit (a conic potential far away, quadratic near). `None` (default):
+    /// eq 16 as written, linear in the distance however far the plan lags.
+    pub attraction_limit: Option<f64>,
     /// The virtual force.
     pub virtual_force: VirtualForce,
 }
@@ -73,6 +83,7 @@ impl Default for ApfParams {
             k_rep: 50.0,
             range: 5.0,
             min_distance: 0.1,
+            attraction_limit: None,
             virtual_force: VirtualForce::default(),
         }
     }
@@ -190,42 +201,59 @@ impl Apf {
         *f += d * (self.magnitude(n - o.radius) / n);
     }
 
-    /// Whether the virtual force for repulsion `push` fires at planned velocity `v`.
-    pub fn triggers(&self, v: &Vec3, push: &Vec3, threshold_deg: f64) -> bool {
+    /// The attraction c₁(ξʳ − ξᵈ) + c₂(ξ̇ʳ − ξ̇ᵈ) of eq 16, the position term capped at
+    /// c₁·`attraction_limit` when that is set.
+    pub fn attraction(&self, p: &Vec3, v: &Vec3, r: &RefPoint) -> Vec3 {
+        let mut e = r.p - p;
+        if let Some(limit) = self.params.attraction_limit {
+            let n = norm(&e);
+            if n > limit {
+                e *= limit / n;
+            }
+        }
+        e * self.params.c1 + (r.v - v) * self.params.c2
+    }
+
+    /// Whether the virtual force for repulsion `push` fires at planned velocity `v` with
+    /// attraction `attract`.
+    pub fn triggers(&self, v: &Vec3, attract: &Vec3, push: &Vec3, threshold_deg: f64) -> bool {
         let vf = &self.params.virtual_force;
         if !vf.enabled {
             return false;
         }
-        let against = match vf.rule {
-            VirtualForceRule::Paper => *push,
-            VirtualForceRule::HeadOn => -push,
+        let within = |against: Vec3| {
+            angle_between(v, &against).is_some_and(|a| a < threshold_deg.to_radians())
         };
-        angle_between(v, &against).is_some_and(|a| a < threshold_deg.to_radians())
+        match vf.rule {
+            VirtualForceRule::Paper => within(*push),
+            VirtualForceRule::HeadOn => within(-push),
+            VirtualForceRule::Detour => attract.dot(push) < 0.0,
+        }
     }
 
-    /// ι for repulsion `push`: ‖ι‖ = ‖ς‖, ι ⊥ ς, direction by rule.
-    pub fn virtual_force(&self, push: &Vec3) -> Vec3 {
+    /// ι for repulsion `push`: ‖ι‖ = ‖ς‖, ι ⊥ ς, direction by rule. `travel` is the
+    /// reference velocity ξ̇ʳ; `obstacle` tells the obstacle force from the inter-agent one.
+    pub fn virtual_force(&self, push: &Vec3, travel: &Vec3, obstacle: bool) -> Vec3 {
         let n = norm(push);
         if n == 0.0 {
             return Vec3::zeros();
         }
         let u = push / n;
+        let perp = |a: &Vec3| a - u * u.dot(a);
+        let or = |a: Vec3, b: &dyn Fn() -> Vec3| if norm(&a) < 1e-9 { b() } else { a };
+        let climb = || or(perp(&Vec3::z()), &|| perp(&Vec3::x()));
+        let right = || or(u.cross(&Vec3::z()), &|| u.cross(&Vec3::x()));
         let dir = match self.params.virtual_force.rule {
-            VirtualForceRule::Paper => {
-                let c = u.cross(&Vec3::z());
-                if norm(&c) < 1e-9 {
-                    u.cross(&Vec3::x())
+            VirtualForceRule::Paper => right(),
+            VirtualForceRule::HeadOn => climb(),
+            VirtualForceRule::Detour => {
+                let along = perp(travel);
+                if norm(&along) > 1e-3 * norm(travel) {
+                    along
+                } else if obstacle {
+                    climb()
                 } else {
-                    c
-                }
-            }
-            VirtualForceRule::HeadOn => {
-                let perp = |a: Vec3| a - u * u.dot(&a);
-                let z = perp(Vec3::z());
-                if norm(&z) < 1e-9 {
-                    perp(Vec3::x())
-                } else {
-                    z
+                    right()
                 }
             }
         };
@@ -233,11 +261,19 @@ impl Apf {
     }
 
     /// The virtual-force mode for the coming step (evaluated at its start).
-    pub fn mode(&self, v: &Vec3, inter_push: &Vec3, obstacle_push: &Vec3) -> VfMode {
+    pub fn mode(
+        &self,
+        p: &Vec3,
+        v: &Vec3,
+        r: &RefPoint,
+        inter_push: &Vec3,
+        obstacle_push: &Vec3,
+    ) -> VfMode {
         let vf = &self.params.virtual_force;
+        let attract = self.attraction(p, v, r);
         VfMode {
-            inter: self.triggers(v, inter_push, vf.alpha_deg),
-            obstacle: self.triggers(v, obstacle_push, vf.beta_deg),
+            inter: self.triggers(v, &attract, inter_push, vf.alpha_deg),
+            obstacle: self.triggers(v, &attract, obstacle_push, vf.beta_deg),
         }
     }
 
@@ -253,15 +289,15 @@ impl Apf {
     ) -> Vec3 {
         let obs = self.obstacle_push(p);
         let mut g = inter_push + obs;
-        if mode.any() {
-            if mode.inter {
-                g += self.virtual_force(inter_push);
-            }
-            if mode.obstacle {
-                g += self.virtual_force(&obs);
-            }
-        } else {
-            g += (r.p - p) * self.params.c1 + (r.v - v) * self.params.c2;
+        if mode.inter {
+            g += self.virtual_force(inter_push, &r.v, false);
+        }
+        if mode.obstacle {
+            g += self.virtual_force(&obs, &r.v, true);
+        }
+        // the paper's rules suspend the attraction (c₁ = c₂ = 0) while ι acts; detour keeps it
+        if !mode.any() || self.params.virtual_force.rule == VirtualForceRule::Detour {
+            g += self.attraction(p, v, r);
         }
         g
     }
@@ -309,26 +345,103 @@ mod tests {
         let p = Vec3::new(0.0, 6.0, 0.0);
         let push = a.obstacle_push(&p);
         let approaching = Vec3::new(0.0, 1.0, 0.0);
-        assert!(a.triggers(&approaching, &push, 10.0));
+        let attract = Vec3::new(0.0, 5.0, 0.0);
+        assert!(a.triggers(&approaching, &attract, &push, 10.0));
         let mut paper = a.clone();
         paper.params.virtual_force.rule = VirtualForceRule::Paper;
-        assert!(!paper.triggers(&approaching, &push, 10.0));
-        assert!(paper.triggers(&-approaching, &push, 10.0));
+        assert!(!paper.triggers(&approaching, &attract, &push, 10.0));
+        assert!(paper.triggers(&-approaching, &attract, &push, 10.0));
+        let travel = Vec3::new(0.0, 1.0, 0.0);
         // ι is perpendicular to ς with the same norm.
         for apf in [&a, &paper] {
-            let iota = apf.virtual_force(&push);
+            let iota = apf.virtual_force(&push, &travel, true);
             assert!(iota.dot(&push).abs() < 1e-9 * push.norm_squared());
             assert!((iota.norm() - push.norm()).abs() < 1e-9);
         }
         // head-on climbs over: ι has a positive z component
-        assert!(a.virtual_force(&push).z > 0.0);
+        assert!(a.virtual_force(&push, &travel, true).z > 0.0);
     }
 
     #[test]
     fn no_trigger_without_velocity_or_push() {
         let a = apf();
-        assert!(!a.triggers(&Vec3::zeros(), &Vec3::x(), 10.0));
-        assert!(!a.triggers(&Vec3::x(), &Vec3::zeros(), 10.0));
+        let pull = -Vec3::x();
+        assert!(!a.triggers(&Vec3::zeros(), &pull, &Vec3::x(), 10.0));
+        assert!(!a.triggers(&Vec3::x(), &pull, &Vec3::zeros(), 10.0));
+    }
+
+    fn detour() -> Apf {
+        let mut a = apf();
+        a.params.virtual_force.rule = VirtualForceRule::Detour;
+        a
+    }
+
+    #[test]
+    fn detour_fires_while_the_attraction_pushes_into_the_field_even_at_rest() {
+        let a = detour();
+        let push = a.obstacle_push(&Vec3::new(0.0, 6.0, 0.0)); // along −y
+        let into = Vec3::new(0.0, 3.0, 0.0);
+        assert!(a.triggers(&Vec3::zeros(), &into, &push, 10.0));
+        assert!(!a.triggers(&Vec3::zeros(), &-into, &push, 10.0));
+        assert!(!a.triggers(&Vec3::zeros(), &into, &Vec3::zeros(), 10.0));
+    }
+
+    #[test]
+    fn detour_points_along_the_travel_and_falls_back_by_kind() {
+        let a = detour();
+        // ς along −y at a point above the axis: the travel (+y) has a part ⊥ ς
+        let push = Vec3::new(0.0, -1.0, 1.0);
+        let travel = Vec3::new(0.0, 1.0, 0.0);
+        let iota = a.virtual_force(&push, &travel, true);
+        assert!((iota.norm() - push.norm()).abs() < 1e-12);
+        assert!(iota.dot(&push).abs() < 1e-12);
+        assert!(iota.dot(&travel) > 0.0, "slides forward: {iota:?}");
+        // head-on (travel ∥ ς): obstacles climb, agents keep right (antisymmetric in ς)
+        let head_on = Vec3::new(0.0, -3.0, 0.0);
+        assert!(a.virtual_force(&head_on, &travel, true).z > 0.0);
+        let mine = a.virtual_force(&head_on, &travel, false);
+        let theirs = a.virtual_force(&-head_on, &-travel, false);
+        assert!(
+            mine.z.abs() < 1e-12 && (mine + theirs).norm() < 1e-12,
+            "{mine:?}"
+        );
+    }
+
+    #[test]
+    fn attraction_limit_caps_the_position_term_only() {
+        let mut a = apf();
+        let r = RefPoint {
+            p: Vec3::new(0.0, 100.0, 0.0),
+            v: Vec3::new(0.0, 1.0, 0.0),
+            a: Vec3::zeros(),
+        };
+        let free = a.attraction(&Vec3::zeros(), &Vec3::zeros(), &r);
+        assert!((free.y - 102.0).abs() < 1e-12);
+        a.params.attraction_limit = Some(5.0);
+        let capped = a.attraction(&Vec3::zeros(), &Vec3::zeros(), &r);
+        assert!((capped.y - 7.0).abs() < 1e-12, "{capped:?}");
+        let near = a.attraction(&Vec3::new(0.0, 98.0, 0.0), &Vec3::zeros(), &r);
+        assert!((near.y - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn detour_keeps_the_attraction_while_active() {
+        let a = detour();
+        let r = RefPoint {
+            p: Vec3::new(0.0, 20.0, 0.0),
+            v: Vec3::zeros(),
+            a: Vec3::zeros(),
+        };
+        let (p, v) = (Vec3::new(0.0, 6.0, 0.0), Vec3::zeros());
+        let on = VfMode {
+            inter: false,
+            obstacle: true,
+        };
+        let g = a.acceleration(&p, &v, &r, &Vec3::zeros(), on);
+        let expected = a.obstacle_push(&p)
+            + a.virtual_force(&a.obstacle_push(&p), &r.v, true)
+            + a.attraction(&p, &v, &r);
+        assert!((g - expected).norm() < 1e-12);
     }
 
     #[test]

@@ -271,6 +271,9 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
                 "m",
             );
         }
+        if let Some(limit) = p.attraction_limit {
+            c.positive("planner.attraction_limit", limit, "m");
+        }
         c.range(
             "planner.virtual_force.alpha_deg",
             p.virtual_force.alpha_deg,

@@ -312,7 +312,7 @@ fn evaluate_agent(
             let p = v3(x, l.plan);
             let v = v3(x, l.plan + 3);
             grid.for_each_neighbour(planned, i, |j| inter_push += apf.pair_push(&p, &planned[j]));
-            mode = apf.mode(&v, &inter_push, &apf.obstacle_push(&p));
+            mode = apf.mode(&p, &v, &reference, &inter_push, &apf.obstacle_push(&p));
             let a = apf.acceleration(&p, &v, &reference, &inter_push, mode);
             RefPoint { p, v, a }
         }
