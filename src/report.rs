@@ -44,6 +44,51 @@ pub struct VariantRow {
     pub max_abs_weight: f64,
     /// When and where it diverged.
     pub divergence: Option<skyform::sim::Divergence>,
+    /// With a planner: the formation numbers, worst over all agents.
+    pub formation: Option<FormationRow>,
+}
+
+/// The formation numbers of one variant, worst over all agents.
+#[derive(Debug, Clone, Serialize)]
+pub struct FormationRow {
+    /// Some agent was stuck.
+    pub stuck: bool,
+    /// Longest stall of any agent (s).
+    pub longest_stall: f64,
+    /// Closest flown approach to any obstacle sphere (m, negative inside; `null` without obstacles).
+    pub min_obstacle_surface_distance: Option<f64>,
+    /// Closest approach of two agents (m; `null` if none came within `metrics.pair_range`).
+    pub min_agent_distance: Option<f64>,
+    /// Largest planned acceleration ‖Γ‖ (m/s²).
+    pub max_planned_acceleration: f64,
+    /// Largest final ‖ξ_d − ξ_r‖ (m).
+    pub final_plan_offset: f64,
+}
+
+fn formation_row(s: &RunSummary) -> Option<FormationRow> {
+    let fs: Vec<_> = s
+        .agents
+        .iter()
+        .filter_map(|a| a.formation.as_ref())
+        .collect();
+    if fs.is_empty() {
+        return None;
+    }
+    let min = |v: &mut dyn Iterator<Item = f64>| {
+        v.filter(|x| x.is_finite())
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x))))
+    };
+    let max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, f64::max);
+    Some(FormationRow {
+        stuck: fs.iter().any(|f| f.stuck),
+        longest_stall: max(&mut fs.iter().map(|f| f.longest_stall)),
+        min_obstacle_surface_distance: min(&mut fs
+            .iter()
+            .flat_map(|f| f.min_obstacle_surface_distance.iter().copied())),
+        min_agent_distance: min(&mut fs.iter().filter_map(|f| f.min_agent_distance)),
+        max_planned_acceleration: max(&mut fs.iter().map(|f| f.max_planned_acceleration)),
+        final_plan_offset: max(&mut fs.iter().map(|f| f.final_plan_offset)),
+    })
 }
 
 /// `comparison.json`.
@@ -93,6 +138,7 @@ pub fn comparison(scenario: &str, results: &[(String, RunSummary)]) -> Compariso
                 fz_estimate_rms_error: a.map_or(0.0, |a| a.fz_estimate_rms_error),
                 max_abs_weight: a.map_or(0.0, |a| a.max_abs_weight),
                 divergence: s.divergence.clone(),
+                formation: formation_row(s),
             }
         })
         .collect();
@@ -188,15 +234,16 @@ pub struct SweepRow {
 /// `sweep.csv`: one line per setting and variant.
 pub fn sweep_csv(rows: &[SweepRow]) -> String {
     let mut s = String::from(
-        "setting,variant,status,steady_max_abs_ez,z_accuracy_ratio_vs_first,ez_settling,max_abs_weight,fz_estimate_rms_error,tau_variation_per_s_max,peak_thrust\n",
+        "setting,variant,status,steady_max_abs_ez,z_accuracy_ratio_vs_first,ez_settling,max_abs_weight,fz_estimate_rms_error,tau_variation_per_s_max,peak_thrust,stuck,longest_stall,min_obstacle_surface_distance,min_agent_distance,max_planned_acceleration,divergence_t\n",
     );
     let o = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for r in rows {
         for v in &r.comparison.variants {
+            let f = v.formation.as_ref();
             let _ = writeln!(
                 s,
-                "\"{}\",{},{},{},{},{},{},{},{},{}",
-                r.setting,
+                "\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                r.setting.replace('"', "\"\""),
                 v.name,
                 v.status,
                 o(v.steady_max_abs_ez),
@@ -205,7 +252,13 @@ pub fn sweep_csv(rows: &[SweepRow]) -> String {
                 v.max_abs_weight,
                 v.fz_estimate_rms_error,
                 v.tau_variation_per_s.iter().fold(0.0f64, |m, x| m.max(*x)),
-                v.peak_thrust
+                v.peak_thrust,
+                f.map_or(String::new(), |f| f.stuck.to_string()),
+                o(f.map(|f| f.longest_stall)),
+                o(f.and_then(|f| f.min_obstacle_surface_distance)),
+                o(f.and_then(|f| f.min_agent_distance)),
+                o(f.map(|f| f.max_planned_acceleration)),
+                o(v.divergence.as_ref().map(|d| d.t)),
             );
         }
     }
@@ -215,14 +268,26 @@ pub fn sweep_csv(rows: &[SweepRow]) -> String {
 /// The printed sweep table.
 pub fn sweep_table(rows: &[SweepRow]) -> String {
     let mut s = String::new();
-    let _ = writeln!(
+    let planner = rows
+        .iter()
+        .flat_map(|r| &r.comparison.variants)
+        .any(|v| v.formation.is_some());
+    let _ = write!(
         s,
         "{:<44} {:<12} {:<10} {:>12} {:>9} {:>10} {:>9} {:>12}",
         "setting", "variant", "status", "steady|ez|", "ratio", "ez settle", "max|W|", "tau TV/s"
     );
+    if planner {
+        let _ = write!(
+            s,
+            " {:>6} {:>9} {:>12} {:>10}",
+            "stuck", "stall s", "min sphere m", "max Γ m/s²"
+        );
+    }
+    s.push('\n');
     for r in rows {
         for v in &r.comparison.variants {
-            let _ = writeln!(
+            let _ = write!(
                 s,
                 "{:<44} {:<12} {:<10} {:>12} {:>9} {:>10} {:>9.3} {:>12.1}",
                 r.setting,
@@ -236,6 +301,17 @@ pub fn sweep_table(rows: &[SweepRow]) -> String {
                 v.max_abs_weight,
                 v.tau_variation_per_s.iter().fold(0.0f64, |m, x| m.max(*x)),
             );
+            if let Some(f) = v.formation.as_ref().filter(|_| planner) {
+                let _ = write!(
+                    s,
+                    " {:>6} {:>9.1} {:>12} {:>10.2}",
+                    f.stuck,
+                    f.longest_stall,
+                    opt(f.min_obstacle_surface_distance, 3),
+                    f.max_planned_acceleration
+                );
+            }
+            s.push('\n');
         }
     }
     s

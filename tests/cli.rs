@@ -256,3 +256,65 @@ fn outputs_are_byte_identical_across_thread_counts() {
     assert_eq!(outputs[0], outputs[1], "1 vs 2 threads");
     assert_eq!(outputs[0], outputs[2], "parallel vs serial");
 }
+
+#[test]
+fn sweep_tabulates_every_setting_with_the_formation_numbers() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sc = dir.path().join("head-on.toml");
+    // one agent flying at a sphere on its path (as in paper43::head_on)
+    std::fs::write(
+        &sc,
+        r#"
+[simulation]
+duration = 120.0
+[reference]
+kind = "line"
+velocity = [0.0, 1.0, 0.0]
+[planner]
+[[obstacles]]
+center = [0.0, 30.0, 0.0]
+radius = 10.0
+"#,
+    )
+    .unwrap();
+    let out = dir.path().join("sw");
+    let o = skyform(
+        &[
+            "sweep",
+            sc.to_str().unwrap(),
+            "--param",
+            "planner.virtual_force.rule=paper,head-on,detour",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("stall s"), "{}", text(&o));
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).expect("csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    // the setting is one quoted field, its inner quotes doubled
+    assert!(
+        csv.contains("\"planner.virtual_force.rule=\"\"detour\"\"\","),
+        "{csv}"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3);
+    let stuck: Vec<&str> = rows.iter().map(|r| r[col("stuck")]).collect();
+    // the paper's trigger never fires on a head-on approach; head-on gets round after a
+    // stall longer than stuck_time (15 s, see paper43); detour without one
+    assert_eq!(stuck, ["true", "true", "false"], "{csv}");
+    for r in &rows {
+        let d: f64 = r[col("min_obstacle_surface_distance")].parse().unwrap();
+        assert!(d > 0.0, "{csv}");
+        assert_eq!(r[col("status")], "completed");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(
+        json[2]["comparison"]["variants"][0]["formation"]["stuck"],
+        false
+    );
+}

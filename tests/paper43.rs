@@ -56,6 +56,13 @@ fn head_on_rule_passes_the_obstacle_and_returns_to_the_reference() {
         "back on the reference: {} m",
         f.final_plan_offset
     );
+    // it gets round, but only after stalling in front of the sphere for longer than
+    // stuck_time (measured 15.1 s), so the stuck flag is set: reported, not hidden
+    assert!(
+        f.stuck && f.longest_stall > 10.0 && f.longest_stall < 20.0,
+        "stall {} s",
+        f.longest_stall
+    );
     let e_end = sum.agents[0]
         .position
         .iter()
@@ -69,7 +76,8 @@ fn detour_rule_also_passes_the_single_obstacle() {
     let (outcome, sum) = head_on("detour", true);
     assert!(matches!(outcome, Outcome::Completed { .. }));
     let f = sum.agents[0].formation.as_ref().expect("planner metrics");
-    assert!(!f.stuck, "stall {} s", f.longest_stall);
+    // no stall at all (measured 0 s)
+    assert!(f.longest_stall < 1.0, "stall {} s", f.longest_stall);
     assert!(
         f.min_obstacle_center_distance[0] >= 10.0 - 0.05,
         "{:?}",
