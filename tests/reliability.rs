@@ -97,9 +97,19 @@ fn every_shipped_scenario_loads_and_runs_briefly() {
         for v in &s.variants {
             let mut w = World::new(v.file.world_setup());
             let outcome = run(&mut w, v.file.steps(), &mut []).expect("runs");
-            // the faithful §4.1 setup diverges within 0.1 s by design (README)
-            let faithful_41 = path.to_string_lossy().contains("4.1-ptsmc-faithful");
-            if !faithful_41 {
+            // diverging within 0.2 s is their measured result (README): the faithful §4.1
+            // setup (0.073 s) and the PTSMC on a rigid body with 20 ms motor lag (0.094 s)
+            let name = path.to_string_lossy();
+            let early = name.contains("4.1-ptsmc-faithful")
+                || (name.contains("rigid-4.1") && v.name == "rigid-lag");
+            if early {
+                assert!(
+                    matches!(outcome, skyform::sim::Outcome::Diverged(_)),
+                    "{} {}: {outcome:?}",
+                    path.display(),
+                    v.name
+                );
+            } else {
                 assert!(
                     matches!(outcome, skyform::sim::Outcome::Completed { .. }),
                     "{} {}: {outcome:?}",

@@ -9,3 +9,4 @@ mod paper41;
 mod paper42;
 mod paper43;
 mod reliability;
+mod rigid;

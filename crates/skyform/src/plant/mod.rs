@@ -5,8 +5,10 @@
 //! rigid body with quaternion attitude) can be added without touching them.
 
 pub mod paper;
+pub mod rigid;
 
 pub use paper::PaperQuadrotor;
+pub use rigid::{RigidQuadrotor, RotorParams};
 
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
@@ -43,6 +45,21 @@ pub struct Actuation {
     pub thrust: f64,
     /// Attitude command τ: angular acceleration of A (rad/s²), eq 9–10.
     pub tau: Vec3,
+    /// Rotor thrust commands (N), filled in by [`Plant::hold`] for plants that have rotors
+    /// (zero otherwise).
+    pub rotors: [f64; 4],
+}
+
+/// Which plant model flies the vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlantModel {
+    /// The paper's model, eq 7–10 (Ä = τ).
+    #[default]
+    Paper,
+    /// Beyond the paper: a rigid body with quaternion attitude and four rotors
+    /// ([`RigidQuadrotor`]).
+    RigidBody,
 }
 
 /// Physical parameters of one quadrotor (paper §4 values by default).
@@ -59,6 +76,10 @@ pub struct VehicleParams {
     pub inertia: [f64; 3],
     /// Arm length l (m). Paper: 0.21 (unused by the paper model).
     pub arm: f64,
+    /// The plant model. Default: the paper's.
+    pub model: PlantModel,
+    /// Rotors (used by the rigid-body model only).
+    pub rotors: RotorParams,
 }
 
 impl Default for VehicleParams {
@@ -69,6 +90,8 @@ impl Default for VehicleParams {
             drag: [0.1, 0.1, 0.1],
             inertia: [1.22, 1.22, 1.22],
             arm: 0.21,
+            model: PlantModel::Paper,
+            rotors: RotorParams::default(),
         }
     }
 }
@@ -77,6 +100,14 @@ impl VehicleParams {
     /// Drag per unit mass, K = [k_x, k_y, k_z]/m (1/s), eq 7.
     pub fn drag_per_mass(&self) -> Vec3 {
         Vec3::from(self.drag) / self.mass
+    }
+
+    /// The plant these parameters describe.
+    pub fn plant(&self) -> std::sync::Arc<dyn Plant> {
+        match self.model {
+            PlantModel::Paper => std::sync::Arc::new(PaperQuadrotor::new(*self)),
+            PlantModel::RigidBody => std::sync::Arc::new(RigidQuadrotor::new(*self)),
+        }
     }
 
     /// What the controllers assume about the vehicle (everything but the disturbance).
@@ -115,6 +146,13 @@ pub trait Plant: Send + Sync {
     fn init(&self, k: &Kinematics, x: &mut [f64]);
     /// Reads the kinematics from a state vector.
     fn kinematics(&self, x: &[f64]) -> Kinematics;
+    /// What the plant holds over the coming step for the controller's command `u`, issued
+    /// in state `x` (zero-order hold). The paper's model holds `u` itself; a plant with
+    /// rotors allocates them here.
+    fn hold(&self, x: &[f64], u: &Actuation) -> Actuation {
+        let _ = x;
+        *u
+    }
     /// Time derivative of the state under actuation `u` and external acceleration `f_ext`
     /// (the unknown disturbance F, m/s²), written into `dx`.
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]);

@@ -80,6 +80,7 @@ mod tests {
         let u = Actuation {
             thrust: 1.1 * 9.81,
             tau: Vec3::zeros(),
+            rotors: [0.0; 4],
         };
         let mut dx = [1.0; 12];
         q.derivative(&x, &u, &Vec3::zeros(), &mut dx);
@@ -94,6 +95,7 @@ mod tests {
         let u = Actuation {
             thrust: 1.1 * 9.81,
             tau: Vec3::zeros(),
+            rotors: [0.0; 4],
         };
         let mut dx = [0.0; 12];
         q.derivative(&x, &u, &Vec3::zeros(), &mut dx);

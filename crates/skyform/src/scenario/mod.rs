@@ -15,11 +15,10 @@ use crate::estimator::{RbfNetwork, RbfParams};
 use crate::math::Vec3;
 use crate::metrics::{Bounds, MetricsConfig};
 use crate::planner::{Apf, ApfParams, Obstacle};
-use crate::plant::{Kinematics, PaperQuadrotor, VehicleParams};
+use crate::plant::{Kinematics, VehicleParams};
 use crate::reference::Reference;
 use crate::sim::{AgentSetup, ControllerSetup, Limits, WorldSetup};
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
 
 pub use validate::FieldError;
 
@@ -444,7 +443,7 @@ impl ScenarioFile {
             .collect();
         WorldSetup {
             dt: self.simulation.dt,
-            plant: Arc::new(PaperQuadrotor::new(self.vehicle)),
+            plant: self.vehicle.plant(),
             controller,
             planner: self.planner.map(|p| Apf::new(p, self.obstacles.clone())),
             agents,

@@ -160,6 +160,19 @@ fn each_rule_names_its_field() {
         ("[vehicle]\ndrag = [0.1, -0.1, 0.1]\n", "vehicle.drag[1]"),
         ("[vehicle]\ninertia = [1.0, 1.0, 0.0]\n", "vehicle.inertia[2]"),
         ("[vehicle]\narm = 0.0\n", "vehicle.arm"),
+        ("[vehicle]\nmodel = \"brick\"\n", "vehicle.model"),
+        (
+            "[vehicle.rotors]\nyaw_coefficient = 0.0\n",
+            "vehicle.rotors.yaw_coefficient",
+        ),
+        (
+            "[vehicle.rotors]\ntime_constant = 0.0001\n",
+            "vehicle.rotors.time_constant",
+        ),
+        (
+            "[vehicle.rotors]\nmin_thrust = 2.0\nmax_thrust = 1.0\n",
+            "vehicle.rotors.max_thrust",
+        ),
         ("[reference]\nkind = \"helix\"\nradius = -1.0\nrate = 1.0\n", "reference.radius"),
         ("[reference]\nkind = \"line\"\nvelocity = [inf, 0.0, 0.0]\n", "reference.velocity[0]"),
         ("[reference]\nkind = \"hover\"\nposition = [0.0, nan, 0.0]\n", "reference.position[1]"),
@@ -194,6 +207,7 @@ fn each_rule_names_its_field() {
         ("[planner]\nc1 = -1.0\n", "planner.c1"),
         ("[planner]\nrange = 0.0\n", "planner.range"),
         ("[planner]\nmin_distance = 6.0\n", "planner.min_distance"),
+        ("[planner]\nattraction_limit = 0.0\n", "planner.attraction_limit"),
         ("[planner.virtual_force]\nalpha_deg = 0.0\n", "planner.virtual_force.alpha_deg"),
         ("[planner.virtual_force]\nbeta_deg = 180.0\n", "planner.virtual_force.beta_deg"),
         ("[[obstacles]]\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n", "obstacles"),

@@ -213,6 +213,29 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
         c.positive(&format!("vehicle.inertia[{k}]"), v.inertia[k], "kg*m^2");
     }
     c.positive("vehicle.arm", v.arm, "m");
+    let r = &v.rotors;
+    c.positive("vehicle.rotors.yaw_coefficient", r.yaw_coefficient, "m");
+    // RK4 on ḟ = (f_cmd − f)/τ_m is stable and meaningful only for τ_m ≥ dt
+    let (tm, dt) = (r.time_constant, f.simulation.dt);
+    if !(tm == 0.0 || (tm.is_finite() && tm >= dt)) {
+        c.push(
+            "vehicle.rotors.time_constant",
+            format!("= {tm} s is out of range; allowed 0 (no lag) or [{dt}, inf) s (at least simulation.dt)"),
+        );
+    }
+    if let Some(lo) = r.min_thrust {
+        c.finite("vehicle.rotors.min_thrust", lo, "N");
+    }
+    if let Some(hi) = r.max_thrust {
+        let lo = r.min_thrust.filter(|l| l.is_finite()).unwrap_or(0.0);
+        c.range(
+            "vehicle.rotors.max_thrust",
+            hi,
+            B::Open(lo.max(0.0)),
+            B::None,
+            "N",
+        );
+    }
 
     check_reference(&mut c, "reference", &f.reference);
 

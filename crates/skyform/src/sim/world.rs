@@ -26,6 +26,7 @@ impl Default for Held {
             act: Actuation {
                 thrust: 0.0,
                 tau: Vec3::zeros(),
+                rotors: [0.0; 4],
             },
             attitude_cmd: Vec3::zeros(),
             inter_push: Vec3::zeros(),
@@ -378,10 +379,14 @@ fn evaluate_agent(
     }
 
     *held = Held {
-        act: Actuation {
-            thrust: cmd.thrust,
-            tau,
-        },
+        act: setup.plant.hold(
+            &x[..l.filter],
+            &Actuation {
+                thrust: cmd.thrust,
+                tau,
+                rotors: [0.0; 4],
+            },
+        ),
         attitude_cmd: cmd.attitude,
         inter_push,
         mode,
