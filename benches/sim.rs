@@ -20,10 +20,23 @@ fn setup(text: &str) -> (WorldSetup, u64) {
 /// The §4.2 scenario; its second variant is RBF-PTSMC.
 const PAPER_42: &str = include_str!("../scenarios/paper-4.2.toml");
 
-/// One quadrotor, RBF-PTSMC, paper model, dt = 1 ms: 1 000 steps per iteration.
-#[divan::bench]
-fn single_rbf_ptsmc_1000_steps(b: Bencher) {
-    let scenario = Scenario::from_toml(PAPER_42).expect("valid");
+/// One quadrotor, RBF-PTSMC, dt = 1 ms: 1 000 steps per iteration, on the paper model
+/// with RK4 (the headline number), on the rigid-body plant, and with adaptive
+/// Dormand–Prince.
+#[divan::bench(args = ["paper-rk4", "rigid-body-rk4", "paper-dopri5"])]
+fn single_rbf_ptsmc_1000_steps(b: Bencher, case: &str) {
+    let (model, integrator) = case.rsplit_once('-').expect("model-integrator");
+    let ov = [
+        (
+            "vehicle.model".to_string(),
+            toml::Value::String(model.into()),
+        ),
+        (
+            "simulation.integrator".to_string(),
+            toml::Value::String(integrator.into()),
+        ),
+    ];
+    let scenario = Scenario::from_toml_with(PAPER_42, &ov).expect("valid");
     let mut s = scenario.variants[1].file.world_setup();
     s.parallel = false;
     b.counter(ItemsCount::new(1000usize))

@@ -52,3 +52,60 @@ fn faithful_41_diverges_with_finite_numbers_before() {
     );
     assert!(a.peak_thrust.is_finite() && a.position.iter().all(|p| p.max_abs.is_finite()));
 }
+
+/// Flown positions every 10 ms.
+struct Path(Vec<skyform::math::Vec3>);
+
+impl skyform::sim::Observer for Path {
+    fn observe(&mut self, step: &skyform::sim::StepView<'_>) -> Result<(), skyform::sim::SimError> {
+        if step.step.is_multiple_of(10) {
+            self.0.push(step.samples[0].kin.position);
+        }
+        Ok(())
+    }
+}
+
+fn flown(name: &str, integrator: &str) -> (Vec<skyform::math::Vec3>, skyform::metrics::RunSummary) {
+    let text = std::fs::read_to_string(crate::common::scenario_path(name)).unwrap();
+    let ov = [(
+        "simulation.integrator".to_string(),
+        toml::Value::String(integrator.into()),
+    )];
+    let s = skyform::scenario::Scenario::from_toml_with(&text, &ov).expect("valid");
+    let f = &s.variants[0].file;
+    let mut w = skyform::sim::World::new(f.world_setup());
+    let mut m = skyform::metrics::MetricsObserver::new(f.metrics, f.bounds(), None);
+    let mut p = Path(Vec::new());
+    skyform::sim::run(&mut w, f.steps(), &mut [&mut p, &mut m]).expect("runs");
+    (p.0, m.into_summary().unwrap())
+}
+
+#[test]
+fn rk4_at_1_ms_agrees_with_adaptive_dormand_prince() {
+    // PTSMC: the two integrators agree to a few nanometres over 20 s (measured 3.2e-9 m)
+    let (a, sa) = flown("paper-4.1-ptsmc.toml", "rk4");
+    let (b, sb) = flown("paper-4.1-ptsmc.toml", "dopri5");
+    assert_eq!(a.len(), b.len());
+    let d = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max);
+    assert!(d < 1e-7, "max |P_rk4 - P_dopri5| = {d} m");
+    assert_eq!(sa.position_settling(), sb.position_settling());
+    // FTSMC's |e|^(a-1) terms make its loop stiff near e = 0: the paths differ by
+    // ≈0.6 mm, the settling time by no more than a step or two (measured 1.625 / 1.624 s)
+    let (a, sa) = flown("paper-4.1-ftsmc.toml", "rk4");
+    let (b, sb) = flown("paper-4.1-ftsmc.toml", "dopri5");
+    let d = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max);
+    assert!(d < 2e-3, "FTSMC: max |P_rk4 - P_dopri5| = {d} m");
+    let (ta, tb) = (
+        sa.position_settling().unwrap(),
+        sb.position_settling().unwrap(),
+    );
+    assert!((ta - tb).abs() < 0.01, "{ta} vs {tb}");
+}

@@ -70,6 +70,11 @@ fn parallel_and_serial_runs_are_identical() {
     let c = digest(SWARM, true);
     assert_eq!(a, b, "parallel differs from serial");
     assert_eq!(b, c, "two parallel runs differ");
+    // the adaptive integrator carries no step size from one agent to the next
+    let dp = SWARM.replace("duration = 0.5", "duration = 0.5\nintegrator = \"dopri5\"");
+    let (d, e) = (digest(&dp, false), digest(&dp, true));
+    assert_eq!(d, e, "dopri5: parallel differs from serial");
+    assert_ne!(d, a, "dopri5 was used");
 }
 
 #[test]

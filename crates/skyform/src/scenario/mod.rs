@@ -17,7 +17,8 @@ use crate::metrics::{Bounds, MetricsConfig};
 use crate::planner::{Apf, ApfParams, Obstacle};
 use crate::plant::{Kinematics, VehicleParams};
 use crate::reference::Reference;
-use crate::sim::{AgentSetup, ControllerSetup, Limits, WorldSetup};
+use crate::sim::dopri::Tolerance;
+use crate::sim::{AgentSetup, ControllerSetup, Integrator, IntegratorKind, Limits, WorldSetup};
 use serde::{Deserialize, Serialize};
 
 pub use validate::FieldError;
@@ -34,6 +35,10 @@ pub struct SimulationFile {
     pub output_every: u64,
     /// Advance agents in parallel (results are identical). Default true.
     pub parallel: bool,
+    /// `"rk4"` (default) or `"dopri5"` (adaptive, for accuracy checks).
+    pub integrator: IntegratorKind,
+    /// Tolerance of `"dopri5"`.
+    pub tolerance: Tolerance,
     /// Divergence bounds.
     pub limits: Limits,
 }
@@ -45,6 +50,8 @@ impl Default for SimulationFile {
             duration: 20.0,
             output_every: 10,
             parallel: true,
+            integrator: IntegratorKind::Rk4,
+            tolerance: Tolerance::default(),
             limits: Limits::default(),
         }
     }
@@ -443,6 +450,10 @@ impl ScenarioFile {
             .collect();
         WorldSetup {
             dt: self.simulation.dt,
+            integrator: Integrator {
+                kind: self.simulation.integrator,
+                tolerance: self.simulation.tolerance,
+            },
             plant: self.vehicle.plant(),
             controller,
             planner: self.planner.map(|p| Apf::new(p, self.obstacles.clone())),

@@ -205,6 +205,15 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
         "deg",
     );
 
+    c.range(
+        "simulation.tolerance.rtol",
+        s.tolerance.rtol,
+        B::Open(0.0),
+        B::Open(1.0),
+        "",
+    );
+    c.positive("simulation.tolerance.atol", s.tolerance.atol, "");
+
     let v = &f.vehicle;
     c.positive("vehicle.mass", v.mass, "kg");
     c.non_negative("vehicle.gravity", v.gravity, "m/s^2");

@@ -1,12 +1,14 @@
-//! The closed-loop simulation (spec §9): a [`World`] of agents stepped with RK4 under a
-//! zero-order hold on the control, and an [`executor`] that hands each step to observers.
+//! The closed-loop simulation (spec §9): a [`World`] of agents stepped with RK4 (or, as an
+//! accuracy check, adaptive Dormand–Prince) under a zero-order hold on the control, and an
+//! [`executor`] that hands each step to observers.
 //!
 //! One step of one agent, following the data flow of spec §0:
 //! reference → planner → position control (+ RBF estimate) → thrust and A_d → command
 //! filter → attitude control → plant. The control is evaluated once from the state at
 //! the start of the step ([`World::evaluate`]); then plant, filter, planner and RBF
-//! weights advance together by one RK4 step ([`World::advance`]).
+//! weights advance together over the step ([`World::advance`]).
 
+pub mod dopri;
 pub mod executor;
 pub mod rk4;
 mod world;
@@ -83,11 +85,70 @@ impl Default for Limits {
     }
 }
 
+/// How the state advances over one control interval (spec §9).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorKind {
+    /// One classical RK4 step per interval. [choice] default.
+    #[default]
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4) sub-steps to a tolerance (an accuracy check).
+    Dopri5,
+}
+
+/// The integrator with its tolerance.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Integrator {
+    /// Which method.
+    pub kind: IntegratorKind,
+    /// Tolerance (Dormand–Prince only).
+    pub tolerance: dopri::Tolerance,
+}
+
+/// Buffers of either integrator, one per thread.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    rk4: rk4::Rk4Scratch,
+    dopri: dopri::DopriScratch,
+}
+
+impl Scratch {
+    /// Buffers for states of length `n`.
+    pub fn new(n: usize) -> Self {
+        Self {
+            rk4: rk4::Rk4Scratch::new(n),
+            dopri: dopri::DopriScratch::default(),
+        }
+    }
+}
+
+impl Integrator {
+    /// Advances `x` from `t` by `dt`; `f(t, x, dx)` writes the derivative.
+    #[inline]
+    pub fn advance(
+        &self,
+        x: &mut [f64],
+        t: f64,
+        dt: f64,
+        scratch: &mut Scratch,
+        f: impl Fn(f64, &[f64], &mut [f64]),
+    ) {
+        match self.kind {
+            IntegratorKind::Rk4 => rk4::rk4_step(x, t, dt, &mut scratch.rk4, f),
+            IntegratorKind::Dopri5 => {
+                dopri::dopri5_interval(x, t, dt, &self.tolerance, &mut scratch.dopri, f);
+            }
+        }
+    }
+}
+
 /// Everything a world is built from.
 #[derive(Clone)]
 pub struct WorldSetup {
     /// Step dt (s).
     pub dt: f64,
+    /// How the state advances over a step.
+    pub integrator: Integrator,
     /// The plant model (shared by all agents).
     pub plant: Arc<dyn Plant>,
     /// The controller chain.

@@ -2,7 +2,7 @@
 //! the two phases of a step — [`World::evaluate`] (the control chain, from the state at
 //! the start of the step) and [`World::advance`] (one RK4 step under zero-order hold).
 
-use super::{rk4, Divergence, Sample, WorldSetup};
+use super::{Divergence, Sample, Scratch, WorldSetup};
 use crate::control::{extract, AttitudeControl, AttitudeTarget, PositionControl};
 use crate::estimator::rbf::MAX_NODES;
 use crate::estimator::RbfNetwork;
@@ -63,7 +63,7 @@ pub struct World {
     /// RBF driving terms, `nodes.max(1)` per agent
     drive: Vec<f64>,
     samples: Vec<Sample>,
-    scratch: rk4::Rk4Scratch,
+    scratch: Scratch,
     planned: Vec<Vec3>,
     grid: NeighbourGrid,
 }
@@ -111,7 +111,7 @@ impl World {
             held: vec![Held::default(); n],
             drive: vec![0.0; n * nodes.max(1)],
             samples: vec![blank_sample(); n],
-            scratch: rk4::Rk4Scratch::new(layout.dim),
+            scratch: Scratch::new(layout.dim),
             planned: vec![Vec3::zeros(); n],
             grid: NeighbourGrid::new(),
             state,
@@ -219,7 +219,7 @@ impl World {
         let n = self.agents();
         let drive = &self.drive;
         let held = &self.held;
-        let work = |scratch: &mut rk4::Rk4Scratch, (i, x): (usize, &mut [f64])| {
+        let work = |scratch: &mut Scratch, (i, x): (usize, &mut [f64])| {
             let d = &drive[i * stride..i * stride + nodes];
             advance_agent(setup, l, i, t, x, &held[i], d, scratch);
         };
@@ -227,7 +227,7 @@ impl World {
             self.state
                 .par_chunks_mut(l.dim)
                 .enumerate()
-                .for_each_init(|| rk4::Rk4Scratch::new(l.dim), work);
+                .for_each_init(|| Scratch::new(l.dim), work);
         } else {
             let scratch = &mut self.scratch;
             self.state
@@ -423,36 +423,43 @@ fn advance_agent(
     x: &mut [f64],
     held: &Held,
     drive: &[f64],
-    scratch: &mut rk4::Rk4Scratch,
+    scratch: &mut Scratch,
 ) {
     let c = &setup.controller;
     let agent = &setup.agents[i];
     let plant = &*setup.plant;
-    rk4::rk4_step(x, t, setup.dt, scratch, |ts, x, dx| {
-        let kin = plant.kinematics(&x[..l.filter]);
-        let f = agent.disturbance.eval(ts, &kin);
-        plant.derivative(&x[..l.filter], &held.act, &f, &mut dx[..l.filter]);
-        let xf = v3(x, l.filter);
-        let vf = v3(x, l.filter + 3);
-        put(dx, l.filter, &vf);
-        put(
-            dx,
-            l.filter + 3,
-            &c.filter.accel(&held.attitude_cmd, &xf, &vf),
-        );
-        match &setup.planner {
-            Some(apf) => {
-                let p = v3(x, l.plan);
-                let v = v3(x, l.plan + 3);
-                let a =
-                    apf.acceleration(&p, &v, &agent.reference_at(ts), &held.inter_push, held.mode);
-                put(dx, l.plan, &v);
-                put(dx, l.plan + 3, &a);
+    setup
+        .integrator
+        .advance(x, t, setup.dt, scratch, |ts, x, dx| {
+            let kin = plant.kinematics(&x[..l.filter]);
+            let f = agent.disturbance.eval(ts, &kin);
+            plant.derivative(&x[..l.filter], &held.act, &f, &mut dx[..l.filter]);
+            let xf = v3(x, l.filter);
+            let vf = v3(x, l.filter + 3);
+            put(dx, l.filter, &vf);
+            put(
+                dx,
+                l.filter + 3,
+                &c.filter.accel(&held.attitude_cmd, &xf, &vf),
+            );
+            match &setup.planner {
+                Some(apf) => {
+                    let p = v3(x, l.plan);
+                    let v = v3(x, l.plan + 3);
+                    let a = apf.acceleration(
+                        &p,
+                        &v,
+                        &agent.reference_at(ts),
+                        &held.inter_push,
+                        held.mode,
+                    );
+                    put(dx, l.plan, &v);
+                    put(dx, l.plan + 3, &a);
+                }
+                None => dx[l.plan..l.plan + 6].fill(0.0),
             }
-            None => dx[l.plan..l.plan + 6].fill(0.0),
-        }
-        if let Some(net) = &c.estimator {
-            net.weight_rate(drive, &x[l.weights..l.dim], &mut dx[l.weights..l.dim]);
-        }
-    });
+            if let Some(net) = &c.estimator {
+                net.weight_rate(drive, &x[l.weights..l.dim], &mut dx[l.weights..l.dim]);
+            }
+        });
 }
