@@ -261,22 +261,7 @@ fn outputs_are_byte_identical_across_thread_counts() {
 fn sweep_tabulates_every_setting_with_the_formation_numbers() {
     let dir = tempfile::tempdir().expect("tempdir");
     let sc = dir.path().join("head-on.toml");
-    // one agent flying at a sphere on its path (as in paper43::head_on)
-    std::fs::write(
-        &sc,
-        r#"
-[simulation]
-duration = 120.0
-[reference]
-kind = "line"
-velocity = [0.0, 1.0, 0.0]
-[planner]
-[[obstacles]]
-center = [0.0, 30.0, 0.0]
-radius = 10.0
-"#,
-    )
-    .unwrap();
+    std::fs::write(&sc, crate::common::HEAD_ON).unwrap();
     let out = dir.path().join("sw");
     let o = skyform(
         &[

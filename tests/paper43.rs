@@ -1,28 +1,14 @@
 //! Paper §4.3 and the planner's behaviour on small cases.
 
-use crate::common::{scenario, simulate};
+use crate::common::{scenario, simulate, HEAD_ON};
 use skyform::metrics::RunSummary;
 use skyform::scenario::Scenario;
 use skyform::sim::{run, Observer, Outcome, SimError, StepView, World};
 
 /// One agent flying along +y straight at a sphere of radius 10 centred on its path.
 fn head_on(rule: &str, enabled: bool) -> (Outcome, RunSummary) {
-    let text = format!(
-        r#"
-[simulation]
-duration = 120.0
-[reference]
-kind = "line"
-velocity = [0.0, 1.0, 0.0]
-[planner]
-[planner.virtual_force]
-enabled = {enabled}
-rule = "{rule}"
-[[obstacles]]
-center = [0.0, 30.0, 0.0]
-radius = 10.0
-"#
-    );
+    let text =
+        format!("{HEAD_ON}[planner.virtual_force]\nenabled = {enabled}\nrule = \"{rule}\"\n");
     let s = Scenario::from_toml(&text).expect("valid");
     simulate(&s.variants[0].file)
 }
@@ -63,11 +49,7 @@ fn head_on_rule_passes_the_obstacle_and_returns_to_the_reference() {
         "stall {} s",
         f.longest_stall
     );
-    let e_end = sum.agents[0]
-        .position
-        .iter()
-        .map(|p| p.max_abs_after_bound)
-        .fold(0.0, f64::max);
+    let e_end = sum.agents[0].max_position_error_after_bound();
     assert!(e_end < 0.1, "tracking error {e_end}");
 }
 
@@ -238,11 +220,7 @@ fn robust_43_avoids_obstacles_and_tracks_the_plan() {
     }
     // The leader's tracking error after the transient, against the paper's 0.05 m.
     let leader = &sum.agents[0];
-    let e = leader
-        .position
-        .iter()
-        .map(|p| p.max_abs_after_bound)
-        .fold(0.0, f64::max);
+    let e = leader.max_position_error_after_bound();
     assert!(
         e < 0.05,
         "leader max |P - xi_d| after the bound: {e} m (paper: <= 0.05 m)"
@@ -306,11 +284,7 @@ fn detour_43_gets_everybody_round_without_a_stall() {
         );
     }
     let leader = &sum.agents[0];
-    let e = leader
-        .position
-        .iter()
-        .map(|p| p.max_abs_after_bound)
-        .fold(0.0, f64::max);
+    let e = leader.max_position_error_after_bound();
     // measured 0.026 m against the paper's 0.05 m
     assert!(e <= 0.05, "leader max |P - xi_d| after the bound: {e} m");
 }

@@ -209,6 +209,16 @@ pub struct RunSummary {
     pub vf_activations: Vec<Activation>,
 }
 
+impl AgentMetrics {
+    /// The worst axis of max |P − ξ_d| after the position bound T_c1 + T_c2 (m).
+    pub fn max_position_error_after_bound(&self) -> f64 {
+        self.position
+            .iter()
+            .map(|p| p.max_abs_after_bound)
+            .fold(0.0, f64::max)
+    }
+}
+
 impl RunSummary {
     /// The worst settling time over the agents' position axes (`None` if any is unsettled).
     pub fn position_settling(&self) -> Option<f64> {
