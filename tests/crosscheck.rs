@@ -60,3 +60,84 @@ fn python_reference_reaches_the_same_state() {
         assert!((p - r).abs() < 1e-9, "axis {k}: python {p} vs skyform {r}");
     }
 }
+
+/// The leader's planned position at the last sample, the largest ‖Γ‖ and the closest
+/// planned approach to obstacle 0, over the samples at the start of each step.
+struct Plan {
+    p: [f64; 3],
+    max_g: f64,
+    min_surface: f64,
+}
+
+impl Observer for Plan {
+    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
+        let d = &step.samples[0].desired;
+        self.p = [d.p.x, d.p.y, d.p.z];
+        self.max_g = self.max_g.max(d.a.norm());
+        let c = skyform::math::Vec3::new(0.0, 80.0, 80.0);
+        self.min_surface = self.min_surface.min((d.p - c).norm() - 50.0);
+        Ok(())
+    }
+}
+
+fn numbers(line: &str) -> Vec<f64> {
+    line.split(',')
+        .map(|part| {
+            part.rsplit('=')
+                .next()
+                .unwrap()
+                .trim()
+                .parse()
+                .expect("number")
+        })
+        .collect()
+}
+
+#[test]
+fn python_planner_reaches_the_same_plan_with_the_detour_rule() {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/python/detour_plan.py");
+    // 80 s: the leader is half-way over its sphere
+    let out = Command::new("python3")
+        .args([script, "80"])
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut lines = text.lines();
+    let py_p = numbers(lines.next().expect("position line"));
+    let py_stats = numbers(lines.next().expect("stats line"));
+    // the leader alone (the followers are 60 m away, out of every field it meets)
+    let text = std::fs::read_to_string(crate::common::scenario_path("paper-4.3-detour.toml"))
+        .expect("exists");
+    let s = Scenario::from_toml_with(
+        &text,
+        &[
+            ("simulation.duration".into(), toml::Value::Float(80.0)),
+            ("formation.offsets".into(), toml::Value::Array(vec![])),
+        ],
+    )
+    .expect("valid");
+    let f = &s.variants[0].file;
+    let mut w = World::new(f.world_setup());
+    let mut plan = Plan {
+        p: [0.0; 3],
+        max_g: 0.0,
+        min_surface: f64::INFINITY,
+    };
+    run(&mut w, f.steps(), &mut [&mut plan]).expect("runs");
+    // the last sample is at t = 80 s, after the last step; Python prints the state then
+    for (k, (p, r)) in py_p.iter().zip(plan.p).enumerate() {
+        assert!((p - r).abs() < 1e-6, "axis {k}: python {p} vs skyform {r}");
+    }
+    assert!(
+        (py_stats[0] - plan.max_g).abs() < 1e-9,
+        "{py_stats:?} vs {}",
+        plan.max_g
+    );
+    assert!((py_stats[1] - plan.min_surface).abs() < 1e-9);
+    assert!(plan.p[2] > 120.0, "half-way over the top: {:?}", plan.p);
+}
