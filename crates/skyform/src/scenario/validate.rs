@@ -205,10 +205,11 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
         "deg",
     );
 
+    // below ~100 ε a tolerance cannot be met in f64
     c.range(
         "simulation.tolerance.rtol",
         s.tolerance.rtol,
-        B::Open(0.0),
+        B::Closed(1e-14),
         B::Open(1.0),
         "",
     );

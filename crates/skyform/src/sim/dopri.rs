@@ -77,6 +77,10 @@ const E: [f64; 7] = [
 /// is then caught by the world's checks rather than by an endless loop).
 const MIN_FRACTION: f64 = 1e-9;
 
+/// After this many attempts in one interval the rest of it is taken in one sub-step,
+/// whatever its error: a bound on the work per interval.
+pub const MAX_ATTEMPTS: u32 = 1_000;
+
 /// Advances `x` from `t` by `dt` with adaptive Dormand–Prince 5(4) sub-steps;
 /// `f(t, x, dx)` writes the derivative. Returns the number of accepted sub-steps.
 pub fn dopri5_interval(
@@ -97,10 +101,12 @@ pub fn dopri5_interval(
     let end = t + dt;
     let mut tc = t;
     let mut h = dt;
-    let mut accepted = 0;
+    let (mut accepted, mut attempts) = (0, 0);
     f(tc, x, &mut k[..n]);
     while tc < end {
-        let last = tc + h >= end - dt * 1e-12;
+        attempts += 1;
+        let force = attempts > MAX_ATTEMPTS;
+        let last = force || tc + h >= end - dt * 1e-12;
         if last {
             h = end - tc;
         }
@@ -135,7 +141,7 @@ pub fn dopri5_interval(
         }
         let err = (err / n as f64).sqrt();
         let min_h = dt * MIN_FRACTION;
-        if err <= 1.0 || h <= min_h {
+        if err <= 1.0 || h <= min_h || force {
             tc = if last { end } else { tc + h };
             x.copy_from_slice(y_new);
             k.copy_within(6 * n..7 * n, 0);
@@ -208,5 +214,21 @@ mod tests {
         });
         assert!(n > 10, "{n}");
         assert!(x[0].abs() < 1e-3, "{}", x[0]);
+    }
+
+    #[test]
+    fn an_unreachable_tolerance_costs_a_bounded_number_of_attempts() {
+        let impossible = Tolerance {
+            rtol: 1e-300,
+            atol: 1e-300,
+        };
+        let mut s = DopriScratch::default();
+        let mut x = [1.0, 0.0];
+        let n = dopri5_interval(&mut x, 0.0, 1e-3, &impossible, &mut s, |_, y, dy| {
+            dy[0] = y[1];
+            dy[1] = -y[0];
+        });
+        assert!(n >= 1 && n <= MAX_ATTEMPTS, "{n}");
+        assert!((x[0] - 1e-3f64.cos()).abs() < 1e-9, "{}", x[0]);
     }
 }
