@@ -34,14 +34,31 @@ fn rigid_body_with_ideal_rotors_flies_like_the_paper_model_and_lag_or_limits_bre
     );
     let steady = |s: &RunSummary| s.agents[0].steady_max_abs_ez.unwrap();
     assert!((steady(&paper.1) / steady(&ideal.1) - 1.0).abs() < 0.05);
+    // with the paper's J = 1.22 kg·m² the torques need absurd rotor thrusts (measured peak
+    // demand 31 330 N on one rotor; hover is 2.7 N)
+    assert!(ideal.1.agents[0].peak_rotor_demand > 1e4);
+    assert_eq!(
+        paper.1.agents[0].peak_rotor_demand, 0.0,
+        "the paper model has no rotors"
+    );
     // 20 ms of motor lag: the attitude loop loses the vehicle (measured t = 0.094 s)
     let Outcome::Diverged(d) = &r["rigid-lag"].0 else {
         panic!("rigid-lag completed")
     };
     assert!(d.t < 0.5 && d.quantity.starts_with("tilt"), "{d:?}");
-    // rotor limits of thrust-to-weight 3 cannot give the demanded torques
+    // rotor limits of thrust-to-weight 3 cannot give the demanded torques: the rotors sit
+    // on their limits nearly every step until the vehicle is lost
     for v in ["rigid-limits", "rigid-realistic"] {
-        assert!(matches!(r[v].0, Outcome::Diverged(_)), "{v}: {:?}", r[v].0);
+        let (outcome, sum) = &r[v];
+        let Outcome::Diverged(d) = outcome else {
+            panic!("{v}: {outcome:?}")
+        };
+        let steps = (d.t / 1e-3).round() as u64;
+        let clamped = sum.agents[0].rotor_clamped_steps;
+        assert!(
+            clamped as f64 > 0.9 * steps as f64,
+            "{v}: {clamped} of {steps}"
+        );
     }
 }
 
@@ -85,10 +102,12 @@ inertia = [0.0123, 0.0123, 0.0224]
     };
     let (free, sum) = hover("min_thrust = -100.0\nmax_thrust = 100.0");
     assert!(matches!(free, Outcome::Completed { .. }), "{free:?}");
-    // the attitude loop asks for hundreds of rad/s² (measured 589 rad/s² in roll): with
-    // J = 0.0123 kg·m² and a 0.21 m arm that is a rotor differential of ≈ 35 N
+    // the attitude loop asks for hundreds of rad/s² (measured 589 rad/s² in roll), which
+    // with J = 0.0123 kg·m² and a 0.21 m arm needs up to 55 N on one rotor (hover 2.7 N)
     let peak = sum.agents[0].peak_tau.iter().fold(0.0f64, |m, t| m.max(*t));
     assert!(peak > 300.0, "{peak}");
+    let demand = sum.agents[0].peak_rotor_demand;
+    assert!(demand > 30.0, "{demand} N");
     let (real, _) = hover("min_thrust = 0.0\nmax_thrust = 8.0");
     assert!(matches!(real, Outcome::Diverged(_)), "{real:?}");
 }

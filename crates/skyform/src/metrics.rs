@@ -175,6 +175,11 @@ pub struct AgentMetrics {
     pub guarded_steps: u64,
     /// Steps in which the command as written was infeasible (u_z ≤ 0).
     pub infeasible_steps: u64,
+    /// Largest |rotor thrust| the plant's allocation asked for, before the limits (N; 0 for
+    /// the paper model, which has no rotors).
+    pub peak_rotor_demand: f64,
+    /// Steps on which a rotor command was clamped to its limits.
+    pub rotor_clamped_steps: u64,
     /// Formation numbers (only with a planner).
     pub formation: Option<FormationMetrics>,
 }
@@ -253,6 +258,8 @@ struct AgentAcc {
     max_w: f64,
     guarded: u64,
     infeasible: u64,
+    rotor_demand: f64,
+    rotor_clamped: u64,
     min_center: Vec<f64>,
     min_surface: Vec<f64>,
     min_planned_surface: Vec<f64>,
@@ -352,6 +359,8 @@ impl MetricsObserver {
             max_abs_weight: a.max_w,
             guarded_steps: a.guarded,
             infeasible_steps: a.infeasible,
+            peak_rotor_demand: a.rotor_demand,
+            rotor_clamped_steps: a.rotor_clamped,
             formation: self.obstacles.as_ref().map(|_| FormationMetrics {
                 min_obstacle_center_distance: a.min_center.clone(),
                 min_obstacle_surface_distance: a.min_surface.clone(),
@@ -602,6 +611,8 @@ fn error_step(acc: &mut AgentAcc, s: &Sample, ctx: &StepCtx) {
     }
     acc.last_tau = Some(s.tau);
     acc.peak_thrust = acc.peak_thrust.max(s.thrust);
+    acc.rotor_demand = acc.rotor_demand.max(s.rotor_demand);
+    acc.rotor_clamped += u64::from(s.rotor_clamped);
     if t > b.attitude {
         acc.peak_tau_after = acc.peak_tau_after.max(s.tau.amax());
     }

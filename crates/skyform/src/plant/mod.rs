@@ -48,6 +48,23 @@ pub struct Actuation {
     /// Rotor thrust commands (N), filled in by [`Plant::hold`] for plants that have rotors
     /// (zero otherwise).
     pub rotors: [f64; 4],
+    /// Largest |rotor thrust| the allocation asked for, before the limits (N; 0 without rotors).
+    pub rotor_demand: f64,
+    /// A rotor command was clamped to its limits.
+    pub rotor_clamped: bool,
+}
+
+impl Actuation {
+    /// A command of thrust `thrust` and attitude acceleration `tau`, not yet allocated.
+    pub fn new(thrust: f64, tau: Vec3) -> Self {
+        Self {
+            thrust,
+            tau,
+            rotors: [0.0; 4],
+            rotor_demand: 0.0,
+            rotor_clamped: false,
+        }
+    }
 }
 
 /// Which plant model flies the vehicle.

@@ -77,11 +77,7 @@ mod tests {
         let q = PaperQuadrotor::new(VehicleParams::default());
         let mut x = [0.0; 12];
         q.init(&Kinematics::at_rest(Vec3::new(1.0, 2.0, 3.0)), &mut x);
-        let u = Actuation {
-            thrust: 1.1 * 9.81,
-            tau: Vec3::zeros(),
-            rotors: [0.0; 4],
-        };
+        let u = Actuation::new(1.1 * 9.81, Vec3::zeros());
         let mut dx = [1.0; 12];
         q.derivative(&x, &u, &Vec3::zeros(), &mut dx);
         assert!(dx.iter().all(|d| d.abs() < 1e-12), "{dx:?}");
@@ -92,11 +88,7 @@ mod tests {
         let q = PaperQuadrotor::new(VehicleParams::default());
         let mut x = [0.0; 12];
         x[3] = 2.0;
-        let u = Actuation {
-            thrust: 1.1 * 9.81,
-            tau: Vec3::zeros(),
-            rotors: [0.0; 4],
-        };
+        let u = Actuation::new(1.1 * 9.81, Vec3::zeros());
         let mut dx = [0.0; 12];
         q.derivative(&x, &u, &Vec3::zeros(), &mut dx);
         assert!((dx[3] + 0.1 / 1.1 * 2.0).abs() < 1e-12);

@@ -173,10 +173,12 @@ impl Plant for RigidQuadrotor {
         let wd = euler_to_body(&k.attitude) * u.tau
             + euler_to_body_rate(&k.attitude, &k.attitude_rate) * k.attitude_rate;
         let tau_b = j.component_mul(&wd) + omega.cross(&j.component_mul(&omega));
+        let demand = self.allocate(u.thrust, &tau_b);
+        let rotors = demand.map(|f| self.rotors().clamp(f));
         Actuation {
-            rotors: self
-                .allocate(u.thrust, &tau_b)
-                .map(|f| self.rotors().clamp(f)),
+            rotors,
+            rotor_demand: demand.iter().fold(0.0, |m, f| m.max(f.abs())),
+            rotor_clamped: rotors != demand,
             ..*u
         }
     }
@@ -258,17 +260,26 @@ mod tests {
 
         let mut x = [0.0; 17];
         b.init(&Kinematics::at_rest(Vec3::zeros()), &mut x);
-        let u = b.hold(
-            &x,
-            &Actuation {
-                thrust: 1.1 * 9.81,
-                tau: Vec3::zeros(),
-                rotors: [0.0; 4],
-            },
-        );
+        let u = b.hold(&x, &Actuation::new(1.1 * 9.81, Vec3::zeros()));
         let mut dx = [1.0; 17];
         b.derivative(&x, &u, &Vec3::zeros(), &mut dx);
         assert!(dx.iter().all(|d| d.abs() < 1e-12), "{dx:?}");
+    }
+
+    #[test]
+    fn hold_reports_the_demand_and_the_clamp() {
+        let mut p = VehicleParams::default();
+        p.rotors.min_thrust = Some(0.0);
+        p.rotors.max_thrust = Some(8.0);
+        let b = RigidQuadrotor::new(p);
+        let mut x = [0.0; 17];
+        b.init(&Kinematics::at_rest(Vec3::zeros()), &mut x);
+        let hover = b.hold(&x, &Actuation::new(1.1 * 9.81, Vec3::zeros()));
+        assert!(!hover.rotor_clamped && (hover.rotor_demand - 1.1 * 9.81 / 4.0).abs() < 1e-12);
+        // 100 rad/s² of roll with J = 1.22: τ_b = 122 N·m, ±290 N on rotors 2 and 4
+        let roll = b.hold(&x, &Actuation::new(1.1 * 9.81, Vec3::new(100.0, 0.0, 0.0)));
+        assert!(roll.rotor_clamped && roll.rotor_demand > 280.0, "{roll:?}");
+        assert!(roll.rotors.iter().all(|f| (0.0..=8.0).contains(f)));
     }
 
     #[test]
@@ -283,14 +294,7 @@ mod tests {
         let mut x = [0.0; 17];
         b.init(&k, &mut x);
         let tau = Vec3::new(2.0, -1.0, 0.5);
-        let u = b.hold(
-            &x,
-            &Actuation {
-                thrust: 11.0,
-                tau,
-                rotors: [0.0; 4],
-            },
-        );
+        let u = b.hold(&x, &Actuation::new(11.0, tau));
         // Ä by finite difference of Ȧ over a tiny Euler step
         let h = 1e-7;
         let mut dx = [0.0; 17];
@@ -310,9 +314,8 @@ mod tests {
         x[10..13].copy_from_slice(&[1.0, 5.0, 0.5]);
         // zero net torque: hold equal rotor thrusts
         let u = Actuation {
-            thrust: 0.0,
-            tau: Vec3::zeros(),
             rotors: [1.0; 4],
+            ..Actuation::new(0.0, Vec3::zeros())
         };
         let energy = |x: &[f64]| {
             let w = v3(x, 10);
@@ -345,11 +348,10 @@ mod tests {
         let dt = 1e-3;
         for k in 0..2000 {
             let t = k as f64 * dt;
-            let u = Actuation {
-                thrust: 11.0 + (3.0 * t).sin(),
-                tau: Vec3::new((2.0 * t).sin(), 0.5 * (1.5 * t).cos(), 0.3),
-                rotors: [0.0; 4],
-            };
+            let u = Actuation::new(
+                11.0 + (3.0 * t).sin(),
+                Vec3::new((2.0 * t).sin(), 0.5 * (1.5 * t).cos(), 0.3),
+            );
             rk4_step(&mut xp, t, dt, &mut sp, |_, x, dx| {
                 paper.derivative(x, &u, &Vec3::zeros(), dx)
             });

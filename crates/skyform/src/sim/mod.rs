@@ -213,6 +213,10 @@ pub struct Sample {
     pub guarded: bool,
     /// The command as written was infeasible (u_z ≤ 0 or T = 0).
     pub infeasible: bool,
+    /// Largest |rotor thrust| the plant's allocation asked for (N; 0 without rotors).
+    pub rotor_demand: f64,
+    /// A rotor command was clamped to its limits over the coming step.
+    pub rotor_clamped: bool,
     /// Virtual forces active over the coming step.
     pub vf: VfMode,
 }

@@ -23,11 +23,7 @@ struct Held {
 impl Default for Held {
     fn default() -> Self {
         Self {
-            act: Actuation {
-                thrust: 0.0,
-                tau: Vec3::zeros(),
-                rotors: [0.0; 4],
-            },
+            act: Actuation::new(0.0, Vec3::zeros()),
             attitude_cmd: Vec3::zeros(),
             inter_push: Vec3::zeros(),
             mode: VfMode::default(),
@@ -260,6 +256,8 @@ fn blank_sample() -> Sample {
         weight_max: 0.0,
         guarded: false,
         infeasible: false,
+        rotor_demand: 0.0,
+        rotor_clamped: false,
         vf: VfMode::default(),
     }
 }
@@ -379,14 +377,9 @@ fn evaluate_agent(
     }
 
     *held = Held {
-        act: setup.plant.hold(
-            &x[..l.filter],
-            &Actuation {
-                thrust: cmd.thrust,
-                tau,
-                rotors: [0.0; 4],
-            },
-        ),
+        act: setup
+            .plant
+            .hold(&x[..l.filter], &Actuation::new(cmd.thrust, tau)),
         attitude_cmd: cmd.attitude,
         inter_push,
         mode,
@@ -408,6 +401,8 @@ fn evaluate_agent(
         f_hat,
         weight_max: weights.iter().fold(0.0f64, |m, w| m.max(w.abs())),
         guarded: cmd.guarded,
+        rotor_demand: held.act.rotor_demand,
+        rotor_clamped: held.act.rotor_clamped,
         infeasible: cmd.infeasible,
         vf: mode,
     };
