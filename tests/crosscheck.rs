@@ -15,14 +15,11 @@ impl Observer for Last {
     }
 }
 
-#[test]
-fn python_reference_reaches_the_same_state() {
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/benches/python/ptsmc_single.py"
-    );
+/// Runs `benches/python/<script> <arg>` and returns its standard output.
+fn python(script: &str, arg: &str) -> String {
+    let path = format!("{}/benches/python/{script}", env!("CARGO_MANIFEST_DIR"));
     let out = Command::new("python3")
-        .args([script, "2"])
+        .args([path.as_str(), arg])
         .output()
         .expect("python3 runs (CPython is on every machine of this kind)");
     assert!(
@@ -30,10 +27,12 @@ fn python_reference_reaches_the_same_state() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = String::from_utf8_lossy(&out.stdout);
-    let line = text.lines().next().expect("state line");
-    let py: Vec<f64> = line
-        .split(',')
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The numbers of a line `a = 1.0, b = 2.0, …`.
+fn numbers(line: &str) -> Vec<f64> {
+    line.split(',')
         .map(|part| {
             part.rsplit('=')
                 .next()
@@ -42,7 +41,13 @@ fn python_reference_reaches_the_same_state() {
                 .parse()
                 .expect("number")
         })
-        .collect();
+        .collect()
+}
+
+#[test]
+fn python_reference_reaches_the_same_state() {
+    let out = python("ptsmc_single.py", "2");
+    let py = numbers(out.lines().next().expect("state line"));
     // the RBF-PTSMC variant of §4.2, cut to 2 s: what the Python script implements
     let text =
         std::fs::read_to_string(crate::common::scenario_path("paper-4.2.toml")).expect("exists");
@@ -80,34 +85,11 @@ impl Observer for Plan {
     }
 }
 
-fn numbers(line: &str) -> Vec<f64> {
-    line.split(',')
-        .map(|part| {
-            part.rsplit('=')
-                .next()
-                .unwrap()
-                .trim()
-                .parse()
-                .expect("number")
-        })
-        .collect()
-}
-
 #[test]
 fn python_planner_reaches_the_same_plan_with_the_detour_rule() {
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/python/detour_plan.py");
     // 80 s: the leader is half-way over its sphere
-    let out = Command::new("python3")
-        .args([script, "80"])
-        .output()
-        .expect("python3 runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    let mut lines = text.lines();
+    let out = python("detour_plan.py", "80");
+    let mut lines = out.lines();
     let py_p = numbers(lines.next().expect("position line"));
     let py_stats = numbers(lines.next().expect("stats line"));
     // the leader alone (the followers are 60 m away, out of every field it meets)
