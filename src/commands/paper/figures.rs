@@ -1,4 +1,5 @@
-//! The paper's figures 4–13 drawn from the runs' in-memory traces.
+//! The paper's figures 4–13 (and Fig. 9b, the §4.3 detour run) drawn from the runs'
+//! in-memory traces.
 
 use super::{AgentTrace, RunResult, Trace};
 use crate::plot::{self, Figure, Panel, Path3, Series, PALETTE};

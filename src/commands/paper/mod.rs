@@ -1,5 +1,6 @@
-//! `skyform paper`: the paper's three experiments, its figures 4–13 and a report that
-//! checks every claim against a measured number.
+//! `skyform paper`: the paper's three experiments, its figures 4–13, and a report that
+//! checks every claim against a measured number (plus skyform's §4.3 detour setup and its
+//! Fig. 9b where the robust setup fails a claim).
 
 mod claims;
 mod figures;

@@ -81,6 +81,15 @@ const MIN_FRACTION: f64 = 1e-9;
 /// whatever its error: a bound on the work per interval.
 pub const MAX_ATTEMPTS: u32 = 1_000;
 
+/// The usual step-size factor 0.9·err^(−1/5), at least 0.2 (and 0.2 for a non-finite error).
+fn step_factor(err: f64) -> f64 {
+    if err.is_finite() {
+        (0.9 * err.powf(-0.2)).max(0.2)
+    } else {
+        0.2
+    }
+}
+
 /// Advances `x` from `t` by `dt` with adaptive Dormand–Prince 5(4) sub-steps;
 /// `f(t, x, dx)` writes the derivative. Returns the number of accepted sub-steps.
 pub fn dopri5_interval(
@@ -92,12 +101,11 @@ pub fn dopri5_interval(
     f: impl Fn(f64, &[f64], &mut [f64]),
 ) -> u32 {
     let n = x.len();
-    if scratch.buf.len() < 9 * n {
-        scratch.buf.resize(9 * n, 0.0);
+    if scratch.buf.len() < 8 * n {
+        scratch.buf.resize(8 * n, 0.0);
     }
     let (k, rest) = scratch.buf.split_at_mut(7 * n);
-    let (tmp, rest) = rest.split_at_mut(n);
-    let y_new = &mut rest[..n];
+    let tmp = &mut rest[..n];
     let end = t + dt;
     let mut tc = t;
     let mut h = dt;
@@ -118,16 +126,10 @@ pub fn dopri5_interval(
                 }
                 tmp[i] = x[i] + h * acc;
             }
+            // the last row is the fifth-order solution: after it tmp = y_new and
+            // k₇ = f(t + h, y_new), the next sub-step's k₁ (first same as last)
             let (_, ks) = k.split_at_mut(s * n);
             f(tc + C[s] * h, tmp, &mut ks[..n]);
-            if s == 6 {
-                y_new.copy_from_slice(tmp);
-            }
-        }
-        // y_new = x + h Σ b_j k_j (the row A[6]); k₇ = f(t + h, y_new) (first same as last)
-        {
-            let (_, k7) = k.split_at_mut(6 * n);
-            f(tc + h, y_new, &mut k7[..n]);
         }
         let mut err = 0.0;
         for i in 0..n {
@@ -135,7 +137,7 @@ pub fn dopri5_interval(
             for (j, c) in E.iter().enumerate() {
                 e += c * k[j * n + i];
             }
-            let scale = tol.atol + tol.rtol * x[i].abs().max(y_new[i].abs());
+            let scale = tol.atol + tol.rtol * x[i].abs().max(tmp[i].abs());
             let r = h * e / scale;
             err += r * r;
         }
@@ -143,24 +145,14 @@ pub fn dopri5_interval(
         let min_h = dt * MIN_FRACTION;
         if err <= 1.0 || h <= min_h || force {
             tc = if last { end } else { tc + h };
-            x.copy_from_slice(y_new);
+            x.copy_from_slice(tmp);
             k.copy_within(6 * n..7 * n, 0);
             accepted += 1;
             if !last {
-                let grow = if err > 0.0 {
-                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-                } else {
-                    5.0
-                };
-                h = (h * grow).min(dt).max(min_h);
+                h = (h * step_factor(err).min(5.0)).min(dt).max(min_h);
             }
         } else {
-            let shrink = if err.is_finite() {
-                (0.9 * err.powf(-0.2)).clamp(0.2, 1.0)
-            } else {
-                0.2
-            };
-            h = (h * shrink).max(min_h);
+            h = (h * step_factor(err).min(1.0)).max(min_h);
         }
     }
     accepted
