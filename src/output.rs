@@ -37,11 +37,14 @@ pub struct AtomicDir {
 impl AtomicDir {
     /// Prepares `path`; refuses an existing path unless `force`.
     pub fn create(path: &Path, force: bool) -> Result<Self> {
-        if path.exists() && !force {
-            bail!(
-                "output directory {} already exists; pass --force to replace it",
-                path.display()
-            );
+        if path.exists() || path.is_symlink() {
+            if !force {
+                bail!(
+                    "output directory {} already exists; pass --force to replace it",
+                    path.display()
+                );
+            }
+            check_replaceable(path)?;
         }
         let name = path
             .file_name()
@@ -75,25 +78,110 @@ impl AtomicDir {
 
     /// Moves the finished directory into place.
     pub fn commit(mut self) -> Result<PathBuf> {
-        if self.final_path.exists() {
+        write_manifest(&self.temp)?;
+        if self.final_path.exists() || self.final_path.is_symlink() {
             if !self.force {
                 bail!(
                     "output directory {} appeared during the run; not replacing it",
                     self.final_path.display()
                 );
             }
-            if self.final_path.is_dir() {
-                fs::remove_dir_all(&self.final_path)
-            } else {
-                fs::remove_file(&self.final_path)
-            }
-            .with_context(|| format!("cannot replace {}", self.final_path.display()))?;
+            // checked again: the folder may have changed while we ran
+            check_replaceable(&self.final_path)?;
+            fs::remove_dir_all(&self.final_path)
+                .with_context(|| format!("cannot replace {}", self.final_path.display()))?;
         }
         fs::rename(&self.temp, &self.final_path)
             .with_context(|| format!("cannot move results to {}", self.final_path.display()))?;
         self.done = true;
         Ok(self.final_path.clone())
     }
+}
+
+/// The file that marks a folder as written by skyform: the list of every file it wrote.
+/// `--force` replaces only a folder whose contents are exactly those files.
+pub const MANIFEST: &str = "skyform-manifest.json";
+
+/// Every file under `dir` as a sorted list of `/`-separated relative paths (directories
+/// are not listed; symbolic links are listed as files and never followed).
+fn list_files(dir: &Path) -> Result<Vec<String>> {
+    fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) -> Result<()> {
+        for e in fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
+            let e = e.with_context(|| format!("cannot read {}", dir.display()))?;
+            let ty = e.file_type()?;
+            if ty.is_dir() {
+                walk(root, &e.path(), out)?;
+            } else {
+                let rel = e.path();
+                let rel = rel.strip_prefix(root).unwrap_or(&rel);
+                let parts: Vec<String> = rel
+                    .components()
+                    .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                    .collect();
+                out.push(parts.join("/"));
+            }
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out)?;
+    out.sort();
+    Ok(out)
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Manifest {
+    written_by: String,
+    files: Vec<String>,
+}
+
+fn write_manifest(dir: &Path) -> Result<()> {
+    let files = list_files(dir)?;
+    let m = Manifest {
+        written_by: "skyform".into(),
+        files,
+    };
+    write_json(&dir.join(MANIFEST), &m)
+}
+
+/// Refuses to replace `path` unless it is a folder skyform wrote, unchanged: it holds
+/// [`MANIFEST`] and no file that the manifest does not list.
+fn check_replaceable(path: &Path) -> Result<()> {
+    let shown = path.display();
+    let refuse = |why: String| -> Result<()> {
+        bail!(
+            "--force replaces only a folder that skyform wrote, and {shown} {why}; \
+             nothing was changed. Choose another --out, or move or delete it yourself"
+        )
+    };
+    if path.is_symlink() || !path.is_dir() {
+        return refuse("is not a folder".into());
+    }
+    let manifest = path.join(MANIFEST);
+    let text = match fs::read_to_string(&manifest) {
+        Ok(t) => t,
+        Err(_) => return refuse(format!("has no {MANIFEST}")),
+    };
+    let Ok(m) = serde_json::from_str::<Manifest>(&text) else {
+        return refuse(format!("has an unreadable {MANIFEST}"));
+    };
+    let foreign: Vec<String> = list_files(path)?
+        .into_iter()
+        .filter(|f| f != MANIFEST && m.files.binary_search(f).is_err())
+        .collect();
+    if !foreign.is_empty() {
+        let shown: Vec<&str> = foreign.iter().take(5).map(String::as_str).collect();
+        let more = if foreign.len() > 5 {
+            format!(" and {} more", foreign.len() - 5)
+        } else {
+            String::new()
+        };
+        return refuse(format!(
+            "holds files skyform did not write: {}{more}",
+            shown.join(", ")
+        ));
+    }
+    Ok(())
 }
 
 impl Drop for AtomicDir {

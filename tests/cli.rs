@@ -4,7 +4,7 @@ use crate::common::scenario_path;
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn skyform(args: &[&str], cwd: &Path) -> Output {
+pub(crate) fn skyform(args: &[&str], cwd: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_skyform"))
         .args(args)
         .current_dir(cwd)
@@ -12,7 +12,7 @@ fn skyform(args: &[&str], cwd: &Path) -> Output {
         .expect("binary runs")
 }
 
-fn text(o: &Output) -> String {
+pub(crate) fn text(o: &Output) -> String {
     format!(
         "{}{}",
         String::from_utf8_lossy(&o.stdout),

@@ -4,6 +4,7 @@
 mod cli;
 mod common;
 mod crosscheck;
+mod everyday;
 mod paper;
 mod paper41;
 mod paper42;

@@ -79,12 +79,17 @@ pub fn load(path: &Path, overrides: &[(String, toml::Value)]) -> Result<Scenario
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read scenario file {}", path.display()))
         .map_err(Failure::input)?;
-    Scenario::from_toml_with(&text, overrides).map_err(|e| {
+    let scenario = Scenario::from_toml_with(&text, overrides).map_err(|e| {
         let msg = match e {
             ScenarioError::Syntax(m) => format!("{}: {m}", path.display()),
             ScenarioError::Invalid(list) => list
                 .iter()
                 .map(|fe| match (fe.line, fe.column) {
+                    _ if fe.set_by.is_some() => {
+                        let mut fe = fe.clone();
+                        let set = fe.set_by.take().unwrap_or_default();
+                        format!("command line `{set}`: {fe}")
+                    }
                     (Some(l), Some(c)) => {
                         let mut fe = fe.clone();
                         fe.line = None;
@@ -96,7 +101,11 @@ pub fn load(path: &Path, overrides: &[(String, toml::Value)]) -> Result<Scenario
                 .join("\n"),
         };
         Failure::input(anyhow!("invalid scenario\n{msg}"))
-    })
+    })?;
+    for w in &scenario.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(scenario)
 }
 
 /// The default output folder name of a scenario path.

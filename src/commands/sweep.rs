@@ -24,6 +24,12 @@ pub fn sweep(
         if values.is_empty() {
             return Err(Failure::input(anyhow!("--param {k}: no values given")));
         }
+        if axes.iter().any(|(a, _)| *a == k) {
+            return Err(Failure::input(anyhow!(
+                "--param {k} is given twice; give every value of a field in one --param \
+                 ({k}=V1,V2,...)"
+            )));
+        }
         axes.push((k, values));
     }
     // Validate every combination before running any.

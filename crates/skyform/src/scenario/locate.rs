@@ -86,7 +86,7 @@ pub(super) fn attach_positions(text: &str, errors: &mut [FieldError]) {
     let Ok(doc) = DeTable::parse(text) else {
         return;
     };
-    for e in errors.iter_mut() {
+    for e in errors.iter_mut().filter(|e| e.set_by.is_none()) {
         let path = match e.in_variant {
             Some(k) => format!("variants[{k}].{}", e.path),
             None => e.path.clone(),

@@ -6,6 +6,7 @@
 //! comparison runs every variant on the same vehicle, reference, disturbance and seed.
 //! Errors name the field path, the value, the allowed range and the line and column.
 
+mod hints;
 mod locate;
 mod validate;
 
@@ -193,6 +194,9 @@ pub struct Scenario {
     pub variants: Vec<Variant>,
     /// True when the file declared `[[variants]]` (outputs go to one folder each).
     pub has_variants: bool,
+    /// Things that are valid but probably not meant, for the user to see (a section
+    /// created by an override, a radian value in a degree field).
+    pub warnings: Vec<String>,
 }
 
 impl Scenario {
@@ -220,13 +224,26 @@ impl Scenario {
             .parse()
             .map_err(|e: toml::de::Error| ScenarioError::Syntax(e.to_string()))?;
         let mut targeted: Vec<(&str, &str, &toml::Value)> = Vec::new();
+        let mut warnings = Vec::new();
+        let explicit: Vec<&str> = overrides
+            .iter()
+            .map(|(p, _)| p.rsplit(':').next().unwrap_or(p))
+            .collect();
         for (path, value) in overrides {
             if let Some((variant, p)) = path.split_once(':') {
                 targeted.push((variant, p, value));
                 continue;
             }
-            set_path(&mut root, path, value.clone())
-                .map_err(|m| ScenarioError::Invalid(vec![FieldError::new(path, m)]))?;
+            let created = set_path(&mut root, path, value.clone()).map_err(|m| {
+                let mut fe = FieldError::new(path, m);
+                fe.set_by = Some(format!("{path}={value}"));
+                ScenarioError::Invalid(vec![fe])
+            })?;
+            warnings.extend(hints::created_sections(
+                &format!("{path}={value}"),
+                &created,
+                &explicit,
+            ));
         }
         let variants = match root.remove("variants") {
             None => Vec::new(),
@@ -283,27 +300,61 @@ impl Scenario {
             names.push(name.clone());
             let mut merged = root.clone();
             merge(&mut merged, over.clone());
+            // the overrides that apply to this variant, for errors they cause
+            let mut set_here: Vec<(String, String)> = overrides
+                .iter()
+                .filter(|(p, _)| !p.contains(':'))
+                .map(|(p, v)| (p.clone(), format!("{p}={v}")))
+                .collect();
             for (_, p, value) in targeted.iter().filter(|(v, _, _)| *v == name) {
-                if let Err(m) = set_path(&mut merged, p, (*value).clone()) {
-                    errors.push(FieldError::new(&format!("{name}:{p}"), m));
+                let setting = format!("{name}:{p}={value}");
+                match set_path(&mut merged, p, (*value).clone()) {
+                    Ok(created) => {
+                        warnings.extend(hints::created_sections(&setting, &created, &explicit));
+                    }
+                    Err(m) => {
+                        let mut fe = FieldError::new(&format!("{name}:{p}"), m);
+                        fe.set_by = Some(setting.clone());
+                        errors.push(fe);
+                    }
                 }
+                set_here.push((p.to_string(), setting));
             }
+            hints::fill_default_kinds(&mut merged);
+            let blame = |fe: &mut FieldError| {
+                fe.variant = k.map(|_| name.clone());
+                fe.set_by = set_here
+                    .iter()
+                    .rev()
+                    .find(|(p, _)| overlaps(p, &fe.path))
+                    .map(|(_, s)| s.clone());
+                fe.in_variant =
+                    k.filter(|_| fe.set_by.is_none() && locate::has_path(&over, &fe.path));
+            };
             let file: ScenarioFile =
                 match serde_path_to_error::deserialize(toml::Value::Table(merged)) {
                     Ok(f) => f,
                     Err(e) => {
                         let path = e.path().to_string();
-                        let mut fe = FieldError::new(&path, e.into_inner().message().to_string());
-                        fe.variant = k.map(|_| name.clone());
-                        fe.in_variant = k.filter(|_| locate::has_path(&over, &path));
+                        let fe = FieldError::new(&path, e.into_inner().message().to_string());
+                        let mut fe = hints::explain(fe);
+                        blame(&mut fe);
                         errors.push(fe);
                         continue;
                     }
                 };
             for mut fe in validate::check(&file) {
-                fe.variant = k.map(|_| name.clone());
-                fe.in_variant = k.filter(|_| locate::has_path(&over, &fe.path));
+                blame(&mut fe);
                 errors.push(fe);
+            }
+            for w in hints::radian_looking(&file) {
+                let w = match k {
+                    Some(_) => format!("{w} (variant \"{name}\")"),
+                    None => w,
+                };
+                if !warnings.contains(&w) {
+                    warnings.push(w);
+                }
             }
             out.push(Variant { name, file });
         }
@@ -327,6 +378,7 @@ impl Scenario {
                 .to_string(),
             variants: out,
             has_variants,
+            warnings,
         })
     }
 }
@@ -343,15 +395,33 @@ fn merge(base: &mut toml::Table, over: toml::Table) {
     }
 }
 
-/// Sets a dotted path (tables created as needed).
-fn set_path(root: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
+/// Whether an override of `set` explains an error at `field`: one path is the other or
+/// lies inside it (`disturbance` and `disturbance[0].sigma`).
+fn overlaps(set: &str, field: &str) -> bool {
+    let inside = |a: &str, b: &str| {
+        a == b || (a.starts_with(b) && matches!(a.as_bytes().get(b.len()), Some(b'.' | b'[')))
+    };
+    !field.is_empty() && (inside(field, set) || inside(set, field))
+}
+
+/// Sets a dotted path (tables created as needed); returns the paths of the tables it
+/// had to create.
+fn set_path(
+    root: &mut toml::Table,
+    path: &str,
+    value: toml::Value,
+) -> Result<Vec<Vec<String>>, String> {
     let mut parts: Vec<&str> = path.split('.').collect();
     let last = parts
         .pop()
         .filter(|s| !s.is_empty())
         .ok_or("is not a dotted key path")?;
     let mut t = root;
-    for p in parts {
+    let mut created = Vec::new();
+    for (i, p) in parts.iter().enumerate() {
+        if !t.contains_key(*p) {
+            created.push(parts[..=i].iter().map(|s| s.to_string()).collect());
+        }
         let entry = t
             .entry(p.to_string())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
@@ -360,7 +430,7 @@ fn set_path(root: &mut toml::Table, path: &str, value: toml::Value) -> Result<()
             .ok_or_else(|| format!("cannot set: `{p}` is not a table"))?;
     }
     t.insert(last.to_string(), value);
-    Ok(())
+    Ok(created)
 }
 
 impl ScenarioFile {

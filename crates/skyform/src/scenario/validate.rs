@@ -23,6 +23,9 @@ pub struct FieldError {
     pub line: Option<usize>,
     /// 1-based column.
     pub column: Option<usize>,
+    /// The command-line override (`PATH=VALUE`, `VARIANT:PATH=VALUE`) that set the
+    /// field, when one did: the error is then the override's, not the file's.
+    pub set_by: Option<String>,
 }
 
 impl FieldError {
@@ -35,6 +38,7 @@ impl FieldError {
             in_variant: None,
             line: None,
             column: None,
+            set_by: None,
         }
     }
 }
@@ -52,6 +56,9 @@ impl fmt::Display for FieldError {
         write!(f, "`{path}` {}", self.message)?;
         if let Some(v) = &self.variant {
             write!(f, " (variant \"{v}\")")?;
+        }
+        if let Some(s) = &self.set_by {
+            write!(f, " (set on the command line by `{s}`)")?;
         }
         Ok(())
     }
