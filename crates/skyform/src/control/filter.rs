@@ -4,17 +4,33 @@
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
 
+/// Where the filter starts at t = 0. [choice]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FilterStart {
+    /// At rest at the vehicle's attitude A(0) (skyform's default).
+    #[default]
+    Attitude,
+    /// At rest at the first command A_d(0) (spec §5: x_f(0) = A_d(0)).
+    Command,
+}
+
 /// Critically damped second-order filter with bandwidth ω_f.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CommandFilter {
     /// Bandwidth ω_f (rad/s). [choice] 40.
     pub omega: f64,
+    /// Initial filter state x_f(0) (ẋ_f(0) = 0 either way).
+    pub start: FilterStart,
 }
 
 impl Default for CommandFilter {
     fn default() -> Self {
-        Self { omega: 40.0 }
+        Self {
+            omega: 40.0,
+            start: FilterStart::Attitude,
+        }
     }
 }
 

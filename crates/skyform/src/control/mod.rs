@@ -16,7 +16,7 @@ use crate::reference::RefPoint;
 use serde::{Deserialize, Serialize};
 
 pub use command::{extract, Command, CommandGuard};
-pub use filter::CommandFilter;
+pub use filter::{CommandFilter, FilterStart};
 pub use ftsmc::{FtsmcAttitude, FtsmcPosition};
 pub use ptsmc::{PtsmcAttitude, PtsmcPosition};
 

@@ -3,7 +3,7 @@
 //! the start of the step) and [`World::advance`] (one RK4 step under zero-order hold).
 
 use super::{Divergence, Sample, Scratch, WorldSetup};
-use crate::control::{extract, AttitudeControl, AttitudeTarget, PositionControl};
+use crate::control::{extract, AttitudeControl, AttitudeTarget, FilterStart, PositionControl};
 use crate::estimator::rbf::MAX_NODES;
 use crate::estimator::RbfNetwork;
 use crate::math::Vec3;
@@ -75,7 +75,8 @@ const PARALLEL_MIN_AGENTS: usize = 64;
 
 impl World {
     /// Builds the world at t = 0: plants at their initial kinematics, the command filter at
-    /// rest at A(0), planned state at ξ_r(0) with zero velocity, RBF weights zero.
+    /// rest at A(0) (moved to A_d(0) by the first [`World::evaluate`] when
+    /// `filter.start = "command"`), planned state at ξ_r(0) with zero velocity, RBF weights zero.
     pub fn new(setup: WorldSetup) -> Self {
         let nodes = setup
             .controller
@@ -149,7 +150,22 @@ impl World {
     /// Evaluates the whole control chain at the current state, fills [`World::samples`]
     /// and holds the commands for the next [`World::advance`]. Returns the first divergence
     /// (lowest agent index) if any state or command is non-finite or beyond the limits.
+    ///
+    /// With `controller.filter.start = "command"` the first evaluation also places the
+    /// command filter at the first command, x_f(0) = A_d(0) (spec §5), and evaluates again
+    /// (A_d does not depend on x_f, so the second pass sees the same command).
     pub fn evaluate(&mut self) -> Result<(), Divergence> {
+        if self.step == 0 && self.setup.controller.filter.start == FilterStart::Command {
+            self.evaluate_all()?;
+            let l = self.layout;
+            for (x, h) in self.state.chunks_mut(l.dim).zip(&self.held) {
+                put(x, l.filter, &h.attitude_cmd);
+            }
+        }
+        self.evaluate_all()
+    }
+
+    fn evaluate_all(&mut self) -> Result<(), Divergence> {
         let t = self.time();
         let l = self.layout;
         let n = self.agents();
