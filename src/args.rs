@@ -47,6 +47,10 @@ pub enum Command {
         /// Output options.
         #[command(flatten)]
         output: OutputArgs,
+        /// Also rewrite the generated tables of this README (the blocks between
+        /// `<!-- skyform paper: NAME -->` and `<!-- /skyform paper: NAME -->`).
+        #[arg(long, value_name = "README.md")]
+        readme: Option<PathBuf>,
     },
     /// Run a scenario once per value of a field and tabulate the results.
     Sweep {

@@ -28,8 +28,11 @@ fn pointer(root: &Path, file: &str, ptr: &str) -> f64 {
 fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("paper");
+    let copy = dir.path().join("README.md");
+    std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"), &copy).expect("copy");
     let o = Command::new(env!("CARGO_BIN_EXE_skyform"))
-        .args(["paper", "--out", out.to_str().unwrap()])
+        .args(["paper", "--out", out.to_str().unwrap(), "--readme"])
+        .arg(&copy)
         .output()
         .expect("runs");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -86,14 +89,26 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
     assert_eq!(rows.len(), claims.len(), "one report row per claim");
     // a stray `|` inside a cell would break the Markdown table
     assert!(
-        rows.iter().all(|r| r.matches('|').count() == 7),
-        "every claims row has 6 cells"
+        rows.iter()
+            .all(|r| r.replace("\\|", "").matches('|').count() == 8),
+        "every claims row has 7 cells"
     );
     for (c, row) in claims.iter().zip(&rows) {
         assert!(row.contains(c["claim"].as_str().unwrap()));
         for setup in ["faithful", "robust", "beyond"] {
             let m = &c[setup];
             if m.is_null() {
+                continue;
+            }
+            let text = m["text"].as_str().unwrap();
+            assert!(
+                row.contains(&text.replace('|', "\\|")),
+                "row lacks {text}: {row}"
+            );
+            if text.starts_with("diverged at t = ") {
+                // a diverged cell says so once and nothing else
+                assert_eq!(text.matches("diverged").count(), 1, "{text}");
+                assert_eq!(m["holds"], false);
                 continue;
             }
             let mut v = pointer(
@@ -104,38 +119,119 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
             if let Some(d) = m["divide_by"].as_array() {
                 v /= pointer(&out, d[0].as_str().unwrap(), d[1].as_str().unwrap());
             }
-            let text = m["text"].as_str().unwrap();
-            assert!(row.contains(text), "row lacks {text}: {row}");
             let shown = text.split_whitespace().next().unwrap();
             if shown == "never" {
                 assert!(v.is_nan(), "{}: shown never, summary {v}", c["id"]);
-            } else {
-                let s: f64 = shown.parse().expect("number");
+                continue;
+            }
+            let s: f64 = shown.parse().expect("number");
+            // four significant digits (three in scientific notation)
+            assert!(
+                (s - v).abs() <= 5e-3 * v.abs(),
+                "{} {setup}: report {s}, summary {v}",
+                c["id"]
+            );
+            // the margin is the signed distance to the threshold, positive where it holds
+            if let (Some(t), Some(margin)) = (m["threshold"].as_f64(), m["margin"].as_f64()) {
                 assert!(
-                    (s - v).abs() <= 5e-5 + 1e-4 * v.abs(),
-                    "{} {setup}: report {s}, summary {v}",
+                    (margin.abs() - (v - t).abs()).abs() <= 1e-12 * (1.0 + t.abs()),
+                    "{} {setup}: margin {margin}, value {v}, threshold {t}",
                     c["id"]
                 );
+                assert_eq!(margin > 0.0, m["holds"].as_bool().unwrap(), "{}", c["id"]);
             }
         }
     }
-    // FTSMC settles within its computed bound, faithful and robust.
-    let ft = claims
+    pinned(claims);
+
+    // the README's generated tables are those of this fresh run
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).expect("README");
+    let fresh = std::fs::read_to_string(&copy).expect("rewritten copy");
+    if fresh != readme {
+        let diff: Vec<String> = readme
+            .lines()
+            .zip(fresh.lines())
+            .filter(|(a, b)| a != b)
+            .take(3)
+            .map(|(a, b)| format!("README: {a}\nfresh:  {b}"))
+            .collect();
+        panic!(
+            "README.md's generated tables differ from a fresh `skyform paper` \
+             (run `cargo run --release -- paper --readme README.md`):\n{}",
+            diff.join("\n")
+        );
+    }
+}
+
+/// The number of `claims.json` for claim `id`, setup `setup`.
+fn value(claims: &[serde_json::Value], id: &str, setup: &str) -> (f64, String, String) {
+    let c = claims
         .iter()
-        .find(|c| c["id"] == "ftsmc-within-bound")
-        .unwrap();
-    assert_eq!(ft["robust"]["holds"], true);
-    assert_eq!(ft["faithful"]["holds"], true);
-    // §4.3's local-minimum claim: fails with the spec's rules, holds with skyform's detour.
-    let trap = claims
-        .iter()
-        .find(|c| c["id"] == "4.3-no-local-minimum")
-        .unwrap();
-    assert_eq!(trap["faithful"]["holds"], false);
-    assert_eq!(trap["robust"]["holds"], false);
-    assert_eq!(trap["beyond"]["holds"], true);
-    assert!(trap["beyond"]["source"]
-        .as_str()
-        .unwrap()
-        .contains("4.3-detour"));
+        .find(|c| c["id"] == id)
+        .unwrap_or_else(|| panic!("claim {id}"));
+    let m = &c[setup];
+    (
+        m["value"].as_f64().unwrap_or(f64::NAN),
+        m["text"].as_str().unwrap_or_default().to_string(),
+        c["verdict"][setup].as_str().unwrap_or_default().to_string(),
+    )
+}
+
+/// Every number the README's claims table quotes, with its verdict, pinned. Tolerances:
+/// settling times are read at the 1 ms step, so ±2 ms allows a reordering of floating-point
+/// operations to move the last crossing by a step or two; continuous numbers ±0.1 %, far
+/// below the smallest behaviour change a review tried (the RBF leakage ×2 moves the §4.2
+/// ratio by 7 %; the virtual-force angle ×3 moves the §4.3 stall by 3.7 s); numbers that are
+/// numerically zero (the plan's final offset) below 1e-9 m.
+fn pinned(claims: &[serde_json::Value]) {
+    const STEP: f64 = 2e-3;
+    let rel = |v: f64| 1e-3 * v.abs();
+    #[rustfmt::skip]
+    let table: &[(&str, &str, f64, f64, &str)] = &[
+        ("4.1-position-2s", "robust", 1.512, STEP, "depends on ω_f (yes with ours)"),
+        ("4.1-faster-than-ftsmc", "robust", 1.512, STEP, "depends on the command filter's start, ω_f (yes with ours)"),
+        ("4.1-steady-error-vs-ftsmc", "robust", 0.006471, rel(0.006471), "no"),
+        ("4.1-attitude-1s", "robust", 2.826, STEP, "depends on ε_N, ω_f, the settling tolerance (no with ours)"),
+        ("4.1-smooth-lift", "robust", 13.334, rel(13.334), "yes"),
+        ("4.1-small-torque-chattering", "robust", 529.05, rel(529.05), "no"),
+        ("4.2-rbf-faster", "robust", 1.574, STEP, "depends on ω_f (yes with ours)"),
+        ("4.2-z-accuracy-200x", "robust", 1.6059, rel(1.6059), "no"),
+        ("4.2-estimate-bounded", "robust", 1.3911, rel(1.3911), "yes"),
+        ("4.3-obstacles-avoided", "robust", 0.8069, rel(0.8069), "yes"),
+        ("4.3-obstacles-avoided", "beyond", 1.7000, rel(1.7), "yes"),
+        ("4.3-no-local-minimum", "robust", 49.323, 0.05, "no"),
+        ("4.3-no-local-minimum", "beyond", 0.797, 0.01, "yes"),
+        ("4.3-return-to-reference", "robust", 0.0, 1e-9, "yes"),
+        ("4.3-return-to-reference", "beyond", 0.0, 1e-9, "yes"),
+        ("4.3-leader-error-0.05", "robust", 0.018332, rel(0.018332), "yes"),
+        ("4.3-leader-error-0.05", "beyond", 0.026333, rel(0.026333), "depends on ω_f (yes with ours)"),
+        ("4.3-obstacles-avoided", "faithful", f64::NAN, 0.0, "no"),
+        ("ftsmc-within-bound", "faithful", 1.623, STEP, "yes"),
+        ("ftsmc-within-bound", "robust", 1.625, STEP, "yes"),
+    ];
+    for (id, setup, want, tol, verdict) in table {
+        let (v, text, got) = value(claims, id, setup);
+        if !want.is_nan() {
+            assert!(
+                (v - want).abs() <= *tol,
+                "{id} {setup}: {v}, pinned {want} ± {tol}"
+            );
+        }
+        assert_eq!(&got, verdict, "{id} {setup} ({text})");
+    }
+    // the faithful runs diverge, at pinned times (the divergence is the measured result)
+    for (id, t) in [
+        ("4.1-position-2s", 0.073),
+        ("4.2-rbf-faster", 0.072),
+        ("4.3-leader-error-0.05", 136.9),
+    ] {
+        let (_, text, _) = value(claims, id, "faithful");
+        let shown: f64 = text
+            .strip_prefix("diverged at t = ")
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("{id} faithful: {text}"));
+        assert!((shown - t).abs() <= 0.05 + STEP, "{id}: {text}");
+    }
 }

@@ -26,9 +26,9 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             set_threads(output.threads)?;
             run::run(&scenario, output.out, output.force, &set)
         }
-        Command::Paper { output } => {
+        Command::Paper { output, readme } => {
             set_threads(output.threads)?;
-            paper::paper(output.out, output.force)
+            paper::paper(output.out, output.force, readme.as_deref())
         }
         Command::Sweep {
             scenario,

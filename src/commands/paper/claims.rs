@@ -1,16 +1,53 @@
-//! The paper's claims, each checked against a number read from a run's summary, and
-//! `report.md`.
+//! The paper's claims, each checked against a number read from a run's summary, with its
+//! margin to the threshold, and `report.md`.
 
+use super::sensitivity::{self, Flip};
 use super::{RunResult, Used};
 use crate::Failure;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+/// How "holds" is decided: the number against a threshold.
+#[derive(Debug, Clone, Copy)]
+enum Crit {
+    /// value < threshold
+    Below(f64),
+    /// value ≤ threshold
+    AtMost(f64),
+    /// value > threshold
+    Above(f64),
+    /// value ≥ threshold
+    AtLeast(f64),
+}
+
+impl Crit {
+    fn holds(self, v: f64) -> bool {
+        match self {
+            Crit::Below(t) => v < t,
+            Crit::AtMost(t) => v <= t,
+            Crit::Above(t) => v > t,
+            Crit::AtLeast(t) => v >= t,
+        }
+    }
+    fn threshold(self) -> f64 {
+        match self {
+            Crit::Below(t) | Crit::AtMost(t) | Crit::Above(t) | Crit::AtLeast(t) => t,
+        }
+    }
+    /// Signed distance from the threshold, positive on the side where the claim holds.
+    fn margin(self, v: f64) -> f64 {
+        match self {
+            Crit::Below(t) | Crit::AtMost(t) => t - v,
+            Crit::Above(t) | Crit::AtLeast(t) => v - t,
+        }
+    }
+}
+
 /// One measured number and where it comes from.
 #[derive(Debug, Clone, Serialize)]
 pub struct Measured {
-    /// The number (NaN when the run never reached it, e.g. an unsettled error).
+    /// The number (null when the run never reached it, e.g. an unsettled error).
     pub value: f64,
     /// The claim holds for this setup.
     pub holds: bool,
@@ -22,6 +59,25 @@ pub struct Measured {
     pub pointer: String,
     /// For ratios: the denominator's file and pointer.
     pub divide_by: Option<(String, String)>,
+    /// The threshold the number is held against (null when there is none to cross, e.g. the
+    /// other controller never settles).
+    pub threshold: Option<f64>,
+    /// How far the number is from the threshold, in its unit, positive on the side where the
+    /// claim holds (null when either is missing or the run diverged).
+    pub margin: Option<f64>,
+    /// `margin` divided by the threshold's magnitude.
+    pub margin_relative: Option<f64>,
+}
+
+/// Verdicts per setup: "yes", "no", "depends on …" (see `sensitivity`), or null.
+#[derive(Debug, Clone, Serialize)]
+pub struct Verdicts {
+    /// The paper as written.
+    pub faithful: Option<String>,
+    /// skyform's defaults.
+    pub robust: String,
+    /// skyform's own setup.
+    pub beyond: Option<String>,
 }
 
 /// One claim of the paper.
@@ -42,42 +98,94 @@ pub struct Claim {
     /// skyform beyond the paper, where it has a setup of its own (§4.3: the `detour`
     /// virtual force with a 5 m attraction limit, `scenarios/paper-4.3-detour.toml`).
     pub beyond: Option<Measured>,
+    /// The verdicts, with the sensitivity to our choices folded in.
+    pub verdict: Verdicts,
+    /// The robust and beyond verdicts with each [choice] of ours changed in turn.
+    pub sensitivity: Vec<Flip>,
 }
 
-fn fmt(v: f64) -> String {
+/// A number with four significant digits (scientific outside [1e-3, 1e5)); never "-0".
+pub(crate) fn fmt(v: f64) -> String {
     if v.is_nan() {
-        "never".into()
-    } else if v == 0.0 || (v.abs() >= 1e-3 && v.abs() < 1e5) {
-        format!("{v:.4}")
+        return "never".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf" } else { "-inf" }.into();
+    }
+    let a = v.abs();
+    // trailing zeros of the fraction say nothing: 13.30 → 13.3, 2.000 → 2
+    let trim = |t: String| {
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t
+        }
+    };
+    let s = if a == 0.0 {
+        "0".to_string()
+    } else if (1e-3..1e5).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        trim(format!("{v:.decimals$}"))
     } else {
-        format!("{v:.4e}")
+        let t = format!("{v:.2e}");
+        let (m, e) = t.split_once('e').unwrap_or((&t, "0"));
+        format!("{}e{e}", trim(m.to_string()))
+    };
+    match s.strip_prefix('-') {
+        Some(rest) if rest.parse::<f64>() == Ok(0.0) => rest.to_string(),
+        _ => s,
     }
 }
 
-fn status_note(r: &RunResult) -> String {
-    match &r.summary.divergence {
-        Some(d) => format!(" (diverged at t = {:.3} s: {})", d.t, d.quantity),
-        None => String::new(),
-    }
+/// "diverged at t = … s (quantity = value)", the whole text of a diverged run's cell.
+pub(crate) fn diverged_text(r: &RunResult) -> Option<String> {
+    r.summary.divergence.as_ref().map(|d| {
+        format!(
+            "diverged at t = {} s ({} = {})",
+            fmt(d.t),
+            d.quantity,
+            fmt(d.value)
+        )
+    })
 }
 
-fn measured(r: &RunResult, value: f64, pointer: String, holds: bool, unit: &str) -> Measured {
-    let ok = holds && r.summary.divergence.is_none();
+fn measured(r: &RunResult, value: f64, pointer: String, crit: Crit, unit: &str) -> Measured {
+    let diverged = diverged_text(r);
+    let ok = crit.holds(value) && diverged.is_none();
+    let t = crit.threshold();
+    let margin = crit.margin(value);
+    let finite = |x: f64| x.is_finite().then_some(x);
+    let margin = if diverged.is_none() {
+        finite(margin)
+    } else {
+        None
+    };
     Measured {
         value,
         holds: ok,
-        text: match value.is_nan() || unit.is_empty() {
-            true => format!("{}{}", fmt(value), status_note(r)),
-            false => format!("{} {unit}{}", fmt(value), status_note(r)),
+        text: match diverged {
+            Some(d) => d,
+            None if value.is_nan() || unit.is_empty() => fmt(value),
+            None => format!("{} {unit}", fmt(value)),
         },
         source: r.source.clone(),
         pointer,
         divide_by: None,
+        threshold: finite(t),
+        margin,
+        margin_relative: margin.and_then(|m| finite(m / t.abs())),
+    }
+}
+
+/// Appends a comparison to a measured text, unless the run diverged (its cell says only that).
+fn append(m: &mut Measured, r: &RunResult, extra: String) {
+    if r.summary.divergence.is_none() {
+        let _ = write!(m.text, " {extra}");
     }
 }
 
 /// Worst settling time over agent 0's axes of `field` ("position" or "attitude").
-fn settle(r: &RunResult, field: &str, bound: f64) -> Measured {
+fn settle(r: &RunResult, field: &str, crit: Crit) -> Measured {
     let a = &r.summary.agents[0];
     let stats = if field == "position" {
         &a.position
@@ -99,7 +207,7 @@ fn settle(r: &RunResult, field: &str, bound: f64) -> Measured {
         r,
         v,
         format!("/agents/0/{field}/{k}/settling_time"),
-        !v.is_nan() && v < bound,
+        crit,
         "s",
     )
 }
@@ -113,6 +221,35 @@ fn max_after(r: &RunResult, agent: usize) -> (usize, f64) {
         .fold((0, -1.0), |b, (k, v)| if v > b.1 { (k, v) } else { b })
 }
 
+/// A claim with its verdicts from the measured numbers alone (sensitivity added later).
+fn claim(
+    id: &'static str,
+    claim: &'static str,
+    paper: &'static str,
+    criterion: &'static str,
+    faithful: Option<Measured>,
+    robust: Measured,
+    beyond: Option<Measured>,
+) -> Claim {
+    let word = |m: &Measured| if m.holds { "yes" } else { "no" }.to_string();
+    Claim {
+        id,
+        claim,
+        paper,
+        criterion,
+        verdict: Verdicts {
+            faithful: faithful.as_ref().map(word),
+            robust: word(&robust),
+            beyond: beyond.as_ref().map(word),
+        },
+        faithful,
+        robust,
+        beyond,
+        sensitivity: Vec::new(),
+    }
+}
+
+/// The claims, read from the runs `get` returns by id.
 pub(super) fn claims<'a>(
     get: &dyn Fn(&str) -> Result<&'a RunResult, Failure>,
 ) -> Result<Vec<Claim>, Failure> {
@@ -127,178 +264,193 @@ pub(super) fn claims<'a>(
         (get("4.2-faithful/ptsmc")?, get("4.2-faithful/rbf-ptsmc")?),
     );
     let (p43, p43f, p43d) = (get("4.3")?, get("4.3-faithful")?, get("4.3-detour")?);
-    let hover = |r: &RunResult| r.summary.agents[0].peak_thrust_after_1s;
     let mut out = Vec::new();
-    out.push(Claim {
-        id: "4.1-position-2s",
-        claim: "§4.1 PTSMC position error converges within 2 s (bound T_c1 + T_c2 = 5.5 s)",
-        paper: "< 2 s",
-        criterion: "worst axis settles to 0.01 m before 2 s",
-        faithful: Some(settle(p41f, "position", 2.0)),
-        robust: settle(p41, "position", 2.0),
-        beyond: None,
-    });
+    out.push(claim(
+        "4.1-position-2s",
+        "§4.1 PTSMC position error converges within 2 s (bound T_c1 + T_c2 = 5.5 s)",
+        "< 2 s",
+        "worst axis settles to the position tolerance (0.01 m) before 2 s",
+        Some(settle(p41f, "position", Crit::Below(2.0))),
+        settle(p41, "position", Crit::Below(2.0)),
+        None,
+    ));
     let faster = |p: &RunResult, f: &RunResult| {
-        let mut m = settle(p, "position", f64::INFINITY);
-        let other = settle(f, "position", f64::INFINITY);
-        m.holds = m.holds && (other.value.is_nan() || m.value < other.value);
-        m.text = format!("{} (FTSMC: {})", m.text, other.text);
+        let other = settle(f, "position", Crit::Below(f64::INFINITY));
+        let limit = if other.value.is_nan() {
+            f64::INFINITY
+        } else {
+            other.value
+        };
+        let mut m = settle(p, "position", Crit::Below(limit));
+        m.holds = m.holds && other.holds;
+        append(&mut m, p, format!("vs FTSMC {}", other.text));
         m
     };
-    out.push(Claim {
-        id: "4.1-faster-than-ftsmc",
-        claim: "§4.1 PTSMC converges faster than FTSMC",
-        paper: "faster",
-        criterion: "PTSMC's worst position settling time is below FTSMC's",
-        faithful: Some(faster(p41f, f41f)),
-        robust: faster(p41, f41),
-        beyond: None,
-    });
+    out.push(claim(
+        "4.1-faster-than-ftsmc",
+        "§4.1 PTSMC converges faster than FTSMC",
+        "faster",
+        "PTSMC's worst position settling time is below FTSMC's",
+        Some(faster(p41f, f41f)),
+        faster(p41, f41),
+        None,
+    ));
     let smaller = |p: &RunResult, f: &RunResult| {
         let (k, v) = max_after(p, 0);
         let (_, w) = max_after(f, 0);
+        let w = if f.summary.divergence.is_some() {
+            f64::NAN
+        } else {
+            w
+        };
         let mut m = measured(
             p,
             v,
             format!("/agents/0/position/{k}/max_abs_after_bound"),
-            v < w,
+            Crit::Below(w),
             "m",
         );
-        m.text = format!("{} (FTSMC: {} m)", m.text, fmt(w));
+        append(&mut m, p, format!("vs FTSMC {} m", fmt(w)));
         m
     };
-    out.push(Claim {
-        id: "4.1-steady-error-vs-ftsmc",
-        claim: "§4.1 PTSMC's steady position error is smaller than FTSMC's",
-        paper: "smaller",
-        criterion: "max |e| over the axes after 5.5 s is below FTSMC's",
-        faithful: Some(smaller(p41f, f41f)),
-        robust: smaller(p41, f41),
-        beyond: None,
-    });
-    out.push(Claim {
-        id: "4.1-attitude-1s",
-        claim: "§4.1 attitude error converges within 1 s (bound T_c3 + T_c4 = 1.5 s)",
-        paper: "< 1 s",
-        criterion: "worst axis of A − x_f (filtered reference) settles to 0.01 rad before 1 s",
-        faithful: Some(settle(p41f, "attitude", 1.0)),
-        robust: settle(p41, "attitude", 1.0),
-        beyond: None,
-    });
+    out.push(claim(
+        "4.1-steady-error-vs-ftsmc",
+        "§4.1 PTSMC's steady position error is smaller than FTSMC's",
+        "smaller",
+        "max |e| over the axes after 5.5 s is below FTSMC's",
+        Some(smaller(p41f, f41f)),
+        smaller(p41, f41),
+        None,
+    ));
+    out.push(claim(
+        "4.1-attitude-1s",
+        "§4.1 attitude error converges within 1 s (bound T_c3 + T_c4 = 1.5 s)",
+        "< 1 s",
+        "worst axis of A − x_f (filtered reference) settles to the attitude tolerance (0.01 rad) before 1 s",
+        Some(settle(p41f, "attitude", Crit::Below(1.0))),
+        settle(p41, "attitude", Crit::Below(1.0)),
+        None,
+    ));
     let smooth = |r: &RunResult| {
-        let v = hover(r);
-        let mg = r.summary.agents.first().map_or(0.0, |_| 1.1 * 9.81);
-        measured(
+        let v = r.summary.agents[0].peak_thrust_after_1s;
+        let hover = r.hover_thrust;
+        let mut m = measured(
             r,
             v,
             "/agents/0/peak_thrust_after_1s".into(),
-            v < 1.5 * mg,
+            Crit::Below(1.5 * hover),
             "N",
-        )
+        );
+        append(&mut m, r, format!("(hover {} N)", fmt(hover)));
+        m
     };
-    out.push(Claim {
-        id: "4.1-smooth-lift",
-        claim: "§4.1 the lift curve is smooth, without frequent shaking",
-        paper: "smooth",
-        criterion: "peak thrust after 1 s below 1.5 × hover thrust (16.2 N)",
-        faithful: Some(smooth(p41f)),
-        robust: smooth(p41),
-        beyond: None,
-    });
+    out.push(claim(
+        "4.1-smooth-lift",
+        "§4.1 the lift curve is smooth, without frequent shaking",
+        "smooth",
+        "peak thrust after 1 s below 1.5 × hover thrust (16.2 N)",
+        Some(smooth(p41f)),
+        smooth(p41),
+        None,
+    ));
     let chatter = |r: &RunResult| {
         let v = r.summary.agents[0].peak_tau_after_bound;
         measured(
             r,
             v,
             "/agents/0/peak_tau_after_bound".into(),
-            v < 10.0,
+            Crit::Below(10.0),
             "rad/s²",
         )
     };
-    out.push(Claim {
-        id: "4.1-small-torque-chattering",
-        claim: "§4.1 the torque shows only a small amount of shaking",
-        paper: "small",
-        criterion: "peak |τ| after 1.5 s below 10 rad/s² (tracking the helix needs < 1)",
-        faithful: Some(chatter(p41f)),
-        robust: chatter(p41),
-        beyond: None,
-    });
+    out.push(claim(
+        "4.1-small-torque-chattering",
+        "§4.1 the torque shows only a small amount of shaking",
+        "small",
+        "peak |τ| after 1.5 s below 10 rad/s² (tracking the helix needs < 1)",
+        Some(chatter(p41f)),
+        chatter(p41),
+        None,
+    ));
     let z_faster = |(p, r): (&RunResult, &RunResult)| {
-        let v = r.summary.agents[0].position[2]
-            .settling_time
-            .unwrap_or(f64::NAN);
-        let w = p.summary.agents[0].position[2]
-            .settling_time
-            .unwrap_or(f64::NAN);
+        let settling = |x: &RunResult| {
+            x.summary.agents[0].position[2]
+                .settling_time
+                .unwrap_or(f64::NAN)
+        };
+        let (v, w) = (settling(r), settling(p));
         let mut m = measured(
             r,
             v,
             "/agents/0/position/2/settling_time".into(),
-            !v.is_nan() && (w.is_nan() || v < w),
+            Crit::Below(if w.is_nan() { f64::INFINITY } else { w }),
             "s",
         );
-        let w_text = if w.is_nan() {
-            fmt(w)
-        } else {
-            format!("{} s", fmt(w))
+        let w_text = match diverged_text(p) {
+            Some(d) => d,
+            None if w.is_nan() => "never".into(),
+            None => format!("{} s", fmt(w)),
         };
-        m.text = format!("{} (PTSMC: {w_text})", m.text);
+        append(&mut m, r, format!("vs PTSMC {w_text}"));
         m
     };
-    out.push(Claim {
-        id: "4.2-rbf-faster",
-        claim: "§4.2 RBF-PTSMC's z error converges faster than PTSMC's",
-        paper: "faster",
-        criterion: "e_z settles to 0.01 m, earlier than without the network",
-        faithful: Some(z_faster(r42f)),
-        robust: z_faster(r42),
-        beyond: None,
-    });
+    out.push(claim(
+        "4.2-rbf-faster",
+        "§4.2 RBF-PTSMC's z error converges faster than PTSMC's",
+        "faster",
+        "e_z settles to the position tolerance (0.01 m), earlier than without the network",
+        Some(z_faster(r42f)),
+        z_faster(r42),
+        None,
+    ));
     let ratio = |(p, r): (&RunResult, &RunResult)| {
         let a = p.summary.agents[0].steady_max_abs_ez.unwrap_or(f64::NAN);
         let b = r.summary.agents[0].steady_max_abs_ez.unwrap_or(f64::NAN);
-        let v = a / b;
-        let ok = v >= 100.0 && p.summary.divergence.is_none();
-        let mut m = measured(r, v, "/agents/0/steady_max_abs_ez".into(), ok, "×");
+        let both = if p.summary.divergence.is_some() { p } else { r };
+        let mut m = measured(
+            both,
+            a / b,
+            "/agents/0/steady_max_abs_ez".into(),
+            Crit::AtLeast(100.0),
+            "×",
+        );
         m.source = p.source.clone();
         m.divide_by = Some((r.source.clone(), "/agents/0/steady_max_abs_ez".into()));
-        m.text = format!(
-            "{} (max abs(e_z) on [10, 20] s: {} m vs {} m)",
-            m.text,
-            fmt(a),
-            fmt(b)
+        append(
+            &mut m,
+            both,
+            format!("(max |e_z| on [10, 20] s: {} m vs {} m)", fmt(a), fmt(b)),
         );
         m
     };
-    out.push(Claim {
-        id: "4.2-z-accuracy-200x",
-        claim: "§4.2 RBF-PTSMC improves the z accuracy about 200 times",
-        paper: "≈ 200×",
-        criterion: "ratio of steady max |e_z| (PTSMC / RBF-PTSMC) at least 100",
-        faithful: Some(ratio(r42f)),
-        robust: ratio(r42),
-        beyond: None,
-    });
+    out.push(claim(
+        "4.2-z-accuracy-200x",
+        "§4.2 RBF-PTSMC improves the z accuracy about 200 times",
+        "≈ 200×",
+        "ratio of steady max |e_z| (PTSMC / RBF-PTSMC) at least 100",
+        Some(ratio(r42f)),
+        ratio(r42),
+        None,
+    ));
     let bounded = |r: &RunResult| {
         let v = r.summary.agents[0].max_abs_weight;
         measured(
             r,
             v,
             "/agents/0/max_abs_weight".into(),
-            v.is_finite() && v < 10.0,
+            Crit::Below(10.0),
             "",
         )
     };
-    out.push(Claim {
-        id: "4.2-estimate-bounded",
-        claim: "§4.2 the estimate f̂_z stays bounded (it need not converge to f_z)",
-        paper: "bounded",
-        criterion: "max |Ŵ_j| over the run finite and below 10",
-        faithful: Some(bounded(r42f.1)),
-        robust: bounded(r42.1),
-        beyond: None,
-    });
+    out.push(claim(
+        "4.2-estimate-bounded",
+        "§4.2 the estimate f̂_z stays bounded (it need not converge to f_z)",
+        "bounded",
+        "max |Ŵ_j| over the run finite and below 10",
+        Some(bounded(r42f.1)),
+        bounded(r42.1),
+        None,
+    ));
     let over_agents = |r: &RunResult,
                        field: &str,
                        pick: &dyn Fn(&skyform::metrics::FormationMetrics) -> Vec<f64>,
@@ -330,30 +482,30 @@ pub(super) fn claims<'a>(
             &|f| f.min_planned_surface_distance.clone(),
             true,
         );
-        measured(r, v, p, v > 0.0, "m")
+        measured(r, v, p, Crit::Above(0.0), "m")
     };
-    out.push(Claim {
-        id: "4.3-obstacles-avoided",
-        claim: "§4.3 the planned paths avoid the obstacles",
-        paper: "avoided",
-        criterion: "closest planned approach to any obstacle sphere is outside it",
-        faithful: Some(avoid(p43f)),
-        robust: avoid(p43),
-        beyond: Some(avoid(p43d)),
-    });
+    out.push(claim(
+        "4.3-obstacles-avoided",
+        "§4.3 the planned paths avoid the obstacles",
+        "avoided",
+        "closest planned approach to any obstacle sphere is outside it",
+        Some(avoid(p43f)),
+        avoid(p43),
+        Some(avoid(p43d)),
+    ));
     let trap = |r: &RunResult| {
         let (v, p) = over_agents(r, "longest_stall", &|f| vec![f.longest_stall], false);
-        measured(r, v, p, v < 10.0, "s")
+        measured(r, v, p, Crit::Below(10.0), "s")
     };
-    out.push(Claim {
-        id: "4.3-no-local-minimum",
-        claim: "§4.3 the virtual force keeps the formation from getting stuck in a local minimum",
-        paper: "not stuck",
-        criterion: "longest stall of progress along the reference below 10 s (metrics.stuck_time)",
-        faithful: Some(trap(p43f)),
-        robust: trap(p43),
-        beyond: Some(trap(p43d)),
-    });
+    out.push(claim(
+        "4.3-no-local-minimum",
+        "§4.3 the virtual force keeps the formation from getting stuck in a local minimum",
+        "not stuck",
+        "longest stall of progress along the reference below 10 s (metrics.stuck_time)",
+        Some(trap(p43f)),
+        trap(p43),
+        Some(trap(p43d)),
+    ));
     let back = |r: &RunResult| {
         let (v, p) = over_agents(
             r,
@@ -361,104 +513,183 @@ pub(super) fn claims<'a>(
             &|f| vec![f.final_plan_offset],
             false,
         );
-        measured(r, v, p, v < 0.1, "m")
+        measured(r, v, p, Crit::Below(0.1), "m")
     };
-    out.push(Claim {
-        id: "4.3-return-to-reference",
-        claim: "§4.3 the formation returns to its reference after the obstacles",
-        paper: "returns",
-        criterion: "final |ξ_d − ξ_r| below 0.1 m for every agent",
-        faithful: Some(back(p43f)),
-        robust: back(p43),
-        beyond: Some(back(p43d)),
-    });
+    out.push(claim(
+        "4.3-return-to-reference",
+        "§4.3 the formation returns to its reference after the obstacles",
+        "returns",
+        "final |ξ_d − ξ_r| below 0.1 m for every agent",
+        Some(back(p43f)),
+        back(p43),
+        Some(back(p43d)),
+    ));
     let lead = |r: &RunResult| {
         let (k, v) = max_after(r, 0);
         measured(
             r,
             v,
             format!("/agents/0/position/{k}/max_abs_after_bound"),
-            v <= 0.05,
+            Crit::AtMost(0.05),
             "m",
         )
     };
-    out.push(Claim {
-        id: "4.3-leader-error-0.05",
-        claim: "§4.3 the leader's tracking error stays within 0.05 m during avoidance",
-        paper: "≤ 0.05 m",
-        criterion: "leader max |P − ξ_d| per axis after T_c1 + T_c2",
-        faithful: Some(lead(p43f)),
-        robust: lead(p43),
-        beyond: Some(lead(p43d)),
-    });
+    out.push(claim(
+        "4.3-leader-error-0.05",
+        "§4.3 the leader's tracking error stays within 0.05 m during avoidance",
+        "≤ 0.05 m",
+        "leader max |P − ξ_d| per axis after T_c1 + T_c2",
+        Some(lead(p43f)),
+        lead(p43),
+        Some(lead(p43d)),
+    ));
     let ft_bound = |r: &RunResult| {
         let b = r.summary.bounds.position;
-        let mut m = settle(r, "position", b);
-        m.text = format!("{} (bound {} s)", m.text, fmt(b));
+        let mut m = settle(r, "position", Crit::Below(b));
+        append(&mut m, r, format!("(bound {} s)", fmt(b)));
         m
     };
-    out.push(Claim {
-        id: "ftsmc-within-bound",
-        claim: "(skyform) FTSMC settles within its Polyakov bound computed from its gains",
-        paper: "—",
-        criterion: "worst position axis settles before the bound",
-        faithful: Some(ft_bound(f41f)),
-        robust: ft_bound(f41),
-        beyond: None,
-    });
+    out.push(claim(
+        "ftsmc-within-bound",
+        "(skyform) FTSMC settles within its Polyakov bound computed from its gains",
+        "—",
+        "worst position axis settles before the bound",
+        Some(ft_bound(f41f)),
+        ft_bound(f41),
+        None,
+    ));
     Ok(out)
 }
 
-fn yes(m: &Measured) -> &'static str {
-    if m.holds {
-        "yes"
-    } else {
-        "**no**"
+/// Folds the claims computed under each alternative (`alternatives[j]` under
+/// `sensitivity::ALTERNATIVES[j]`) into the base claims: sensitivity rows and verdicts.
+pub(super) fn add_sensitivity(claims: &mut [Claim], alternatives: &[Vec<Claim>]) {
+    for (k, c) in claims.iter_mut().enumerate() {
+        c.sensitivity = sensitivity::flips(k, alternatives);
+        let robust: Vec<(bool, &'static str)> = c
+            .sensitivity
+            .iter()
+            .zip(sensitivity::choices())
+            .map(|(f, ch)| (f.robust.holds, ch))
+            .collect();
+        c.verdict.robust = sensitivity::verdict(c.robust.holds, &robust);
+        if let Some(b) = &c.beyond {
+            let beyond: Vec<(bool, &'static str)> = c
+                .sensitivity
+                .iter()
+                .zip(sensitivity::choices())
+                .filter_map(|(f, ch)| f.beyond.as_ref().map(|o| (o.holds, ch)))
+                .collect();
+            c.verdict.beyond = Some(sensitivity::verdict(b.holds, &beyond));
+        }
     }
 }
 
+fn margin_text(m: &Measured) -> String {
+    match (m.margin, m.threshold) {
+        (Some(x), Some(t)) => format!("{} (threshold {})", fmt(x), fmt(t)),
+        _ => "—".into(),
+    }
+}
+
+fn bold_unless_yes(v: &str) -> String {
+    if v == "yes" {
+        v.into()
+    } else {
+        format!("**{v}**")
+    }
+}
+
+/// The claims table (report.md, the console and the README).
 pub(super) fn claims_table(claims: &[Claim]) -> String {
-    let mut s = String::from("| claim | paper | faithful | robust | beyond (skyform) | holds (faithful / robust / beyond) |\n|---|---|---|---|---|---|\n");
+    let mut s = String::from("| claim (paper) | paper | faithful | robust | beyond (skyform) | robust margin | verdict (faithful / robust / beyond) |\n|---|---|---|---|---|---|---|\n");
     for c in claims {
         let (f, b) = (c.faithful.as_ref(), c.beyond.as_ref());
+        let v = &c.verdict;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} / {} / {} |",
-            c.claim,
-            c.paper,
-            f.map_or("—".into(), |m| m.text.clone()),
-            c.robust.text,
-            b.map_or("—".into(), |m| m.text.clone()),
-            f.map_or("—", yes),
-            yes(&c.robust),
-            b.map_or("—", yes)
+            "| {} | {} | {} | {} | {} | {} | {} / {} / {} |",
+            esc(c.claim),
+            esc(c.paper),
+            f.map_or("—".into(), |m| esc(&m.text)),
+            esc(&c.robust.text),
+            b.map_or("—".into(), |m| esc(&m.text)),
+            margin_text(&c.robust),
+            v.faithful.as_deref().map_or("—".into(), bold_unless_yes),
+            bold_unless_yes(&v.robust),
+            v.beyond.as_deref().map_or("—".into(), bold_unless_yes),
         );
     }
     s
 }
 
+/// A table cell: pipes escaped.
+fn esc(text: &str) -> String {
+    text.replace('|', "\\|")
+}
+
+/// The sensitivity table: each claim's robust verdict (and beyond, where it has one) under
+/// each alternative.
+pub(super) fn sensitivity_table(claims: &[Claim]) -> String {
+    let mut s = String::from("| claim | ours |");
+    let mut rule = String::from("|---|---|");
+    for a in sensitivity::ALTERNATIVES {
+        let _ = write!(
+            s,
+            " {} |",
+            a.setting.split(" (").next().unwrap_or(a.setting)
+        );
+        rule.push_str("---|");
+    }
+    let _ = writeln!(s, "\n{rule}");
+    let cell =
+        |holds: bool, text: &str| format!("{} {}", if holds { "yes" } else { "no" }, esc(text));
+    for c in claims {
+        let _ = write!(s, "| {} | {} |", c.id, cell(c.robust.holds, &c.robust.text));
+        for f in &c.sensitivity {
+            let _ = write!(s, " {} |", cell(f.robust.holds, &f.robust.text));
+        }
+        s.push('\n');
+        if let Some(b) = &c.beyond {
+            let _ = write!(s, "| {} (beyond) | {} |", c.id, cell(b.holds, &b.text));
+            for f in &c.sensitivity {
+                let o = f.beyond.as_ref();
+                let _ = write!(s, " {} |", o.map_or("—".into(), |o| cell(o.holds, &o.text)));
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+/// `report.md`.
 pub(super) fn report_md(
     claims: &[Claim],
-    results: &BTreeMap<String, RunResult>,
+    results: &BTreeMap<String, &RunResult>,
     used: &[Used],
 ) -> String {
     let mut s = String::from("# skyform paper report\n\n");
-    s.push_str("Liu et al., *Adaptive Predefined-Time Sliding Mode Control for Quadrotor Formation with Obstacle and Inter-Quadrotor Avoidance*, Sensors 2023, 23, 2392 — reproduced by `skyform paper`.\n\n");
-    s.push_str("*Faithful* is the paper as written (no command guard; the paper's virtual-force trigger; Γ = 1); *robust* is skyform's defaults (u_z floor of 1 m/s²; the head-on trigger; Γ = 1); *beyond* is a setup of skyform's own where the robust one fails a claim (§4.3: the `detour` virtual force with a 5 m attraction limit, `scenarios/paper-4.3-detour.toml`; not the paper's method). Every number below is read from the `summary.json` named in `claims.json`.\n\n## Claims\n\n");
+    let _ = writeln!(
+        s,
+        "skyform {}, commit {} ({}). Liu et al., *Adaptive Predefined-Time Sliding Mode Control for Quadrotor Formation with Obstacle and Inter-Quadrotor Avoidance*, Sensors 2023, 23, 2392 — reproduced by `skyform paper`.\n",
+        env!("CARGO_PKG_VERSION"),
+        env!("SKYFORM_COMMIT"),
+        env!("SKYFORM_COMMIT_DATE"),
+    );
+    s.push_str("*Faithful* is the paper as written (no command guard; the paper's virtual-force trigger; Γ = 1); *robust* is skyform's defaults (u_z floor of 1 m/s²; the head-on trigger; Γ = 1); *beyond* is a setup of skyform's own where the robust one fails a claim (§4.3: the `detour` virtual force with a 5 m attraction limit, `scenarios/paper-4.3-detour.toml`; not the paper's method). Every number below is read from the `summary.json` named in `claims.json`. The margin is the distance from the claim's threshold, positive where the claim holds. A verdict that changes when one of our [choice]s is changed (see Sensitivity) reads \"depends on …\".\n\n## Claims\n\n");
     s.push_str(&claims_table(claims));
     s.push_str("\n## Criteria\n\n");
     for c in claims {
         let _ = writeln!(s, "- {}: {}", c.claim, c.criterion);
     }
+    s.push_str("\n## Sensitivity\n\nEach [choice] of ours that could flip a verdict, changed one at a time in the robust and beyond runs (`runs/sensitivity/<alternative>/`); \"yes\"/\"no\" is the verdict under that alternative. An alternative a run does not have (ε_N of FTSMC, υ without an estimator) leaves that run as it is.\n\n");
+    s.push_str(&sensitivity_table(claims));
     s.push_str("\n## Runs\n\n| run | status | t_end (s) | position bound (s) | attitude bound (s) |\n|---|---|---|---|---|\n");
     for (k, r) in results {
         let _ = writeln!(
             s,
             "| {k} | {} | {} | {} | {} |",
-            match &r.summary.divergence {
-                Some(d) => format!("diverged at t = {:.3} s: {}", d.t, d.quantity),
-                None => r.summary.status.to_string(),
-            },
+            diverged_text(r).unwrap_or_else(|| r.summary.status.to_string()),
             fmt(r.summary.t_end),
             fmt(r.summary.bounds.position),
             fmt(r.summary.bounds.attitude)
@@ -479,7 +710,37 @@ pub(super) fn report_md(
     }
     s.push_str("\n## Figures\n\n");
     for (stem, title) in super::figures::FIGURES {
-        let _ = writeln!(s, "- [{title}]({stem}.png)");
+        let _ = writeln!(s, "![{title}]({stem}.png)\n");
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{fmt, Crit};
+
+    #[test]
+    fn numbers_have_four_significant_digits_and_no_negative_zero() {
+        assert_eq!(fmt(1.5116), "1.512");
+        assert_eq!(fmt(0.0065123), "0.006512");
+        assert_eq!(fmt(529.31), "529.3");
+        assert_eq!(fmt(13.3), "13.3");
+        assert_eq!(fmt(2.0), "2");
+        assert_eq!(fmt(0.073), "0.073");
+        assert_eq!(fmt(2.7e-11), "2.7e-11");
+        assert_eq!(fmt(-0.00001), "-1e-5");
+        assert_eq!(fmt(1234567.0), "1.23e6");
+        assert_eq!(fmt(-0.0), "0");
+        assert_eq!(fmt(f64::NAN), "never");
+    }
+
+    #[test]
+    fn margins_are_positive_where_the_claim_holds() {
+        assert_eq!(Crit::Below(2.0).margin(1.5), 0.5);
+        assert!(Crit::Below(2.0).holds(1.5) && !Crit::Below(2.0).holds(2.0));
+        assert!(Crit::AtMost(0.05).holds(0.05));
+        assert_eq!(Crit::AtLeast(100.0).margin(1.61), 1.61 - 100.0);
+        assert!(!Crit::AtLeast(100.0).holds(f64::NAN));
+        assert!(!Crit::Below(2.0).holds(f64::NAN));
+    }
 }

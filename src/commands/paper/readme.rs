@@ -1,0 +1,68 @@
+//! The README's generated tables: blocks between `<!-- skyform paper: NAME -->` and
+//! `<!-- /skyform paper: NAME -->`, rewritten by `skyform paper --readme README.md` and
+//! compared with a fresh run by the tests (so the README cannot go stale).
+
+use anyhow::{anyhow, Result};
+
+fn open(name: &str) -> String {
+    format!("<!-- skyform paper: {name} -->")
+}
+
+fn close(name: &str) -> String {
+    format!("<!-- /skyform paper: {name} -->")
+}
+
+/// Every block with its markers (what `skyform paper` writes to `readme.md`).
+pub fn render(blocks: &[(&str, String)]) -> String {
+    blocks
+        .iter()
+        .map(|(name, body)| format!("{}\n{}{}\n", open(name), body, close(name)))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The body of block `name` in `text`, if both markers are there.
+#[cfg(test)]
+fn block<'a>(text: &'a str, name: &str) -> Option<&'a str> {
+    let (o, c) = (open(name), close(name));
+    let start = text.find(&o)? + o.len();
+    let end = start + text[start..].find(&c)?;
+    Some(text[start..end].trim_start_matches('\n'))
+}
+
+/// `text` with each block's body replaced; every block must already be marked in it.
+pub fn splice(text: &str, blocks: &[(&str, String)]) -> Result<String> {
+    let mut out = text.to_string();
+    for (name, body) in blocks {
+        let (o, c) = (open(name), close(name));
+        let start = out
+            .find(&o)
+            .ok_or_else(|| anyhow!("the README has no `{o}` marker"))?
+            + o.len();
+        let end = start
+            + out[start..]
+                .find(&c)
+                .ok_or_else(|| anyhow!("the README's `{o}` block has no `{c}`"))?;
+        out.replace_range(start..end, &format!("\n{body}"));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{block, render, splice};
+
+    #[test]
+    fn splice_replaces_only_the_marked_blocks() {
+        let text = "intro\n<!-- skyform paper: a -->\nold\n<!-- /skyform paper: a -->\noutro\n";
+        let blocks = [("a", "| new |\n".to_string())];
+        let new = splice(text, &blocks).unwrap();
+        assert_eq!(
+            new,
+            "intro\n<!-- skyform paper: a -->\n| new |\n<!-- /skyform paper: a -->\noutro\n"
+        );
+        assert_eq!(block(&new, "a"), Some("| new |\n"));
+        assert_eq!(block(&render(&blocks), "a"), Some("| new |\n"));
+        assert!(splice("no markers", &blocks).is_err());
+    }
+}
