@@ -22,10 +22,12 @@ ROOT = Path(__file__).resolve().parents[2]
 BIN = ROOT / "target" / "release" / "skyform"
 SCEN = ROOT / "scenarios"
 
-# skyform's filter start and FTSMC guard, which differ from the spec's text (docs/crosscheck.md,
-# findings 1 and 2); every comparison uses them, and `test_negative_controls` shows that the
-# spec's versions are detected.
-SKYFORM = dict(filter_start="attitude", ftsmc_guard_both=True)
+# How skyform resolves what the spec and docs leave open, found by comparison (docs/crosscheck.md,
+# "Findings"). Every comparison uses them; `test_negative_controls` shows that the spec's
+# versions are detected where they differ.
+SKYFORM = dict(filter_start="attitude", ftsmc_guard_both=True, rotor_start="hover",
+               stage_normalise=True, spin=(1, -1, 1, -1), planner_held=("s_a", "vf_a", "on_o"),
+               parallel_tol=1e-3)
 
 
 def run_skyform(scenario: Path, out: Path, sets: dict, variant: str | None = None) -> dict:
@@ -132,3 +134,210 @@ def test_negative_controls(tmp_path):
     d = difference(theirs, mine, cols)
     print("epsilon_n × 1.01:", d)
     assert max(d.values()) > 1e3 * TIGHT_M
+    # the RBF leakage α₂υ doubled (2υ, errata 5 / issue 11's mutation)
+    scen = SCEN / "paper-4.2.toml"
+    theirs = run_skyform(scen, tmp_path / "rbf", sets, "rbf-ptsmc")
+    from independent.laws import Rbf
+
+    su = load_scenario(str(scen))["rbf-ptsmc"]
+    leak = Rbf(su.rbf, su.position).leak
+    mine, _ = ours(scen, {**sets, "rbf-ptsmc:controller.estimator.leakage": 2 * leak}, "rbf-ptsmc")
+    d = difference(theirs, mine, ["fz_hat", "z"])
+    print("leakage × 2:", d)
+    assert d["fz_hat"] > 1e3 * TIGHT_M
+
+
+def test_negative_control_planner(tmp_path):
+    """Our first reading of the planner step, the whole of Γ evaluated at every RK4 stage,
+    differs from skyform's (inter-agent part and triggers held over the step) by far more
+    than the tolerance: the comparison resolves how Γ is integrated."""
+    scen = tmp_path / "scenario.toml"
+    scen.write_text(APPROACH)
+    sets = {"simulation.duration": 1.0}
+    theirs = run_skyform(scen, tmp_path / "run", sets)
+    mine, _ = ours(scen, sets, planner_held=())
+    d = difference(theirs, mine, ["xd", "yd", "zd"])
+    print("Γ at every stage:", d)
+    assert max(d.values()) > 1e3 * TIGHT_M
+
+
+def settling(e: np.ndarray, t: np.ndarray, tol: float = 0.01) -> float:
+    """Last sample time with |e| > tol (0 if never), as docs/outputs.md defines it."""
+    above = np.nonzero(np.abs(e) > tol)[0]
+    return float(t[above[-1]]) if above.size else 0.0
+
+
+def test_41_ftsmc_paper_plant(tmp_path):
+    """§4.1 FTSMC baseline on the paper plant, 3 s, every step recorded.
+
+    The FTSMC loop is sensitive: |e|^{a−1} (a = 0.5) and sig(s)^p (p = 0.5) have unbounded
+    slopes at 0, and each time an error component crosses zero a rounding-level difference
+    is amplified (measured: a 1e-15 m change of the initial position grows to 1e-5 rad by
+    0.2 s and 5e-2 rad by 3 s in the independent implementation alone). So: (1) until
+    0.1 s, before the first such crossing, the tight tolerance; (2) over the whole run,
+    |skyform − independent| within 5× the spread that 1e-15 m initial perturbations cause
+    in the independent implementation itself (measured ratio ≤ 1.2); (3) the settling
+    times of the three position axes equal to within 2 ms (measured: identical)."""
+    scen = SCEN / "paper-4.1-ftsmc.toml"
+    sets = {"simulation.duration": 3.0, "simulation.output_every": 1}
+    theirs = run_skyform(scen, tmp_path / "run", sets)
+    mine, status = ours(scen, sets)
+    assert status[0] == "completed"
+    cols = ["x", "y", "z", "roll", "pitch", "thrust"]
+    tol = {c: TIGHT_M for c in cols} | {"thrust": 1e-7}
+    assert_within(difference(theirs, mine, cols, t_max=0.1), tol, "§4.1 FTSMC, t ≤ 0.1 s")
+    spread = {c: 0.0 for c in cols}
+    for p in ("[1e-15, 0.0, 0.0]", "[0.0, -1e-15, 0.0]"):
+        pert, _ = ours(scen, {**sets, "initial.position": p})
+        for c, key_j in COLUMNS.items():
+            if c in cols:
+                key, j = key_j
+                a = pert[key] if j is None else pert[key][:, :, j]
+                b = mine[key] if j is None else mine[key][:, :, j]
+                spread[c] = max(spread[c], float(np.max(np.abs(a - b))))
+    d = difference(theirs, mine, cols)
+    print("§4.1 FTSMC, 3 s: spread of 1e-15 m perturbations:", {c: f"{v:.1e}" for c, v in spread.items()})
+    assert_within(d, {c: 5 * spread[c] for c in cols}, "§4.1 FTSMC, 3 s")
+    t = theirs["t"][:, 0]
+    for axis, col in enumerate(("ex", "ey", "ez")):
+        a = settling(theirs[col][:, 0], t)
+        b = settling(mine["E"][:, 0, axis], mine["t"])
+        print(f"settling {col}: skyform {a:.3f} s, independent {b:.3f} s")
+        assert abs(a - b) <= 0.002
+
+
+def test_42_ptsmc_and_rbf_ptsmc(tmp_path):
+    """§4.2: PTSMC and RBF-PTSMC under f_z = 1 + 0.5 sin t, 3 s (the estimate's fast rise
+    and the start of its slow drift). Tight tolerances: the RBF weights are part of the
+    RK4 state and nothing here is sensitive (measured ≤ 3e-16 m, 2e-15 m/s² in f̂_z)."""
+    scen = SCEN / "paper-4.2.toml"
+    sets = {"simulation.duration": 3.0, "simulation.output_every": 5}
+    cols = ["x", "y", "z", "roll", "pitch", "fz_hat"]
+    tol = {c: TIGHT_M for c in cols}
+    for variant in ("ptsmc", "rbf-ptsmc"):
+        theirs = run_skyform(scen, tmp_path / "run", sets, variant) if variant == "ptsmc" else \
+            run_skyform(scen, tmp_path / "run2", sets, variant)
+        mine, status = ours(scen, sets, variant)
+        assert status[0] == "completed"
+        if variant == "rbf-ptsmc":
+            assert np.max(np.abs(mine["fz_hat"])) > 0.3  # the estimate is really exercised
+        assert_within(difference(theirs, mine, cols), tol, f"§4.2 {variant}")
+
+
+# Small APF cases (beyond the shipped files, which take 200 s): three agents closer than
+# R_ς = 5 m to each other, so the inter-agent repulsion acts from t = 0, and one obstacle
+# whose repulsion shell they reach. The vehicles (PTSMC, paper plant) fly the plans.
+APPROACH = """
+name = "xcheck-approach"
+[simulation]
+dt = 0.001
+duration = 4.0
+output_every = 5
+[reference]
+kind = "line"
+start = [0.0, 0.0, 0.0]
+velocity = [0.0, 1.0, 0.0]
+[formation]
+offsets = [[3.0, 0.0, 0.0], [-3.0, 0.0, 0.0]]
+[initial]
+from_reference = true
+[planner]
+[planner.virtual_force]
+rule = "head-on"
+[[obstacles]]
+center = [0.0, 8.0, 0.0]
+radius = 2.5
+"""
+
+# Hover reference, agents packed 1.9–3.6 m apart and within the obstacle's shell: they are
+# pushed apart *along* the repulsion, which is what the paper's trigger reacts to.
+BOUNCE = """
+name = "xcheck-bounce"
+[simulation]
+dt = 0.001
+duration = 3.0
+output_every = 5
+[reference]
+kind = "hover"
+position = [0.0, 0.0, 0.0]
+[formation]
+offsets = [[2.0, 0.5, 0.3], [-1.5, 1.0, -0.4]]
+[initial]
+from_reference = true
+[planner]
+[planner.virtual_force]
+rule = "paper"
+[[obstacles]]
+center = [0.5, -6.0, 0.2]
+radius = 3.0
+"""
+
+APF_COLS = ["x", "y", "z", "roll", "pitch", "xd", "yd", "zd"]
+
+
+def _apf_case(tmp_path, text, sets, case, min_vf_steps):
+    scen = tmp_path / "scenario.toml"
+    scen.write_text(text)
+    theirs = run_skyform(scen, tmp_path / "run", sets)
+    mine, status = ours(scen, sets)
+    assert status[0] == "completed"
+    assert_within(difference(theirs, mine, APF_COLS), {c: TIGHT_M for c in APF_COLS}, case)
+    n = min(theirs["t"].shape[0], mine["t"].shape[0])
+    for col in ("vf_inter", "vf_obstacle"):
+        flags = theirs[col][:n].astype(bool)
+        assert np.array_equal(flags, mine[col][:n]), f"{case}: {col} differs"
+        print(f"{case}: {col} active in {int(flags.sum())} agent-samples (identical)")
+        assert flags.sum() >= min_vf_steps[col], f"{case}: {col} not exercised"
+    # the inter-agent repulsion is active: some pair is closer than R_ς = 5 m
+    xd = mine["xd"]
+    gaps = np.linalg.norm(xd[:, :, None, :] - xd[:, None, :, :], axis=-1)
+    gaps[:, np.arange(xd.shape[1]), np.arange(xd.shape[1])] = np.inf
+    assert gaps.min() < 5.0
+    return mine
+
+
+# Tight tolerances for the planner too: measured 0 m in ξ_d and ≤ 2e-14 m in P over 3–4 s.
+# The triggers are discrete, so a misreading of any of them (or of the held/stage split of
+# Γ, see docs/crosscheck.md) shows up at ≥ 1e-11 m within a few steps.
+
+
+def test_apf_head_on_rule(tmp_path):
+    _apf_case(tmp_path, APPROACH, {}, "APF head-on", {"vf_inter": 50, "vf_obstacle": 50})
+
+
+def test_apf_detour_rule(tmp_path):
+    sets = {"planner.virtual_force.rule": '"detour"', "planner.attraction_limit": 0.3}
+    mine = _apf_case(tmp_path, APPROACH, sets, "APF detour + attraction limit",
+                     {"vf_inter": 50, "vf_obstacle": 50})
+    # the attraction limit is engaged: some plan is farther than 0.3 m from its reference
+    assert np.max(np.linalg.norm(mine["xr"] - mine["xd"], axis=-1)) > 0.3
+
+
+def test_apf_paper_rule(tmp_path):
+    _apf_case(tmp_path, BOUNCE, {}, "APF paper", {"vf_inter": 50, "vf_obstacle": 10})
+
+
+def test_rigid_body(tmp_path):
+    """The rigid body (beyond the paper), §4.1 PTSMC: ideal rotors and 5 ms motor lag for
+    2 s, 20 ms lag until it diverges, rotor limits 0…8 N for 2 s. Tight tolerances
+    (measured ≤ 5e-15 m, 9e-14 rad) and the same divergence time to the step."""
+    scen = SCEN / "rigid-4.1.toml"
+    sets = {"simulation.duration": 2.0, "simulation.output_every": 5}
+    cols = ["x", "y", "z", "roll", "pitch", "yaw", "thrust"]
+    tol = {c: TIGHT_M for c in cols} | {"thrust": 1e-7}
+    cases = [("rigid-ideal", {}), ("rigid-ideal", {"vehicle.rotors.time_constant": 0.005}),
+             ("rigid-lag", {}), ("rigid-limits", {})]
+    for k, (variant, extra) in enumerate(cases):
+        run_sets = {**sets, **{f"{variant}:{p}": v for p, v in extra.items()}}
+        theirs = run_skyform(scen, tmp_path / f"run{k}", run_sets, variant)
+        mine, status = ours(scen, run_sets, variant)
+        import json
+
+        summary = json.loads((tmp_path / f"run{k}" / variant / "summary.json").read_text())
+        name = f"rigid {variant} {extra or ''}"
+        if summary["status"] == "diverged":
+            print(f"{name}: diverged at {summary['divergence']['t']} s (skyform), {status[1]} s (independent)")
+            assert status[0] == "diverged" and abs(status[1] - summary["divergence"]["t"]) < 1e-9
+        else:
+            assert status[0] == "completed"
+        assert_within(difference(theirs, mine, cols), tol, name)

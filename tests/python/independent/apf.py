@@ -9,7 +9,8 @@ import numpy as np
 
 _Z = np.array([0.0, 0.0, 1.0])
 _X = np.array([1.0, 0.0, 0.0])
-_PAR = 1e-9  # relative size of the perpendicular part below which two vectors count as parallel
+# Two vectors count as parallel when the sine of their angle is below `parallel_tol`
+# (docs/scenarios.md says "when ξ̇ʳ ∥ ς" without a tolerance; see docs/crosscheck.md).
 
 
 def _norm(v):
@@ -54,12 +55,12 @@ def obstacles(own, obst, k, R, min_distance):
     return total
 
 
-def _unit_perp(v, s_hat):
+def _unit_perp(v, s_hat, tol):
     """Component of v perpendicular to the unit vector s_hat, normalised; None-mask where ∥."""
     p = v - np.einsum("ik,ik->i", v, s_hat)[:, None] * s_hat
     n = _norm(p)
     vn = _norm(v)
-    ok = n > _PAR * np.maximum(vn, 1e-300)
+    ok = n > tol * np.maximum(vn, 1e-300)
     with np.errstate(invalid="ignore", divide="ignore"):
         u = p / n[:, None]
     return u, ok
@@ -74,8 +75,11 @@ def _angle_below(a, b, limit):
     return ok & (np.arccos(np.clip(np.where(ok, cosang, -1.0), -1.0, 1.0)) < limit)
 
 
-def virtual_force(rule, sigma, vel_d, attraction, vel_r, threshold, kind):
-    """(active, ι) for one kind of repulsion ("agent" or "obstacle"); spec §3, docs/scenarios.md."""
+def virtual_force(rule, sigma, vel_d, attraction, vel_r, threshold, kind, active=None, tol=1e-9):
+    """(active, ι) for one kind of repulsion ("agent" or "obstacle"); spec §3, docs/scenarios.md.
+
+    `active`, when given, is the trigger decided at the step start."""
+    trig = active
     N = sigma.shape[0]
     ns = _norm(sigma)
     has = ns > 0
@@ -86,19 +90,19 @@ def virtual_force(rule, sigma, vel_d, attraction, vel_r, threshold, kind):
         cross = np.cross(sigma, _Z)
         cn = _norm(cross)
         alt = np.cross(sigma, _X)
-        use_alt = cn <= _PAR * np.maximum(ns, 1e-300)
+        use_alt = cn <= tol * np.maximum(ns, 1e-300)
         d = np.where(use_alt[:, None], alt, cross)
         with np.errstate(invalid="ignore", divide="ignore"):
             d = d / _norm(d)[:, None]
     elif rule == "head-on":
         active = _angle_below(vel_d, -sigma, threshold)
-        d, ok = _unit_perp(np.tile(_Z, (N, 1)), s_hat)
+        d, ok = _unit_perp(np.tile(_Z, (N, 1)), s_hat, tol)
         d = np.where(ok[:, None], d, _X)
     elif rule == "detour":
         active = has & (np.einsum("ik,ik->i", attraction, sigma) < 0.0)
-        d, ok = _unit_perp(vel_r, s_hat)
+        d, ok = _unit_perp(vel_r, s_hat, tol)
         if kind == "obstacle":
-            fb, fok = _unit_perp(np.tile(_Z, (N, 1)), s_hat)
+            fb, fok = _unit_perp(np.tile(_Z, (N, 1)), s_hat, tol)
             fb = np.where(fok[:, None], fb, _X)
         else:
             c = np.cross(sigma, _Z)
@@ -108,13 +112,18 @@ def virtual_force(rule, sigma, vel_d, attraction, vel_r, threshold, kind):
         d = np.where(ok[:, None], d, fb)
     else:
         raise ValueError(rule)
-    active = active & has
+    active = (active if trig is None else trig) & has
     iota = np.where(active[:, None], d * ns[:, None], 0.0)
     return active, iota
 
 
-def planner_accel(cfg, xi, xid, nbr, xr, xrd, obst):
-    """Γ_i of eq 16 for every agent, plus the two virtual-force flags."""
+def planner_accel(cfg, xi, xid, nbr, xr, xrd, obst, held=None):
+    """Γ_i of eq 16 for every agent; returns (Γ, parts).
+
+    `parts` holds ς (inter-agent, obstacles), the virtual-force flags and ι. Entries of
+    `held` (parts computed at the step start) replace the ones computed here.
+    """
+    held = held or {}
     e = xr - xi
     if cfg["attraction_limit"] is not None:
         L = cfg["attraction_limit"]
@@ -125,17 +134,22 @@ def planner_accel(cfg, xi, xid, nbr, xr, xrd, obst):
     else:
         pos = cfg["c1"] * e
     attraction = pos + cfg["c2"] * (xrd - xid)
-    s_a = inter_agent(xi, nbr, cfg["k_rep"], cfg["range"])
-    s_o = obstacles(xi, obst, cfg["k_rep"], cfg["range"], cfg["min_distance"])
+    p = {}
+    p["s_a"] = held["s_a"] if "s_a" in held else inter_agent(xi, nbr, cfg["k_rep"], cfg["range"])
+    p["s_o"] = held["s_o"] if "s_o" in held else obstacles(xi, obst, cfg["k_rep"], cfg["range"],
+                                                          cfg["min_distance"])
     N = xi.shape[0]
-    on_a = np.zeros(N, bool)
-    on_o = np.zeros(N, bool)
-    i_a = np.zeros_like(xi)
-    i_o = np.zeros_like(xi)
-    if cfg["vf_enabled"]:
-        rule = cfg["rule"]
-        on_a, i_a = virtual_force(rule, s_a, xid, attraction, xrd, cfg["alpha"], "agent")
-        on_o, i_o = virtual_force(rule, s_o, xid, attraction, xrd, cfg["beta"], "obstacle")
-        if rule in ("paper", "head-on"):
-            attraction = np.where((on_a | on_o)[:, None], 0.0, attraction)  # c1 = c2 = 0
-    return attraction + s_a + s_o + i_a + i_o, on_a, on_o
+    zero_on, zero_i = np.zeros(N, bool), np.zeros_like(xi)
+    for kind, s_key, on_key, i_key, thr in (("agent", "s_a", "on_a", "i_a", cfg["alpha"]),
+                                            ("obstacle", "s_o", "on_o", "i_o", cfg["beta"])):
+        if i_key in held:  # the whole virtual force held from the step start
+            p[on_key], p[i_key] = held[on_key], held[i_key]
+        elif not cfg["vf_enabled"]:
+            p[on_key], p[i_key] = zero_on, zero_i
+        else:
+            on, iota = virtual_force(cfg["rule"], p[s_key], xid, attraction, xrd, thr, kind,
+                                     held.get(on_key), cfg.get("parallel_tol", 1e-9))
+            p[on_key], p[i_key] = on, iota
+    if cfg["rule"] in ("paper", "head-on"):
+        attraction = np.where((p["on_a"] | p["on_o"])[:, None], 0.0, attraction)  # c1 = c2 = 0
+    return attraction + p["s_a"] + p["s_o"] + p["i_a"] + p["i_o"], p

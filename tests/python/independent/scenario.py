@@ -260,13 +260,18 @@ def _set_path(doc: dict, path: str, value):
 def load_scenario(path: str, overrides: dict | None = None) -> dict[str, Setup]:
     """All variants of a scenario file, by name ("default" without variants).
 
-    `overrides` maps dotted paths to values, applied to the file before the variants
-    are merged, like `skyform run --set PATH=VALUE` without a variant prefix.
+    `overrides` maps dotted paths to values, like `skyform run --set PATH=VALUE`: a plain
+    path changes the file before the variants are merged, `variant:path` only that variant.
     """
     with open(path, "rb") as f:
         doc = tomllib.load(f)
+    per_variant: dict[str, dict] = {}
     for k, v in (overrides or {}).items():
-        _set_path(doc, k, v)
+        if ":" in k:
+            name, p = k.split(":", 1)
+            per_variant.setdefault(name, {})[p] = v
+        else:
+            _set_path(doc, k, v)
     variants = doc.pop("variants", None)
     name = doc.get("name", "scenario")
     if not variants:
@@ -275,5 +280,8 @@ def load_scenario(path: str, overrides: dict | None = None) -> dict[str, Setup]:
     for v in variants:
         v = dict(v)
         vname = v.pop("name")
-        out[vname] = _build(name, _merge(doc, v))
+        merged = _merge(doc, v)
+        for p, val in per_variant.get(vname, {}).items():
+            _set_path(merged, p, val)
+        out[vname] = _build(name, merged)
     return out

@@ -38,13 +38,38 @@ def rk4_step(f, t, Y, h, held):
 
 
 class World:
-    def __init__(self, su: Setup, filter_start="desired", rotor_start="command", spin=(1, -1, 1, -1),
-                 renormalise=True, ftsmc_guard_both=False):
+    """One scenario's agents, their stacked state and the laws that move it.
+
+    Options where the spec and docs leave the implementation open (defaults: the
+    spec's text or our first reading; docs/crosscheck.md says which values skyform uses
+    and how they were found):
+
+    - `filter_start`: "desired" x_f(0) = A_d(0) (spec §5) or "attitude" x_f(0) = A(0).
+    - `ftsmc_guard_both`: also evaluate the non-singular |e|^{b−1} at max(|e|, ε_sing).
+    - `rotor_start`: rotor thrusts at t = 0 with motor lag: "command" (the first command)
+      or "hover" (m g / 4 each).
+    - `spin`: sign of each rotor's yaw reaction κ f_i (rotors at +x, +y, −x, −y).
+    - `renormalise`: q ← q/‖q‖ after each step; `stage_normalise`: the thrust direction
+      R(q)e₃ of each RK4 stage from q/‖q‖.
+    - `planner_held`: parts of Γ computed at the step start and held over the RK4 step:
+      "s_a" the inter-agent repulsion, "vf_a" the inter-agent virtual force (trigger and
+      ι), "s_o" the obstacle repulsion, "vf_o" the obstacle virtual force, "on_o" only the
+      obstacle trigger. Everything else is evaluated at every stage.
+    - `parallel_tol`: sine of the angle below which two vectors count as parallel in the
+      virtual-force directions.
+    """
+
+    def __init__(self, su: Setup, filter_start="desired", ftsmc_guard_both=False,
+                 rotor_start="command", spin=(1, -1, 1, -1), renormalise=True,
+                 stage_normalise=False, planner_held=(), parallel_tol=1e-9):
         self.su = su
         self.filter_start = filter_start
+        self.gb = ftsmc_guard_both
         self.rotor_start = rotor_start
         self.renormalise = renormalise
-        self.gb = ftsmc_guard_both
+        self.stage_normalise = stage_normalise
+        self.planner_held = planner_held
+        self.planner = None if su.planner is None else {**su.planner, "parallel_tol": parallel_tol}
         self.N = su.n_agents
         self.rigid = su.model == "rigid-body"
         self.lag = self.rigid and su.rotor_tau > 0.0
@@ -111,7 +136,8 @@ class World:
         vf_a = vf_o = np.zeros(self.N, bool)
         if su.planner is not None:
             xi, xid = Y[:, L["xi"]], Y[:, L["xid"]]
-            xidd, vf_a, vf_o = apf.planner_accel(su.planner, xi, xid, xi, xr, xrd, su.obstacles)
+            xidd, parts = apf.planner_accel(self.planner, xi, xid, xi, xr, xrd, su.obstacles)
+            vf_a, vf_o = parts["on_a"], parts["on_o"]
         else:
             xi, xid, xidd = xr, xrd, xrdd
         P, V = Y[:, L["P"]], Y[:, L["V"]]
@@ -144,6 +170,8 @@ class World:
         else:
             tau = Add + laws.ftsmc(ac, A - xf, Adot - xfd, self.gb)
         held = dict(T=T, tau=tau, Ad=Ad, h=h, sz=sz)
+        if su.planner is not None:
+            held["planner"] = parts
         if self.rigid:
             held["fcmd"] = self.rotor_commands(Y, A, Adot, T, tau)
             if first and self.lag:
@@ -176,9 +204,10 @@ class World:
         D[:, L["P"]] = V
         if self.rigid:
             q, w = Y[:, L["q"]], Y[:, L["w"]]
+            qn = q / np.linalg.norm(q, axis=1)[:, None] if self.stage_normalise else q
             f = Y[:, L["f"]] if self.lag else held["fcmd"]
             wrench = f @ self.M.T  # [T, τx, τy, τz]
-            thrust_dir = plants.quat_rotate_e3(q)
+            thrust_dir = plants.quat_rotate_e3(qn)
             D[:, L["V"]] = -self.G + (wrench[:, 0] / su.mass)[:, None] * thrust_dir - self.K * V + F
             D[:, L["q"]] = plants.quat_rate(q, w)
             D[:, L["w"]] = (wrench[:, 1:] - np.cross(w, self.J * w)) / self.J
@@ -199,8 +228,12 @@ class World:
             xr, xrd, _ = self.reference(t)
             xi, xid = Y[:, L["xi"]], Y[:, L["xid"]]
             D[:, L["xi"]] = xid
-            D[:, L["xid"]] = apf.planner_accel(su.planner, xi, xid, held["nbr"], xr, xrd,
-                                               su.obstacles)[0]
+            held_parts = {}
+            for k in self.planner_held:
+                for part in {"vf_a": ("on_a", "i_a"), "vf_o": ("on_o", "i_o")}.get(k, (k,)):
+                    held_parts[part] = held["planner"][part]
+            D[:, L["xid"]] = apf.planner_accel(self.planner, xi, xid, xi, xr, xrd, su.obstacles,
+                                               held_parts)[0]
         return D
 
 
@@ -217,8 +250,6 @@ def simulate(su: Setup, duration=None, **options):
     for k in range(n + 1):
         t = k * dt
         held, rec = world.control(t, Y, k == 0)
-        if su.planner is not None:
-            held["nbr"] = Y[:, L["xi"]].copy()
         if k % su.output_every == 0 or k == n:
             rec["t"] = t
             for key, v in rec.items():
