@@ -217,7 +217,8 @@ def _build(name: str, doc: dict) -> Setup:
     est = ctl.sub("estimator")
     rbf = None
     if est.data:
-        assert est.get("kind") == "rbf"
+        if est.get("kind", "rbf") != "rbf":
+            raise ValueError("independent: only the rbf estimator")
         rbf = dict(inputs=est.get("inputs", ["ez", "ez_dot", "sz"]),
                    centers=np.array(est.get("centers", [[-6, -3, 0, 3, 6], [-4, -2, 0, 2, 4],
                                                         [-8, -4, 0, 4, 8]]), float),
