@@ -65,6 +65,70 @@ pub enum Command {
         #[command(flatten)]
         output: OutputArgs,
     },
+    /// Fly random samples of a scenario (every variant on the same draws) and certify how
+    /// often the position error settles within the controller's bound; see docs/montecarlo.md.
+    Montecarlo(MonteCarloArgs),
+}
+
+/// `skyform montecarlo SCENARIO …` or `skyform montecarlo merge DIR… --out DIR`.
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct MonteCarloArgs {
+    /// Combine shards.
+    #[command(subcommand)]
+    pub merge: Option<MonteCarloCommand>,
+    /// Scenario file (TOML) with an optional `[montecarlo]` table.
+    #[arg(required = true)]
+    pub scenario: Option<PathBuf>,
+    /// Number of samples [default: montecarlo.samples, else 100].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub samples: Option<u64>,
+    /// Seed of the draws [default: montecarlo.seed, else 0].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Run only shard K of M (samples i with i mod M = K) and write a partial result for
+    /// `skyform montecarlo merge`.
+    #[arg(long, value_name = "K/M", value_parser = parse_shard)]
+    pub shard: Option<(u64, u64)>,
+    /// Set a scenario field before validation (`VARIANT:PATH=VALUE` for one variant only).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<String>,
+    /// Output options.
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+/// Subcommands of `montecarlo`.
+#[derive(Debug, Subcommand)]
+pub enum MonteCarloCommand {
+    /// Combine the shard directories of one certificate into the unsharded result.
+    Merge {
+        /// Shard directories (every shard 0..M-1 exactly once).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output options.
+        #[command(flatten)]
+        output: OutputArgs,
+    },
+}
+
+/// Largest shard count M.
+pub const MAX_SHARDS: u64 = 1_000_000;
+
+/// `K/M` with 0 ≤ K < M ≤ [`MAX_SHARDS`].
+fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    let bad = || format!("`{s}` is not K/M with integers 0 <= K < M <= {MAX_SHARDS}");
+    let (k, m) = s.split_once('/').ok_or_else(bad)?;
+    let (k, m): (u64, u64) = (
+        k.trim().parse().map_err(|_| bad())?,
+        m.trim().parse().map_err(|_| bad())?,
+    );
+    if m == 0 || m > MAX_SHARDS || k >= m {
+        return Err(format!(
+            "K = {k}, M = {m}: allowed 0 <= K < M <= {MAX_SHARDS}"
+        ));
+    }
+    Ok((k, m))
 }
 
 /// Parses the process arguments (exits with clap's usage error, code 2, on bad ones).

@@ -45,7 +45,8 @@ pub const PALETTE: [RGBColor; 4] = [
     RGBColor(148, 103, 189),
 ];
 
-fn fonts() {
+/// Registers the embedded DejaVu font once (plotters needs it before drawing text).
+pub fn fonts() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font(

@@ -1,5 +1,6 @@
 //! The subcommands. Each composes the library's executor with observers from `output`.
 
+pub mod montecarlo;
 pub mod paper;
 pub mod run;
 pub mod sweep;
@@ -38,10 +39,11 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             set_threads(output.threads)?;
             sweep::sweep(&scenario, &param, output.out, output.force)
         }
+        Command::Montecarlo(args) => montecarlo::dispatch(args),
     }
 }
 
-fn set_threads(threads: u16) -> Result<(), Failure> {
+pub(crate) fn set_threads(threads: u16) -> Result<(), Failure> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(usize::from(threads))
         .build_global()
@@ -79,7 +81,16 @@ pub fn load(path: &Path, overrides: &[(String, toml::Value)]) -> Result<Scenario
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read scenario file {}", path.display()))
         .map_err(Failure::input)?;
-    let scenario = Scenario::from_toml_with(&text, overrides).map_err(|e| {
+    parse(path, &text, overrides)
+}
+
+/// Validates scenario text read from `path` (named in the messages) with overrides.
+pub fn parse(
+    path: &Path,
+    text: &str,
+    overrides: &[(String, toml::Value)],
+) -> Result<Scenario, Failure> {
+    let scenario = Scenario::from_toml_with(text, overrides).map_err(|e| {
         let msg = match e {
             ScenarioError::Syntax(m) => format!("{}: {m}", path.display()),
             ScenarioError::Invalid(list) => list

@@ -79,6 +79,20 @@ pub enum DisturbanceTerm {
     },
 }
 
+impl DisturbanceTerm {
+    /// The term with its magnitude (value, amplitude, coefficient or σ) times `scale`.
+    pub fn scaled(&self, scale: f64) -> Self {
+        let mut t = *self;
+        match &mut t {
+            Self::Constant { value, .. } => *value *= scale,
+            Self::Sine { amplitude, .. } => *amplitude *= scale,
+            Self::QuadraticDrag { coefficient, .. } => *coefficient *= scale,
+            Self::Gust { sigma, .. } => *sigma *= scale,
+        }
+        t
+    }
+}
+
 /// Number of sinusoids in a gust realisation.
 pub const GUST_COMPONENTS: usize = 64;
 

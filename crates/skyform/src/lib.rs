@@ -8,7 +8,8 @@
 //! [`reference`] → [`planner`] (APF with virtual force) → [`control`] (position PTSMC
 //! with the [`estimator`] of f_z, thrust and attitude extraction, command filter,
 //! attitude PTSMC) → [`plant`] → [`sim`] (RK4 with zero-order hold, executor and
-//! observers). [`metrics`] turns a run into numbers, [`scenario`] parses and validates
+//! observers). [`metrics`] turns a run into numbers, [`montecarlo`] draws and judges
+//! random samples of a scenario, [`scenario`] parses and validates
 //! scenario files (from text: the crate does no I/O).
 
 pub mod control;
@@ -16,6 +17,7 @@ pub mod disturbance;
 pub mod estimator;
 pub mod math;
 pub mod metrics;
+pub mod montecarlo;
 pub mod planner;
 pub mod plant;
 pub mod reference;

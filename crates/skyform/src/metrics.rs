@@ -59,7 +59,7 @@ pub struct ErrorStats {
 }
 
 #[derive(Debug, Clone, Copy, Default)]
-struct ErrorAcc {
+pub(crate) struct ErrorAcc {
     last_exceed: Option<f64>,
     exceeding_now: bool,
     max_abs: f64,
@@ -69,7 +69,7 @@ struct ErrorAcc {
 }
 
 impl ErrorAcc {
-    fn add(&mut self, t: f64, e: f64, tol: f64, bound: f64) {
+    pub(crate) fn add(&mut self, t: f64, e: f64, tol: f64, bound: f64) {
         let a = e.abs();
         self.exceeding_now = a > tol;
         if self.exceeding_now {
@@ -83,7 +83,7 @@ impl ErrorAcc {
         self.n += 1;
     }
 
-    fn stats(&self) -> ErrorStats {
+    pub(crate) fn stats(&self) -> ErrorStats {
         ErrorStats {
             settling_time: if self.exceeding_now {
                 None

@@ -97,6 +97,34 @@ pub struct VehicleParams {
     pub model: PlantModel,
     /// Rotors (used by the rigid-body model only).
     pub rotors: RotorParams,
+    /// How the flown vehicle differs from these parameters, which are what the controller
+    /// knows (skyform's, for Monte Carlo model errors). Default: no difference.
+    pub mismatch: Mismatch,
+}
+
+/// Scale factors of the flown plant's true parameters over the nominal ones the controller
+/// uses (`[vehicle.mismatch]`, beyond the paper): the plant flies mass × `mass`,
+/// inertia × `inertia` and drag × `drag`, while the position law, thrust extraction and
+/// rotor allocation keep using `vehicle.mass`, `vehicle.inertia` and `vehicle.drag`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Mismatch {
+    /// True mass / nominal mass. Default 1.
+    pub mass: f64,
+    /// True inertia / nominal inertia (rigid-body model only). Default 1.
+    pub inertia: f64,
+    /// True drag / nominal drag. Default 1.
+    pub drag: f64,
+}
+
+impl Default for Mismatch {
+    fn default() -> Self {
+        Self {
+            mass: 1.0,
+            inertia: 1.0,
+            drag: 1.0,
+        }
+    }
 }
 
 impl Default for VehicleParams {
@@ -109,6 +137,7 @@ impl Default for VehicleParams {
             arm: 0.21,
             model: PlantModel::Paper,
             rotors: RotorParams::default(),
+            mismatch: Mismatch::default(),
         }
     }
 }
@@ -119,6 +148,27 @@ impl VehicleParams {
         Vec3::from(self.drag) / self.mass
     }
 
+    /// The parameters of the vehicle actually flown: the nominal ones scaled by
+    /// [`Mismatch`] (and no further mismatch).
+    ///
+    /// ```
+    /// use skyform::plant::VehicleParams;
+    /// let mut v = VehicleParams::default();
+    /// v.mismatch.mass = 1.2;
+    /// assert_eq!(v.actual().mass, 1.1 * 1.2);
+    /// assert_eq!(v.nominal().mass, 1.1);
+    /// ```
+    pub fn actual(&self) -> Self {
+        let m = self.mismatch;
+        Self {
+            mass: self.mass * m.mass,
+            drag: self.drag.map(|d| d * m.drag),
+            inertia: self.inertia.map(|j| j * m.inertia),
+            mismatch: Mismatch::default(),
+            ..*self
+        }
+    }
+
     /// The plant these parameters describe.
     pub fn plant(&self) -> std::sync::Arc<dyn Plant> {
         match self.model {
@@ -127,7 +177,8 @@ impl VehicleParams {
         }
     }
 
-    /// What the controllers assume about the vehicle (everything but the disturbance).
+    /// What the controllers assume about the vehicle (everything but the disturbance and
+    /// the [`Mismatch`]).
     pub fn nominal(&self) -> NominalModel {
         NominalModel {
             mass: self.mass,

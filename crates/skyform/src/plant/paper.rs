@@ -7,14 +7,20 @@ use crate::math::Vec3;
 /// The quadrotor of the paper. State layout: `[P(3), Ṗ(3), A(3), Ȧ(3)]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PaperQuadrotor {
-    /// Physical parameters.
+    /// Physical parameters of the flown vehicle ([`VehicleParams::actual`]).
     pub params: VehicleParams,
+    /// What the controller is told ([`VehicleParams::nominal`]).
+    pub known: NominalModel,
 }
 
 impl PaperQuadrotor {
-    /// A paper-model plant with the given parameters.
+    /// A paper-model plant with the given parameters (their mismatch applied to the
+    /// flown vehicle only).
     pub fn new(params: VehicleParams) -> Self {
-        Self { params }
+        Self {
+            params: params.actual(),
+            known: params.nominal(),
+        }
     }
 }
 
@@ -64,7 +70,7 @@ impl Plant for PaperQuadrotor {
     }
 
     fn nominal(&self) -> NominalModel {
-        self.params.nominal()
+        self.known
     }
 }
 

@@ -54,8 +54,13 @@ impl RotorParams {
 /// `[P(3), Ṗ(3), q(4: w, x, y, z; body → inertial), ω(3, body), f(4, rotor thrusts)]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RigidQuadrotor {
-    /// Mass, gravity, drag, inertia J, arm length and rotors.
+    /// Mass, gravity, drag, inertia J, arm length and rotors of the flown vehicle
+    /// ([`VehicleParams::actual`]).
     pub params: VehicleParams,
+    /// What the controller is told ([`VehicleParams::nominal`]).
+    pub known: NominalModel,
+    /// The inertia the rotor allocation assumes (the nominal J).
+    pub known_inertia: Vec3,
 }
 
 fn v3(x: &[f64], i: usize) -> Vec3 {
@@ -94,7 +99,11 @@ fn euler_to_body_rate(a: &Vec3, ad: &Vec3) -> Matrix3<f64> {
 impl RigidQuadrotor {
     /// A rigid-body plant.
     pub fn new(params: VehicleParams) -> Self {
-        Self { params }
+        Self {
+            params: params.actual(),
+            known: params.nominal(),
+            known_inertia: Vec3::from(params.inertia),
+        }
     }
 
     fn rotors(&self) -> &RotorParams {
@@ -167,7 +176,8 @@ impl Plant for RigidQuadrotor {
 
     fn hold(&self, x: &[f64], u: &Actuation) -> Actuation {
         let k = self.kinematics(x);
-        let j = self.inertia();
+        // the allocation is part of the controller: it uses the nominal J
+        let j = self.known_inertia;
         let omega = v3(x, 10);
         // ω̇_d = W τ + Ẇ Ȧ, τ_b = J ω̇_d + ω × Jω
         let wd = euler_to_body(&k.attitude) * u.tau
@@ -218,7 +228,7 @@ impl Plant for RigidQuadrotor {
     }
 
     fn nominal(&self) -> NominalModel {
-        self.params.nominal()
+        self.known
     }
 }
 

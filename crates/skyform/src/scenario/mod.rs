@@ -15,6 +15,7 @@ use crate::disturbance::{Disturbance, DisturbanceTerm};
 use crate::estimator::{RbfNetwork, RbfParams};
 use crate::math::Vec3;
 use crate::metrics::{Bounds, MetricsConfig};
+use crate::montecarlo::MonteCarloFile;
 use crate::planner::{Apf, ApfParams, Obstacle};
 use crate::plant::{Kinematics, VehicleParams};
 use crate::reference::Reference;
@@ -68,6 +69,9 @@ pub struct InitialFile {
     pub velocity: [f64; 3],
     /// Attitude [roll, pitch, yaw] (degrees). Default level.
     pub attitude_deg: [f64; 3],
+    /// Attitude rate Ȧ = [roll, pitch, yaw] rates (degrees/s; equal to the body rates at
+    /// level attitude). Default 0.
+    pub attitude_rate_deg: [f64; 3],
     /// Start every agent at rest at its own reference point ξ_r(0) instead of at
     /// `position` (+ offset). Default false.
     pub from_reference: bool,
@@ -126,7 +130,7 @@ pub struct FormationFile {
 }
 
 /// The whole file as written (every section optional, paper defaults).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ScenarioFile {
     /// Short name (used in reports).
@@ -135,6 +139,9 @@ pub struct ScenarioFile {
     pub description: Option<String>,
     /// Seed of every random element (gusts). Default 0.
     pub seed: u64,
+    /// Factor on every disturbance term's magnitude (value, amplitude, coefficient, σ).
+    /// Default 1 (skyform's, for Monte Carlo).
+    pub disturbance_scale: f64,
     /// Simulation settings.
     pub simulation: SimulationFile,
     /// Vehicle parameters.
@@ -155,9 +162,35 @@ pub struct ScenarioFile {
     pub formation: FormationFile,
     /// Metric settings.
     pub metrics: MetricsConfig,
+    /// What `skyform montecarlo` draws per sample (ignored by the other commands).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub montecarlo: Option<MonteCarloFile>,
     /// Variants, each deep-merged over the rest of the file (read separately).
     #[serde(skip_serializing)]
     pub variants: Vec<toml::Table>,
+}
+
+impl Default for ScenarioFile {
+    fn default() -> Self {
+        Self {
+            name: None,
+            description: None,
+            seed: 0,
+            disturbance_scale: 1.0,
+            simulation: SimulationFile::default(),
+            vehicle: VehicleParams::default(),
+            reference: Reference::default(),
+            initial: InitialFile::default(),
+            disturbance: Vec::new(),
+            controller: ControllerFile::default(),
+            planner: None,
+            obstacles: Vec::new(),
+            formation: FormationFile::default(),
+            metrics: MetricsConfig::default(),
+            montecarlo: None,
+            variants: Vec::new(),
+        }
+    }
 }
 
 /// Largest number of agents a scenario may ask for (≈ 2.6 KB each: about 5 GB at the limit).
@@ -457,6 +490,16 @@ impl ScenarioFile {
         (self.simulation.duration / self.simulation.dt).round() as u64
     }
 
+    /// Checks every field (as parsing does); returns all problems found.
+    pub fn validate(&self) -> Result<(), Vec<FieldError>> {
+        let errors = validate::check(self);
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(errors)
+        }
+    }
+
     /// Convergence bounds of the configured laws.
     pub fn bounds(&self) -> Bounds {
         use crate::control::{AttitudeControl, PositionControl};
@@ -485,6 +528,11 @@ impl ScenarioFile {
             yaw_d: c.yaw_deg.to_radians(),
         };
         let init = &self.initial;
+        let disturbance: Vec<DisturbanceTerm> = self
+            .disturbance
+            .iter()
+            .map(|d| d.scaled(self.disturbance_scale))
+            .collect();
         let agents = self
             .agent_offsets()
             .into_iter()
@@ -513,9 +561,9 @@ impl ScenarioFile {
                     position,
                     velocity: Vec3::from(init.velocity),
                     attitude: Vec3::from(init.attitude_deg).map(f64::to_radians),
-                    attitude_rate: Vec3::zeros(),
+                    attitude_rate: Vec3::from(init.attitude_rate_deg).map(f64::to_radians),
                 },
-                disturbance: Disturbance::new(&self.disturbance, self.seed, i as u64),
+                disturbance: Disturbance::new(&disturbance, self.seed, i as u64),
             })
             .collect();
         WorldSetup {

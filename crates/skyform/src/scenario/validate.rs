@@ -230,6 +230,9 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
         c.positive(&format!("vehicle.inertia[{k}]"), v.inertia[k], "kg*m^2");
     }
     c.positive("vehicle.arm", v.arm, "m");
+    c.positive("vehicle.mismatch.mass", v.mismatch.mass, "");
+    c.positive("vehicle.mismatch.inertia", v.mismatch.inertia, "");
+    c.non_negative("vehicle.mismatch.drag", v.mismatch.drag, "");
     let r = &v.rotors;
     c.positive("vehicle.rotors.yaw_coefficient", r.yaw_coefficient, "m");
     // RK4 on ḟ = (f_cmd − f)/τ_m is stable and meaningful only for τ_m ≥ dt
@@ -268,6 +271,12 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
         );
     }
     c.finite("initial.attitude_deg[2]", f.initial.attitude_deg[2], "deg");
+    c.vec3(
+        "initial.attitude_rate_deg",
+        &f.initial.attitude_rate_deg,
+        "deg/s",
+    );
+    c.non_negative("disturbance_scale", f.disturbance_scale, "");
 
     for (k, d) in f.disturbance.iter().enumerate() {
         let p = format!("disturbance[{k}]");
@@ -424,6 +433,11 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     );
     c.non_negative("metrics.stall_lag", m.stall_lag, "m");
     c.positive("metrics.pair_range", m.pair_range, "m");
+    if let Some(mc) = &f.montecarlo {
+        for (path, message) in mc.check(f) {
+            c.push(&path, message);
+        }
+    }
     c.errors
 }
 

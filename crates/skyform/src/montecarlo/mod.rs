@@ -1,0 +1,22 @@
+//! Monte Carlo certification of the settling bound (skyform's, beyond the paper).
+//!
+//! A [`MonteCarloFile`] (the scenario's `[montecarlo]` table) says what is drawn per
+//! sample: the initial position error (radius log-uniform, uniform or fixed, direction
+//! uniform on the sphere), optionally initial velocity, attitude and attitude-rate offsets,
+//! model errors the controller does not know (mass, inertia and drag scale, motor time
+//! constant), a disturbance scale and the gust seed. Sample i's draws come from its own
+//! ChaCha stream of (seed, i) ([`draw`]), so they never depend on threads, order or
+//! shards, and every variant of a scenario flies the same draws. [`sample`] flies one
+//! sample and decides whether it settled within the controller's bound; [`stats`] turns
+//! the rows into rates with Wilson score intervals, per log-spaced e0 bin, and compares
+//! variants pair by pair. No files here: the command writes them.
+
+pub mod draw;
+pub mod sample;
+pub mod spec;
+pub mod stats;
+
+pub use draw::{Draw, Drawer};
+pub use sample::{fly, Flight, SampleResult};
+pub use spec::{MonteCarloFile, PositionError};
+pub use stats::{bin_edges, pair_counts, wilson95, worst_order, PairCounts, Tally};

@@ -1,0 +1,147 @@
+//! Flying one sample: the run with a settling observer only (the same per-axis settling
+//! times as `summary.json`), and its row.
+
+use crate::metrics::ErrorAcc;
+use crate::scenario::ScenarioFile;
+use crate::sim::{run, Divergence, Observer, Outcome, SimError, StepView, World};
+
+/// The largest per-axis position settling time over the agents, as in `summary.json`
+/// ([`crate::metrics::RunSummary::position_settling`]).
+struct Settling {
+    tol: f64,
+    bound: f64,
+    axes: Vec<[ErrorAcc; 3]>,
+}
+
+impl Observer for Settling {
+    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
+        if self.axes.is_empty() {
+            self.axes = vec![Default::default(); step.samples.len()];
+        }
+        for (acc, s) in self.axes.iter_mut().zip(step.samples) {
+            for (k, a) in acc.iter_mut().enumerate() {
+                a.add(step.t, s.e[k], self.tol, self.bound);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Settling {
+    fn worst(&self) -> Option<f64> {
+        self.axes
+            .iter()
+            .flatten()
+            .map(|a| a.stats().settling_time)
+            .try_fold(0.0f64, |m, s| s.map(|s| m.max(s)))
+    }
+}
+
+/// How one sample flew.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flight {
+    /// `None` if it completed.
+    pub divergence: Option<Divergence>,
+    /// Largest per-axis position settling time at `metrics.position_tol` (s); `None` if an
+    /// axis never settled or the run diverged.
+    pub settling_time: Option<f64>,
+    /// The position bound it is judged against (s): T_c1 + T_c2 for PTSMC, the FTSMC's own.
+    pub bound: f64,
+}
+
+impl Flight {
+    /// Completed and settled no later than the bound.
+    pub fn within_bound(&self) -> bool {
+        self.divergence.is_none() && self.settling_time.is_some_and(|s| s <= self.bound)
+    }
+}
+
+/// Flies a validated sample file; `extra` observers (progress, Ctrl-C) watch too.
+pub fn fly(file: &ScenarioFile, extra: &mut [&mut dyn Observer]) -> Result<Flight, SimError> {
+    let bound = file.bounds().position;
+    let mut settling = Settling {
+        tol: file.metrics.position_tol,
+        bound,
+        axes: Vec::new(),
+    };
+    let mut world = World::new(file.world_setup());
+    let mut observers: Vec<&mut dyn Observer> = vec![&mut settling];
+    for o in extra.iter_mut() {
+        observers.push(&mut **o);
+    }
+    let outcome = run(&mut world, file.steps(), &mut observers)?;
+    let divergence = match outcome {
+        Outcome::Completed { .. } => None,
+        Outcome::Diverged(d) => Some(d),
+    };
+    Ok(Flight {
+        settling_time: if divergence.is_some() {
+            None
+        } else {
+            settling.worst()
+        },
+        divergence,
+        bound,
+    })
+}
+
+/// One row of `samples.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleResult {
+    /// Sample index.
+    pub sample: u64,
+    /// Initial position error (m).
+    pub e0: f64,
+    /// Completed (else diverged).
+    pub completed: bool,
+    /// See [`Flight::settling_time`].
+    pub settling_time: Option<f64>,
+    /// See [`Flight::within_bound`].
+    pub within_bound: bool,
+    /// The drawn values, one per column of [`super::Drawer::columns`].
+    pub values: Vec<f64>,
+    /// Time (s) and quantity of the divergence, if any.
+    pub divergence: Option<(f64, String)>,
+}
+
+impl SampleResult {
+    /// The row of a drawn and flown sample.
+    pub fn new(draw: super::Draw, flight: &Flight) -> Self {
+        Self {
+            sample: draw.sample,
+            e0: draw.e0,
+            completed: flight.divergence.is_none(),
+            settling_time: flight.settling_time,
+            within_bound: flight.within_bound(),
+            values: draw.values,
+            divergence: flight
+                .divergence
+                .as_ref()
+                .map(|d| (d.t, d.quantity.clone())),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::MetricsObserver;
+    use crate::scenario::Scenario;
+
+    #[test]
+    fn settling_equals_the_summary_s() {
+        let s = Scenario::from_toml(
+            "[simulation]\nduration = 6.0\n[initial]\nposition = [0.3, -0.2, 0.1]\n",
+        )
+        .unwrap();
+        let f = &s.variants[0].file;
+        let flight = fly(f, &mut []).unwrap();
+        let mut world = World::new(f.world_setup());
+        let mut m = MetricsObserver::new(f.metrics, f.bounds(), None);
+        run(&mut world, f.steps(), &mut [&mut m]).unwrap();
+        let summary = m.into_summary().unwrap();
+        assert_eq!(flight.settling_time, summary.position_settling());
+        assert!(flight.settling_time.is_some_and(|t| t > 0.1));
+        assert_eq!(flight.bound, 5.5);
+    }
+}

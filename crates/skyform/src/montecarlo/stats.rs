@@ -1,0 +1,254 @@
+//! Rates with Wilson score intervals, log-spaced e0 bins, the worst samples and the
+//! paired comparison of variants.
+
+use super::sample::SampleResult;
+use super::spec::PositionError;
+use serde::Serialize;
+use std::cmp::Ordering;
+
+/// z of a two-sided 95 % normal interval, Φ⁻¹(0.975).
+pub const Z95: f64 = 1.959_963_984_540_054;
+
+/// The Wilson score interval of k successes in n trials at 95 %, clamped to [0, 1];
+/// `None` for n = 0:
+/// (p̂ + z²/2n ± z √(p̂(1 − p̂)/n + z²/4n²)) / (1 + z²/n), p̂ = k/n.
+///
+/// ```
+/// use skyform::montecarlo::wilson95;
+/// let [lo, hi] = wilson95(5, 10).unwrap();
+/// assert!((lo - 0.2366).abs() < 1e-4 && (hi - 0.7634).abs() < 1e-4);
+/// ```
+pub fn wilson95(k: u64, n: u64) -> Option<[f64; 2]> {
+    if n == 0 {
+        return None;
+    }
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let z2 = Z95 * Z95;
+    let denom = 1.0 + z2 / n;
+    let center = (p + z2 / (2.0 * n)) / denom;
+    let half = Z95 * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt() / denom;
+    // at k = 0 and k = n the ends are exactly 0 and 1 (centre ∓ half cancel exactly)
+    let lo = if k == 0.0 {
+        0.0
+    } else {
+        (center - half).max(0.0)
+    };
+    let hi = if k == n {
+        1.0
+    } else {
+        (center + half).min(1.0)
+    };
+    Some([lo, hi])
+}
+
+/// The edges of the e0 bins: `bins` log-spaced bins over the radius range,
+/// edge_k = lo · (hi/lo)^(k/bins); one bin [v, v] for a fixed radius.
+pub fn bin_edges(position_error: &PositionError, bins: u64) -> Vec<f64> {
+    let [lo, hi] = position_error.bounds();
+    if lo >= hi {
+        return vec![lo, hi];
+    }
+    let n = bins.max(1);
+    let mut edges: Vec<f64> = (0..=n)
+        .map(|k| lo * (hi / lo).powf(k as f64 / n as f64))
+        .collect();
+    edges[0] = lo;
+    edges[n as usize] = hi;
+    edges
+}
+
+/// The bin of `e0` (the outer bins take anything beyond the range).
+fn bin_of(edges: &[f64], e0: f64) -> usize {
+    let inner = &edges[1..edges.len() - 1];
+    inner.partition_point(|&e| e <= e0)
+}
+
+/// One e0 bin of `montecarlo.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Bin {
+    /// Lower edge (m).
+    pub e0_min: f64,
+    /// Upper edge (m).
+    pub e0_max: f64,
+    /// Samples in the bin.
+    pub n: u64,
+    /// Of which within the bound.
+    pub within_bound: u64,
+    /// within_bound / n (`null` for an empty bin).
+    pub rate: Option<f64>,
+    /// Wilson 95 % interval (`null` for an empty bin).
+    pub wilson95: Option<[f64; 2]>,
+}
+
+/// The certificate of one variant: what `montecarlo.json` holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Tally {
+    /// Samples flown.
+    pub samples: u64,
+    /// Of which completed.
+    pub completed: u64,
+    /// Of which diverged.
+    pub diverged: u64,
+    /// Completed and settled no later than the bound.
+    pub within_bound: u64,
+    /// within_bound / samples.
+    pub rate: f64,
+    /// Wilson 95 % interval of the rate.
+    pub wilson95: [f64; 2],
+    /// The position bound (s).
+    pub bound: f64,
+    /// Upper e0 edge of the last bin of the run of consecutive bins, from the smallest e0,
+    /// in which every bin has rate ≥ 0.99 (`null` if the first bin has less).
+    pub rate99_up_to_e0: Option<f64>,
+    /// The bin of largest e0 with rate ≥ 0.99, wherever it is (`null` if none).
+    pub largest_bin_rate99: Option<[f64; 2]>,
+    /// Per log-spaced e0 bin.
+    pub bins: Vec<Bin>,
+}
+
+impl Tally {
+    /// Counts `rows` into the bins with `edges` ([`bin_edges`]).
+    pub fn new(rows: &[SampleResult], edges: &[f64], bound: f64) -> Self {
+        let mut bins: Vec<Bin> = edges
+            .windows(2)
+            .map(|w| Bin {
+                e0_min: w[0],
+                e0_max: w[1],
+                n: 0,
+                within_bound: 0,
+                rate: None,
+                wilson95: None,
+            })
+            .collect();
+        for r in rows {
+            let b = &mut bins[bin_of(edges, r.e0)];
+            b.n += 1;
+            b.within_bound += u64::from(r.within_bound);
+        }
+        for b in &mut bins {
+            b.rate = (b.n > 0).then(|| b.within_bound as f64 / b.n as f64);
+            b.wilson95 = wilson95(b.within_bound, b.n);
+        }
+        let ok = |b: &Bin| b.rate.is_some_and(|r| r >= 0.99);
+        let run = bins.iter().take_while(|b| ok(b)).last().map(|b| b.e0_max);
+        let largest = bins
+            .iter()
+            .rev()
+            .find(|b| ok(b))
+            .map(|b| [b.e0_min, b.e0_max]);
+        let samples = rows.len() as u64;
+        let completed = rows.iter().filter(|r| r.completed).count() as u64;
+        let within = rows.iter().filter(|r| r.within_bound).count() as u64;
+        Self {
+            samples,
+            completed,
+            diverged: samples - completed,
+            within_bound: within,
+            rate: if samples > 0 {
+                within as f64 / samples as f64
+            } else {
+                0.0
+            },
+            wilson95: wilson95(within, samples).unwrap_or([0.0, 1.0]),
+            bound,
+            rate99_up_to_e0: run,
+            largest_bin_rate99: largest,
+            bins,
+        }
+    }
+}
+
+/// Badness order: diverged first (earliest first), then never settled, then the longest
+/// settling; ties by sample index.
+fn badness(a: &SampleResult, b: &SampleResult) -> Ordering {
+    let key = |r: &SampleResult| match (&r.divergence, r.settling_time) {
+        (Some((t, _)), _) => (0, *t),
+        (None, None) => (1, 0.0),
+        (None, Some(s)) => (2, -s),
+    };
+    let (ka, kb) = (key(a), key(b));
+    ka.0.cmp(&kb.0)
+        .then(ka.1.total_cmp(&kb.1))
+        .then(a.sample.cmp(&b.sample))
+}
+
+/// Indices into `rows` of the `count` worst samples, worst first.
+pub fn worst_order(rows: &[SampleResult], count: usize) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..rows.len()).collect();
+    idx.sort_by(|&i, &j| badness(&rows[i], &rows[j]));
+    idx.truncate(count);
+    idx
+}
+
+/// How two variants fared on the same samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct PairCounts {
+    /// Both within the bound.
+    pub both: u64,
+    /// Only the first.
+    pub first_only: u64,
+    /// Only the second.
+    pub second_only: u64,
+    /// Neither.
+    pub neither: u64,
+}
+
+/// Counts over rows of the same samples (same order) of two variants.
+pub fn pair_counts(a: &[SampleResult], b: &[SampleResult]) -> PairCounts {
+    let mut c = PairCounts {
+        both: 0,
+        first_only: 0,
+        second_only: 0,
+        neither: 0,
+    };
+    for (x, y) in a.iter().zip(b) {
+        debug_assert_eq!(x.sample, y.sample);
+        match (x.within_bound, y.within_bound) {
+            (true, true) => c.both += 1,
+            (true, false) => c.first_only += 1,
+            (false, true) => c.second_only += 1,
+            (false, false) => c.neither += 1,
+        }
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_matches_hand_computed_values() {
+        // z = 1.959964, z² = 3.841459. 0/10: hi = (z²/10)/(1 + z²/10) = 0.277533
+        let [lo, hi] = wilson95(0, 10).unwrap();
+        assert_eq!(lo, 0.0);
+        assert!((hi - 0.277_533).abs() < 1e-6, "{hi}");
+        // 10/10: the mirror image
+        let [lo, hi] = wilson95(10, 10).unwrap();
+        assert!((lo - 0.722_467).abs() < 1e-6, "{lo}");
+        assert_eq!(hi, 1.0);
+        // 99/100: centre 0.971873, half 0.026359 → [0.945514, 0.998233]
+        let [lo, hi] = wilson95(99, 100).unwrap();
+        assert!(
+            (lo - 0.945_514).abs() < 1e-6 && (hi - 0.998_233).abs() < 1e-6,
+            "{lo} {hi}"
+        );
+        assert_eq!(wilson95(0, 0), None);
+    }
+
+    #[test]
+    fn bins_are_log_spaced_and_cover_the_range() {
+        let pe = PositionError::LogUniform {
+            range: [0.01, 10.0],
+        };
+        let e = bin_edges(&pe, 3);
+        assert_eq!(e.len(), 4);
+        assert_eq!((e[0], e[3]), (0.01, 10.0));
+        assert!((e[1] - 0.1).abs() < 1e-12 && (e[2] - 1.0).abs() < 1e-12);
+        assert_eq!(bin_of(&e, 0.01), 0);
+        assert_eq!(bin_of(&e, 0.5), 1);
+        assert_eq!(bin_of(&e, 10.0), 2);
+        assert_eq!(bin_of(&e, 0.009), 0);
+    }
+}

@@ -1,0 +1,98 @@
+//! `success_vs_e0.png` / `.svg`: the rate within the bound per e0 bin with its Wilson
+//! 95 % band, log e0 axis, one line per variant.
+
+use crate::plot::{fonts, PALETTE};
+use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use skyform::montecarlo::Tally;
+use std::path::Path;
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    variants: &[(String, Tally)],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {x:?}");
+    root.fill(&WHITE).map_err(e)?;
+    let bins = variants.first().map_or(&[][..], |(_, t)| &t.bins[..]);
+    let lo = bins.first().map_or(0.01, |b| b.e0_min);
+    let hi = bins.last().map_or(10.0, |b| b.e0_max).max(lo * 1.01);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((lo..hi).log_scale(), 0.0..1.02)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("initial position error e0 (m, log scale)")
+        .y_desc("within the settling bound (95 % Wilson band)")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    for (k, (name, t)) in variants.iter().enumerate() {
+        let c = PALETTE[k % PALETTE.len()];
+        let filled: Vec<_> = t.bins.iter().filter(|b| b.n > 0).collect();
+        // each bin's rate at its geometric centre
+        let mid = |b: &&skyform::montecarlo::stats::Bin| (b.e0_min * b.e0_max).sqrt();
+        let mut band: Vec<(f64, f64)> = filled
+            .iter()
+            .filter_map(|b| b.wilson95.map(|w| (mid(b), w[0])))
+            .collect();
+        band.extend(
+            filled
+                .iter()
+                .rev()
+                .filter_map(|b| b.wilson95.map(|w| (mid(b), w[1]))),
+        );
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, c.mix(0.18).filled())))
+            .map_err(e)?;
+        let line: Vec<(f64, f64)> = filled
+            .iter()
+            .filter_map(|b| b.rate.map(|r| (mid(b), r)))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
+            .map_err(e)?
+            .label(format!("{name} (bound {} s)", t.bound))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+        chart
+            .draw_series(line.into_iter().map(|p| Circle::new(p, 3, c.filled())))
+            .map_err(e)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::LowerLeft)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Writes `success_vs_e0.png` and `.svg` into `dir`.
+pub fn success_vs_e0(dir: &Path, scenario: &str, variants: &[(String, Tally)]) -> Result<()> {
+    fonts();
+    let title = format!("{scenario}: settled within the bound vs initial error");
+    let png = dir.join("success_vs_e0.png");
+    draw(
+        BitMapBackend::new(&png, (1000, 650)).into_drawing_area(),
+        &title,
+        variants,
+    )?;
+    let svg = dir.join("success_vs_e0.svg");
+    draw(
+        SVGBackend::new(&svg, (1000, 650)).into_drawing_area(),
+        &title,
+        variants,
+    )?;
+    Ok(())
+}

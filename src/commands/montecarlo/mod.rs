@@ -1,0 +1,329 @@
+//! `skyform montecarlo`: random samples of a scenario (every variant on the same draws)
+//! flown in parallel, the rate within the settling bound with Wilson intervals, per e0 bin;
+//! `--shard K/M` and `merge` split one certificate over cluster jobs. The science (draws,
+//! judging, statistics) is `skyform::montecarlo`; this module owns files and progress.
+
+mod figure;
+mod files;
+
+use super::{default_out, parse, parse_assignment, parse_value, set_threads, stem};
+use crate::args::{MonteCarloArgs, MonteCarloCommand};
+use crate::output::{AtomicDir, Interrupt};
+use crate::{exit, Failure};
+use anyhow::{anyhow, Context};
+use rayon::prelude::*;
+use skyform::montecarlo::{fly, Drawer, MonteCarloFile, SampleResult};
+use skyform::sim::SimError;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// Runs `skyform montecarlo …`; returns the exit code.
+pub fn dispatch(args: MonteCarloArgs) -> Result<u8, Failure> {
+    match args.merge {
+        Some(MonteCarloCommand::Merge { dirs, output }) => {
+            set_threads(output.threads)?;
+            merge(&dirs, output.out, output.force)
+        }
+        None => {
+            set_threads(args.output.threads)?;
+            let started = Instant::now();
+            let path = args.scenario.expect("clap requires SCENARIO");
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read scenario file {}", path.display()))
+                .map_err(Failure::input)?;
+            let plan = Plan::new(&path, &stem(&path), text, args.set, args.seed, args.samples)?;
+            let default = match args.shard {
+                Some((k, m)) => format!("montecarlo-{}-shard-{k}-of-{m}", stem(&path)),
+                None => format!("montecarlo-{}", stem(&path)),
+            };
+            let out = default_out(args.output.out, &default);
+            let dir = AtomicDir::create(&out, args.output.force).map_err(Failure::input)?;
+            let (k, m) = args.shard.unwrap_or((0, 1));
+            let (rows, timing) = plan.fly(k, m)?;
+            let certificate = if args.shard.is_some() {
+                files::write_shard(dir.path(), &plan, k, m, &rows)?;
+                None
+            } else {
+                Some(files::finalize(dir.path(), &plan, &rows)?)
+            };
+            let final_path = dir.commit()?;
+            // everything but the parallel loop: parsing, checks of the draws, files
+            timing.report(started.elapsed().as_secs_f64() - timing.wall);
+            if let Some(c) = certificate {
+                println!("{}", c.table());
+            } else {
+                println!(
+                    "shard {k}/{m}: {} samples",
+                    rows.first().map_or(0, Vec::len)
+                );
+            }
+            println!("results written to {}", final_path.display());
+            Ok(0)
+        }
+    }
+}
+
+/// One variant of the certificate.
+pub(crate) struct VariantPlan {
+    /// Variant name ("default" without variants).
+    pub(crate) name: String,
+    /// Its draws.
+    pub(crate) drawer: Drawer,
+}
+
+/// What a certificate is computed from; identical in every shard.
+pub(crate) struct Plan {
+    /// Scenario name (the file's `name`, else the file stem).
+    pub(crate) name: String,
+    /// The scenario text as read.
+    pub(crate) text: String,
+    /// The `--set` assignments as given.
+    pub(crate) set: Vec<String>,
+    /// Seed of the draws.
+    pub(crate) seed: u64,
+    /// Number of samples.
+    pub(crate) samples: u64,
+    /// The draw specification (flags applied).
+    pub(crate) spec: MonteCarloFile,
+    /// The file declares `[[variants]]`.
+    pub(crate) has_variants: bool,
+    /// The variants in file order.
+    pub(crate) variants: Vec<VariantPlan>,
+}
+
+fn invalid(path: &Path, lines: Vec<String>) -> Failure {
+    Failure::input(anyhow!(
+        "invalid scenario\n{}",
+        lines
+            .iter()
+            .map(|l| format!("{}: {l}", path.display()))
+            .collect::<Vec<_>>()
+            .join("\n")
+    ))
+}
+
+impl Plan {
+    /// Validates the scenario text, its `[montecarlo]` table (or the default) and the flags.
+    pub(crate) fn new(
+        path: &Path,
+        file_stem: &str,
+        text: String,
+        set: Vec<String>,
+        seed: Option<u64>,
+        samples: Option<u64>,
+    ) -> Result<Self, Failure> {
+        let mut overrides = Vec::new();
+        for s in &set {
+            let (k, v) = parse_assignment(s)?;
+            let value = parse_value(&k, &v)?;
+            overrides.push((k, value));
+        }
+        let scenario = parse(path, &text, &overrides)?;
+        let first = scenario.variants[0].file.montecarlo;
+        let mut spec = first.unwrap_or_default();
+        if let Some(v) = scenario
+            .variants
+            .iter()
+            .find(|v| v.file.montecarlo != first)
+        {
+            return Err(invalid(
+                path,
+                vec![format!(
+                    "`montecarlo` differs in variant \"{}\"; every variant must fly the same draws: give [montecarlo] once, outside [[variants]]",
+                    v.name
+                )],
+            ));
+        }
+        if let Some(n) = samples {
+            spec.samples = n;
+        }
+        if let Some(s) = seed {
+            spec.seed = s;
+        }
+        let mut problems = Vec::new();
+        for v in &scenario.variants {
+            for (field, msg) in spec.check_run(&v.file) {
+                let mut line = format!("`{field}` {msg}");
+                if scenario.has_variants {
+                    line.push_str(&format!(" (variant \"{}\")", v.name));
+                }
+                problems.push(line);
+            }
+        }
+        if !problems.is_empty() {
+            problems.dedup();
+            return Err(invalid(path, problems));
+        }
+        let name = if scenario.name.is_empty() {
+            file_stem.to_string()
+        } else {
+            scenario.name.clone()
+        };
+        let variants = scenario
+            .variants
+            .iter()
+            .map(|v| VariantPlan {
+                name: v.name.clone(),
+                drawer: Drawer::new(&spec, &v.file),
+            })
+            .collect();
+        Ok(Self {
+            name,
+            text,
+            set,
+            seed: spec.seed,
+            samples: spec.samples,
+            spec,
+            has_variants: scenario.has_variants,
+            variants,
+        })
+    }
+
+    /// The samples of shard k of m.
+    fn indices(&self, k: u64, m: u64) -> impl Iterator<Item = u64> {
+        (k..self.samples).step_by(m as usize)
+    }
+
+    /// Checks every drawn sample file before anything is flown.
+    fn check_draws(&self, k: u64, m: u64) -> Result<(), Failure> {
+        self.indices(k, m).par_bridge().try_for_each(|i| {
+            for v in &self.variants {
+                let file = v.drawer.apply(&v.drawer.draw(self.seed, i));
+                if let Err(errors) = file.validate() {
+                    let e = &errors[0];
+                    return Err(Failure::input(anyhow!(
+                        "sample {i} of variant \"{}\" draws an invalid scenario: {e}; narrow the [montecarlo] ranges",
+                        v.name
+                    )));
+                }
+            }
+            Ok(())
+        })
+    }
+
+    /// Flies shard k of m; rows per variant, sorted by sample.
+    fn fly(&self, k: u64, m: u64) -> Result<(Vec<Vec<SampleResult>>, Timing), Failure> {
+        self.check_draws(k, m)?;
+        let started = Instant::now();
+        let indices: Vec<u64> = self.indices(k, m).collect();
+        let runs = indices.len() as u64 * self.variants.len() as u64;
+        let progress = Progress::new(runs);
+        let sim_ns = AtomicU64::new(0);
+        let total_ns = AtomicU64::new(0);
+        let per_sample: Vec<Vec<SampleResult>> = indices
+            .par_iter()
+            .map(|&i| {
+                self.variants
+                    .iter()
+                    .map(|v| {
+                        let t0 = Instant::now();
+                        let draw = v.drawer.draw(self.seed, i);
+                        let file = v.drawer.apply(&draw);
+                        let t1 = Instant::now();
+                        let flight = fly(&file, &mut [&mut Interrupt]).map_err(|e| match e {
+                            SimError::Interrupted => Failure {
+                                code: exit::INTERRUPTED,
+                                error: anyhow!("interrupted; no results were kept"),
+                            },
+                            e => Failure::from(anyhow!(e).context(format!("sample {i} failed"))),
+                        })?;
+                        sim_ns.fetch_add(t1.elapsed().as_nanos() as u64, Ordering::Relaxed);
+                        let row = SampleResult::new(draw, &flight);
+                        progress.add(row.within_bound);
+                        total_ns.fetch_add(t0.elapsed().as_nanos() as u64, Ordering::Relaxed);
+                        Ok(row)
+                    })
+                    .collect::<Result<Vec<_>, Failure>>()
+            })
+            .collect::<Result<_, _>>()?;
+        progress.finish();
+        let mut rows: Vec<Vec<SampleResult>> = vec![Vec::new(); self.variants.len()];
+        for sample in per_sample {
+            for (v, row) in sample.into_iter().enumerate() {
+                rows[v].push(row);
+            }
+        }
+        let timing = Timing {
+            runs,
+            wall: started.elapsed().as_secs_f64(),
+            sim: sim_ns.into_inner() as f64 * 1e-9,
+            worker: total_ns.into_inner() as f64 * 1e-9,
+        };
+        Ok((rows, timing))
+    }
+}
+
+/// Where the time went (printed on stderr, never written: outputs stay deterministic).
+struct Timing {
+    runs: u64,
+    /// Wall time of the parallel sample loop (s).
+    wall: f64,
+    /// Σ time inside the simulation (world construction and executor) (s).
+    sim: f64,
+    /// Σ time of the sample runs including draws and results (s).
+    worker: f64,
+}
+
+impl Timing {
+    fn report(&self, serial: f64) {
+        let total = self.worker + serial;
+        eprintln!(
+            "{} sample-runs in {:.2} s ({:.1} per second); outside the simulation (draws, checks, results, files): {:.2} % of {:.2} s of work",
+            self.runs,
+            self.wall,
+            self.runs as f64 / self.wall.max(1e-9),
+            100.0 * (total - self.sim) / total.max(1e-12),
+            total
+        );
+    }
+}
+
+/// The progress bar: done/total, ETA and the running rate within the bound.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    within: AtomicU64,
+    done: AtomicU64,
+}
+
+impl Progress {
+    fn new(total: u64) -> Self {
+        let bar = indicatif::ProgressBar::new(total);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "montecarlo [{bar:30}] {pos}/{len} sample-runs, within bound {msg}, eta {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        Self {
+            bar,
+            within: AtomicU64::new(0),
+            done: AtomicU64::new(0),
+        }
+    }
+
+    fn add(&self, within: bool) {
+        let w = self.within.fetch_add(u64::from(within), Ordering::Relaxed) + u64::from(within);
+        let d = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        self.bar
+            .set_message(format!("{:.1} %", 100.0 * w as f64 / d as f64));
+        self.bar.inc(1);
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// `skyform montecarlo merge DIR… --out DIR`.
+fn merge(dirs: &[PathBuf], out: Option<PathBuf>, force: bool) -> Result<u8, Failure> {
+    let (plan, rows) = files::read_shards(dirs)?;
+    let out = default_out(out, &format!("montecarlo-{}", plan.name));
+    let dir = AtomicDir::create(&out, force).map_err(Failure::input)?;
+    let certificate = files::finalize(dir.path(), &plan, &rows)?;
+    let final_path = dir.commit()?;
+    println!("{}", certificate.table());
+    println!("results written to {}", final_path.display());
+    Ok(0)
+}

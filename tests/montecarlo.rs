@@ -1,0 +1,474 @@
+//! `skyform montecarlo`: determinism across threads and shards, the Wilson intervals
+//! against the rows, worst samples that replay exactly, paired variants, bad input.
+
+use crate::cli::{skyform, text};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// §4.1 on a short run (6 s > the 5.5 s bound), two paired variants, a few draws.
+const SCENARIO: &str = r#"
+name = "mc-test"
+[simulation]
+duration = 6.0
+[reference]
+kind = "helix"
+radius = 1.0
+rate = 0.5
+climb = 0.5
+[montecarlo]
+samples = 24
+seed = 7
+bins = 4
+worst = 4
+position_error = { distribution = "log-uniform", range = [0.01, 20.0] }
+velocity = [-0.5, 0.5]
+mass_scale = [0.9, 1.1]
+[[variants]]
+name = "robust"
+[[variants]]
+name = "faithful"
+[variants.controller.guard]
+uz_floor = false
+"#;
+
+fn setup(body: &str) -> (tempfile::TempDir, String) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("mc.toml");
+    std::fs::write(&path, body).expect("write scenario");
+    let p = path.to_str().expect("utf-8 path").to_string();
+    (dir, p)
+}
+
+/// Every file under `root`, relative path → bytes.
+fn tree(root: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(d).expect("readable dir") {
+            let p = e.expect("entry").path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let rel = p.strip_prefix(root).expect("under root").to_path_buf();
+                out.insert(rel, std::fs::read(&p).expect("readable file"));
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(root, root, &mut out);
+    out
+}
+
+fn run_ok(args: &[&str], cwd: &Path) {
+    let o = skyform(args, cwd);
+    assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o));
+}
+
+/// The rows of a samples.csv as maps column → value.
+fn rows(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let mut r = csv::Reader::from_path(path).expect("samples.csv");
+    let h: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            h.iter()
+                .cloned()
+                .zip(rec.iter().map(str::to_string))
+                .collect()
+        })
+        .collect()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("json file")).expect("json")
+}
+
+/// The Wilson score interval, written out again independently of the crate's.
+fn wilson(k: f64, n: f64) -> [f64; 2] {
+    let z: f64 = 1.959_963_984_540_054;
+    let p = k / n;
+    let c = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
+    let h = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+    [c - h, c + h]
+}
+
+#[test]
+fn same_seed_gives_identical_files_for_1_and_2_threads_and_merged_shards() {
+    let (dir, sc) = setup(SCENARIO);
+    let d = dir.path();
+    let out = |n: &str| d.join(n).to_str().unwrap().to_string();
+    run_ok(
+        &["montecarlo", &sc, "--threads", "1", "--out", &out("a")],
+        d,
+    );
+    run_ok(
+        &["montecarlo", &sc, "--threads", "2", "--out", &out("b")],
+        d,
+    );
+    for k in 0..3 {
+        let shard = format!("{k}/3");
+        run_ok(
+            &[
+                "montecarlo",
+                &sc,
+                "--threads",
+                "1",
+                "--shard",
+                &shard,
+                "--out",
+                &out(&format!("s{k}")),
+            ],
+            d,
+        );
+    }
+    // shards given in any order
+    run_ok(
+        &[
+            "montecarlo",
+            "merge",
+            &out("s2"),
+            &out("s0"),
+            &out("s1"),
+            "--out",
+            &out("m"),
+        ],
+        d,
+    );
+    let a = tree(&d.join("a"));
+    for name in [
+        "run.json",
+        "scenario.toml",
+        "comparison.json",
+        "success_vs_e0.png",
+        "success_vs_e0.svg",
+        "robust/samples.csv",
+        "robust/montecarlo.json",
+        "faithful/samples.csv",
+        "faithful/montecarlo.json",
+    ] {
+        assert!(
+            a.contains_key(Path::new(name)),
+            "{name} missing: {:?}",
+            a.keys()
+        );
+    }
+    assert!(a.keys().any(|k| k.starts_with("robust/worst")));
+    assert_eq!(a, tree(&d.join("b")), "1 vs 2 threads");
+    assert_eq!(a, tree(&d.join("m")), "unsharded vs merged shards");
+    // a shard holds only its own samples
+    let s1 = rows(&d.join("s1/robust/samples.csv"));
+    assert_eq!(s1.len(), 8);
+    assert!(s1
+        .iter()
+        .all(|r| r["sample"].parse::<u64>().unwrap() % 3 == 1));
+}
+
+#[test]
+fn rates_intervals_and_pairs_follow_from_the_rows() {
+    let (dir, sc) = setup(SCENARIO);
+    let d = dir.path();
+    let out = d.join("o");
+    run_ok(&["montecarlo", &sc, "--out", out.to_str().unwrap()], d);
+    let mut within = BTreeMap::new();
+    for v in ["robust", "faithful"] {
+        let rs = rows(&out.join(v).join("samples.csv"));
+        assert_eq!(rs.len(), 24);
+        let header: Vec<&String> = rs[0].keys().collect();
+        for col in [
+            "sample",
+            "e0",
+            "status",
+            "settling_time",
+            "within_bound",
+            "initial.position[0]",
+            "initial.velocity[2]",
+            "vehicle.mismatch.mass",
+            "divergence_t",
+            "divergence_quantity",
+        ] {
+            assert!(
+                header.iter().any(|h| *h == col),
+                "column {col} missing in {header:?}"
+            );
+        }
+        // sorted by sample, draws in range
+        for (i, r) in rs.iter().enumerate() {
+            assert_eq!(r["sample"], i.to_string());
+            let e0: f64 = r["e0"].parse().unwrap();
+            assert!(
+                (0.01 * (1.0 - 1e-9)..=20.0 * (1.0 + 1e-9)).contains(&e0),
+                "e0 {e0}"
+            );
+            let m: f64 = r["vehicle.mismatch.mass"].parse().unwrap();
+            assert!((0.9..1.1).contains(&m));
+            // within_bound means completed and settled by 5.5 s
+            if r["within_bound"] == "true" {
+                assert_eq!(r["status"], "completed");
+                assert!(r["settling_time"].parse::<f64>().unwrap() <= 5.5);
+            }
+        }
+        let flags: Vec<bool> = rs.iter().map(|r| r["within_bound"] == "true").collect();
+        let k = flags.iter().filter(|&&w| w).count();
+        let mc = json(&out.join(v).join("montecarlo.json"));
+        assert_eq!(mc["samples"], 24);
+        assert_eq!(mc["within_bound"], k as u64);
+        assert_eq!(mc["bound"], 5.5);
+        // the interval is the formula applied to the rows (to rounding)
+        let w = wilson(k as f64, 24.0);
+        for j in 0..2 {
+            let got = mc["wilson95"][j].as_f64().unwrap();
+            assert!(
+                (got - w[j].clamp(0.0, 1.0)).abs() < 1e-12,
+                "{v}: {got} vs {}",
+                w[j]
+            );
+        }
+        // bins: 4 log-spaced edges over [0.01, 20] holding every sample once
+        let bins = mc["bins"].as_array().unwrap();
+        assert_eq!(bins.len(), 4);
+        let n: u64 = bins.iter().map(|b| b["n"].as_u64().unwrap()).sum();
+        assert_eq!(n, 24);
+        let ratio = (20.0f64 / 0.01).powf(0.25);
+        let e1 = bins[0]["e0_max"].as_f64().unwrap();
+        assert!((e1 / 0.01 - ratio).abs() < 1e-9, "edge {e1}");
+        for b in bins {
+            let (lo, hi) = (b["e0_min"].as_f64().unwrap(), b["e0_max"].as_f64().unwrap());
+            let inside: Vec<&BTreeMap<String, String>> = rs
+                .iter()
+                .filter(|r| {
+                    let e: f64 = r["e0"].parse().unwrap();
+                    e >= lo && (e < hi || hi == 20.0)
+                })
+                .collect();
+            assert_eq!(b["n"].as_u64().unwrap(), inside.len() as u64);
+            let kb = inside
+                .iter()
+                .filter(|r| r["within_bound"] == "true")
+                .count();
+            assert_eq!(b["within_bound"].as_u64().unwrap(), kb as u64);
+        }
+        within.insert(v, flags);
+    }
+    // the faithful setup diverges at least on some large starts (spec §5), the robust one
+    // keeps the small ones: both outcomes occur, so the pair counts are not trivial
+    assert!(within["faithful"].iter().any(|w| !w));
+    assert!(within["robust"].iter().any(|w| *w));
+    let cmp = json(&out.join("comparison.json"));
+    let pair = &cmp["pairs"][0];
+    assert_eq!(pair["first"], "robust");
+    assert_eq!(pair["second"], "faithful");
+    let count = |f: fn(bool, bool) -> bool| {
+        within["robust"]
+            .iter()
+            .zip(&within["faithful"])
+            .filter(|(a, b)| f(**a, **b))
+            .count() as u64
+    };
+    assert_eq!(pair["first_only"], count(|a, b| a && !b));
+    assert_eq!(pair["second_only"], count(|a, b| !a && b));
+    assert_eq!(pair["both"], count(|a, b| a && b));
+    assert_eq!(pair["neither"], count(|a, b| !a && !b));
+}
+
+#[test]
+fn every_worst_sample_replays_to_its_row() {
+    let (dir, sc) = setup(SCENARIO);
+    let d = dir.path();
+    let out = d.join("o");
+    run_ok(&["montecarlo", &sc, "--out", out.to_str().unwrap()], d);
+    let mut replayed = 0;
+    for v in ["robust", "faithful"] {
+        let rs = rows(&out.join(v).join("samples.csv"));
+        let mut files: Vec<PathBuf> = std::fs::read_dir(out.join(v).join("worst"))
+            .expect("worst/")
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.sort();
+        assert_eq!(files.len(), 4, "montecarlo.worst = 4");
+        for f in files {
+            let i: usize = f
+                .file_stem()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .trim_start_matches("sample-")
+                .parse()
+                .unwrap();
+            let row = &rs[i];
+            let rdir = d.join(format!("replay-{v}-{i}"));
+            let o = skyform(
+                &["run", f.to_str().unwrap(), "--out", rdir.to_str().unwrap()],
+                d,
+            );
+            assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
+            let s = json(&rdir.join("summary.json"));
+            assert_eq!(s["status"], row["status"].as_str(), "{v} sample {i}");
+            if row["status"] == "diverged" {
+                let t = s["divergence"]["t"].as_f64().unwrap();
+                let want: f64 = row["divergence_t"].parse().unwrap();
+                assert!((t - want).abs() < 1e-9, "{v} sample {i}: {t} vs {want}");
+            } else {
+                let settle = s["agents"][0]["position"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|p| p["settling_time"].as_f64())
+                    .collect::<Option<Vec<f64>>>()
+                    .map(|v| v.into_iter().fold(0.0, f64::max));
+                let want = row["settling_time"].parse::<f64>().ok();
+                match (settle, want) {
+                    (Some(a), Some(b)) => assert!((a - b).abs() < 1e-9, "{v} {i}: {a} vs {b}"),
+                    (a, b) => assert_eq!(a, b, "{v} sample {i}"),
+                }
+            }
+            replayed += 1;
+        }
+    }
+    assert_eq!(replayed, 8);
+}
+
+/// Bad input: exit 2, a message naming the field or flag and the allowed range, and no
+/// output directory.
+fn refuses(args: &[&str], body: &str, expect: &[&str]) {
+    let (dir, sc) = setup(body);
+    let out = dir.path().join("never");
+    let mut all: Vec<&str> = vec!["montecarlo", &sc];
+    all.extend(args);
+    all.extend(["--out", out.to_str().unwrap()]);
+    let o = skyform(&all, dir.path());
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {msg}");
+    for e in expect {
+        assert!(msg.contains(e), "{args:?}: `{e}` not in: {msg}");
+    }
+    assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n != "mc.toml")
+        .collect();
+    assert!(leftovers.is_empty(), "{args:?} left {leftovers:?}");
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_field_and_range_and_writes_nothing() {
+    refuses(
+        &["--samples", "0"],
+        SCENARIO,
+        &["--samples", "1..=10000000"],
+    );
+    refuses(&["--shard", "3/2"], SCENARIO, &["--shard", "0 <= K < M"]);
+    let with = |from: &str, to: &str| {
+        assert!(SCENARIO.contains(from));
+        SCENARIO.replace(from, to)
+    };
+    refuses(
+        &[],
+        &with("range = [0.01, 20.0]", "range = [20.0, 0.01]"),
+        &["montecarlo.position_error.range", "inverted", "0 < lo < hi"],
+    );
+    refuses(
+        &[],
+        &with("velocity = [-0.5, 0.5]", "velocity = [0.5, 0.5]"),
+        &["montecarlo.velocity", "empty range", "lo < hi"],
+    );
+    refuses(
+        &[],
+        &with("mass_scale = [0.9, 1.1]", "mass_scale = [-0.5, 1.1]"),
+        &["montecarlo.mass_scale", "0 < lo < hi"],
+    );
+    refuses(
+        &[],
+        &with(
+            "mass_scale = [0.9, 1.1]",
+            "mass_scale = [0.9, 1.1]\nmass_skale = [1.0, 2.0]",
+        ),
+        &["mass_skale", "montecarlo"],
+    );
+    refuses(
+        &[],
+        &with("mass_scale = [0.9, 1.1]", "inertia_scale = [0.9, 1.1]"),
+        &["montecarlo.inertia_scale", "rigid-body"],
+    );
+    refuses(
+        &[],
+        &with("duration = 6.0", "duration = 5.0"),
+        &["simulation.duration", "5.5"],
+    );
+}
+
+#[test]
+fn merge_refuses_shards_of_different_runs_and_missing_shards() {
+    let (dir, sc) = setup(&SCENARIO.replace("samples = 24", "samples = 4"));
+    let d = dir.path();
+    let out = |n: &str| d.join(n).to_str().unwrap().to_string();
+    run_ok(
+        &["montecarlo", &sc, "--shard", "0/2", "--out", &out("a0")],
+        d,
+    );
+    run_ok(
+        &["montecarlo", &sc, "--shard", "1/2", "--out", &out("a1")],
+        d,
+    );
+    run_ok(
+        &[
+            "montecarlo",
+            &sc,
+            "--shard",
+            "1/2",
+            "--seed",
+            "8",
+            "--out",
+            &out("b1"),
+        ],
+        d,
+    );
+    let other = d.join("other.toml");
+    std::fs::write(
+        &other,
+        SCENARIO
+            .replace("samples = 24", "samples = 4")
+            .replace("0.5, 0.5]", "0.4, 0.5]"),
+    )
+    .unwrap();
+    run_ok(
+        &[
+            "montecarlo",
+            other.to_str().unwrap(),
+            "--shard",
+            "1/2",
+            "--out",
+            &out("c1"),
+        ],
+        d,
+    );
+    for (dirs, expect) in [
+        (vec!["a0", "b1"], "seed"),
+        (vec!["a0", "c1"], "scenario"),
+        (vec!["a0"], "shard 1 of 2 is missing"),
+        (vec!["a0", "a0", "a1"], "given twice"),
+    ] {
+        let mut args = vec!["montecarlo".to_string(), "merge".to_string()];
+        args.extend(dirs.iter().map(|n| out(n)));
+        args.extend(["--out".to_string(), out("m")]);
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = skyform(&a, d);
+        assert_eq!(o.status.code(), Some(2), "{dirs:?}: {}", text(&o));
+        assert!(
+            text(&o).contains(expect),
+            "{dirs:?}: `{expect}` not in {}",
+            text(&o)
+        );
+        assert!(!d.join("m").exists());
+    }
+    // the right pair merges
+    run_ok(
+        &[
+            "montecarlo",
+            "merge",
+            &out("a0"),
+            &out("a1"),
+            "--out",
+            &out("m"),
+        ],
+        d,
+    );
+}
