@@ -25,6 +25,12 @@ pub struct OutputArgs {
     /// Worker threads (0 = all cores, at most 256). Results do not depend on it.
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
     pub threads: u16,
+    /// No progress on stderr (errors and warnings still print).
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Seconds between plain progress lines when stderr is not a terminal.
+    #[arg(long, default_value_t = 10.0, value_name = "SECONDS")]
+    pub progress_every: f64,
 }
 
 /// Subcommands.

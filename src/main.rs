@@ -47,7 +47,9 @@ impl From<anyhow::Error> for Failure {
 
 fn main() -> ExitCode {
     let cli = args::parse();
-    output::install_interrupt_handler();
+    if let Err(e) = output::install_interrupt_handler() {
+        eprintln!("warning: {e:#}");
+    }
     match commands::dispatch(cli) {
         Ok(code) => ExitCode::from(code),
         Err(f) => {

@@ -5,7 +5,7 @@ use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
-use std::sync::Once;
+use std::sync::OnceLock;
 
 /// One line of a panel.
 pub struct Series {
@@ -45,19 +45,27 @@ pub const PALETTE: [RGBColor; 4] = [
     RGBColor(148, 103, 189),
 ];
 
-/// Registers the embedded DejaVu font once (plotters needs it before drawing text).
-pub fn fonts() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
-    });
+/// Registers the embedded DejaVu font once; a failure is an error of every figure (the
+/// text would be missing), never ignored.
+pub fn fonts() -> Result<()> {
+    static RESULT: OnceLock<Result<(), String>> = OnceLock::new();
+    RESULT
+        .get_or_init(|| {
+            register("sans-serif", dejavu::sans::regular()).map_err(|e| format!("{e:#}"))
+        })
+        .clone()
+        .map_err(|m| anyhow!("cannot draw figures: {m}"))
 }
 
-fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+/// Registers `bytes` as the font `family`.
+fn register(family: &'static str, bytes: &'static [u8]) -> Result<()> {
+    plotters::style::register_font(family, FontStyle::Normal, bytes)
+        .map_err(|_| anyhow!("the font for `{family}` could not be registered (not a font file)"))
+}
+
+/// An axis range over the finite values, padded 5 %; a constant signal gets a range of
+/// ±5 % of its value (±1 around 0), so its ticks are never all the same label.
+pub fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = vals
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
@@ -66,8 +74,37 @@ fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (-1.0, 1.0);
     }
-    let pad = ((hi - lo) * 0.05).max(1e-9);
+    let span = hi - lo;
+    let scale = lo.abs().max(hi.abs());
+    if span <= scale * 1e-9 || span == 0.0 {
+        let pad = if scale > 0.0 { scale * 0.05 } else { 1.0 };
+        return (lo - pad, hi + pad);
+    }
+    let pad = span * 0.05;
     (lo - pad, hi + pad)
+}
+
+/// A tick label for `v` on an axis from `lo` to `hi` with about `n` ticks: enough
+/// decimals that neighbouring ticks differ, no "-0", scientific for tiny or huge values.
+pub fn tick_label(v: f64, lo: f64, hi: f64, n: usize) -> String {
+    let step = ((hi - lo) / n.max(1) as f64).abs();
+    let scale = lo.abs().max(hi.abs());
+    let s = if scale >= 1e5 || (scale < 1e-3 && scale > 0.0) {
+        let mag = scale.log10().floor();
+        let digits = ((mag - step.log10().floor()).max(0.0) as usize).min(6);
+        format!("{v:.digits$e}")
+    } else {
+        let decimals = if step > 0.0 {
+            (-(step.log10().floor()) as i32).clamp(0, 9) as usize
+        } else {
+            2
+        };
+        format!("{v:.decimals$}")
+    };
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| matches!(c, '0' | '.' | 'e')) => rest.to_string(),
+        _ => s,
+    }
 }
 
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Result<()>
@@ -120,7 +157,7 @@ where
 
 /// Writes `<stem>.png` and `<stem>.svg` into `dir`.
 pub fn save(dir: &Path, stem: &str, fig: &Figure) -> Result<()> {
-    fonts();
+    fonts()?;
     let h = 260 * fig.panels.len() as u32 + 60;
     let png = dir.join(format!("{stem}.png"));
     draw(BitMapBackend::new(&png, (1000, h)).into_drawing_area(), fig)?;
@@ -258,7 +295,7 @@ pub fn save_3d(
     paths: &[Path3],
     spheres: &[([f64; 3], f64)],
 ) -> Result<()> {
-    fonts();
+    fonts()?;
     let png = dir.join(format!("{stem}.png"));
     draw_3d(
         BitMapBackend::new(&png, (1000, 850)).into_drawing_area(),
@@ -274,4 +311,220 @@ pub fn save_3d(
         spheres,
     )?;
     Ok(())
+}
+
+/// One line of a [`Curves`] figure; `None` is a gap (the run diverged, or the metric does
+/// not apply).
+pub struct CurveSeries {
+    /// Legend label.
+    pub name: String,
+    /// (x, y) points in x order.
+    pub points: Vec<(f64, Option<f64>)>,
+}
+
+/// A metric against a swept value (or any x), one marked line per series.
+pub struct Curves {
+    /// Title.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// Category names when x is not numeric (x is then the index).
+    pub categories: Option<Vec<String>>,
+    /// The lines.
+    pub series: Vec<CurveSeries>,
+    /// A note under the title (e.g. what a gap means).
+    pub note: String,
+}
+
+fn draw_curves<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Curves) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {x:?}");
+    root.fill(&WHITE).map_err(e)?;
+    let root = root.titled(&fig.title, ("sans-serif", 22)).map_err(e)?;
+    let (x0, x1) = match &fig.categories {
+        Some(c) => (-0.5, c.len() as f64 - 0.5),
+        None => range(fig.series.iter().flat_map(|s| s.points.iter().map(|p| p.0))),
+    };
+    let (y0, y1) = range(
+        fig.series
+            .iter()
+            .flat_map(|s| s.points.iter().filter_map(|p| p.1)),
+    );
+    let n_x = fig.categories.as_ref().map_or(8, |c| c.len());
+    let cats = fig.categories.clone();
+    let x_fmt = move |v: &f64| match &cats {
+        Some(c) => {
+            let k = v.round();
+            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < c.len() {
+                c[k as usize].clone()
+            } else {
+                String::new()
+            }
+        }
+        None => tick_label(*v, x0, x1, 8),
+    };
+    let y_fmt = |v: &f64| tick_label(*v, y0, y1, 8);
+    // the legend sits beside the plot, never over the data
+    let (root, side) = root.split_horizontally(root.dim_in_pixel().0 as i32 - 240);
+    let entries: Vec<(String, RGBColor)> = fig
+        .series
+        .iter()
+        .enumerate()
+        .map(|(k, s)| (s.name.clone(), PALETTE[k % PALETTE.len()]))
+        .collect();
+    legend(&side, &entries, true).map_err(e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(&fig.note, ("sans-serif", 14))
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(&fig.x_label)
+        .y_desc(&fig.y_label)
+        .x_labels(if fig.categories.is_some() {
+            n_x * 2 + 1
+        } else {
+            8
+        })
+        .y_labels(8)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(e)?;
+    for (k, s) in fig.series.iter().enumerate() {
+        let c = PALETTE[k % PALETTE.len()];
+        let style = c.stroke_width(2);
+        // line segments between neighbouring points that both exist
+        let mut run: Vec<(f64, f64)> = Vec::new();
+        let mut runs = Vec::new();
+        for p in &s.points {
+            match p.1.filter(|y| y.is_finite()) {
+                Some(y) => run.push((p.0, y)),
+                None => runs.push(std::mem::take(&mut run)),
+            }
+        }
+        runs.push(run);
+        for r in runs.iter().filter(|r| !r.is_empty()) {
+            chart
+                .draw_series(LineSeries::new(r.iter().copied(), style))
+                .map_err(e)?;
+        }
+        let marker = |p: (f64, f64)| -> DynElement<'static, DB, (f64, f64)> {
+            match k % 3 {
+                0 => Circle::new(p, 5, c.filled()).into_dyn(),
+                1 => TriangleMarker::new(p, 6, c.filled()).into_dyn(),
+                _ => Cross::new(p, 5, c.stroke_width(2)).into_dyn(),
+            }
+        };
+        chart
+            .draw_series(runs.iter().flatten().map(|p| marker(*p)))
+            .map_err(e)?;
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Draws a legend into its own area (beside the plot, so it hides no data): one line
+/// sample, marker and wrapped name per entry.
+fn legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, RGBColor)],
+    markers: bool,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let font = ("sans-serif", 15).into_font();
+    let mut y = 60;
+    for (k, (name, c)) in entries.iter().enumerate() {
+        area.draw(&PathElement::new(vec![(8, y), (36, y)], c.stroke_width(2)))?;
+        if markers {
+            let p = (22, y);
+            match k % 3 {
+                0 => area.draw(&Circle::new(p, 5, c.filled()))?,
+                1 => area.draw(&TriangleMarker::new(p, 6, c.filled()))?,
+                _ => area.draw(&Cross::new(p, 5, c.stroke_width(2)))?,
+            }
+        }
+        // wrap long names at spaces to the area's width (≈ 24 characters)
+        let mut line = String::new();
+        let mut lines = Vec::new();
+        for w in name.split(' ') {
+            if !line.is_empty() && line.chars().count() + w.chars().count() > 22 {
+                lines.push(std::mem::take(&mut line));
+            }
+            if !line.is_empty() {
+                line.push(' ');
+            }
+            line.push_str(w);
+        }
+        lines.push(line);
+        for l in &lines {
+            area.draw(&Text::new(l.clone(), (42, y - 8), font.clone()))?;
+            y += 19;
+        }
+        y += 8;
+    }
+    Ok(())
+}
+
+/// Writes a [`Curves`] figure as `<stem>.png` and `<stem>.svg`.
+pub fn save_curves(dir: &Path, stem: &str, fig: &Curves) -> Result<()> {
+    fonts()?;
+    let png = dir.join(format!("{stem}.png"));
+    draw_curves(
+        BitMapBackend::new(&png, (1000, 620)).into_drawing_area(),
+        fig,
+    )?;
+    let svg = dir.join(format!("{stem}.svg"));
+    draw_curves(SVGBackend::new(&svg, (1000, 620)).into_drawing_area(), fig)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_font_that_cannot_be_registered_is_an_error() {
+        let e = register("skyform-test", b"not a font").expect_err("garbage is not a font");
+        assert!(
+            format!("{e:#}").contains("could not be registered"),
+            "{e:#}"
+        );
+        assert!(fonts().is_ok(), "the embedded DejaVu font registers");
+    }
+
+    #[test]
+    fn tick_labels_differ_and_never_read_minus_zero() {
+        for (lo, hi) in [
+            (-1e-4, 1e-4),
+            (0.0, 0.02),
+            (1.5, 1.5001),
+            (-3.0, 250.0),
+            (1e6, 2e6),
+        ] {
+            let labels: Vec<String> = (0..=8)
+                .map(|k| tick_label(lo + (hi - lo) * k as f64 / 8.0, lo, hi, 8))
+                .collect();
+            let mut unique = labels.clone();
+            unique.dedup();
+            assert_eq!(unique.len(), labels.len(), "{lo}..{hi}: {labels:?}");
+            assert!(labels
+                .iter()
+                .all(|l| !l.starts_with("-0") || l.len() > 2 && l != "-0.0"));
+        }
+        assert_eq!(tick_label(-0.0, -1.0, 1.0, 8), "0.0");
+        assert_eq!(tick_label(-1e-17, -1.0, 1.0, 8), "0.0");
+        let (lo, hi) = range([0.0, 0.0].into_iter());
+        assert!(lo < 0.0 && hi > 0.0);
+        let (lo, hi) = range([3.0, 3.0].into_iter());
+        assert!(hi - lo > 0.1);
+    }
 }

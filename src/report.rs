@@ -1,8 +1,12 @@
 //! Formatting: printed tables, `comparison.json` rows and sweep tables.
 
+mod console;
+mod sweep;
+
+pub use console::table;
 use serde::Serialize;
 use skyform::metrics::{AgentMetrics, RunSummary};
-use std::fmt::Write as _;
+pub use sweep::{sweep_columns, sweep_csv, sweep_table, Measures, SweepColumn, SweepRow};
 
 /// One variant in `comparison.json` (numbers of agent 0, the leader).
 #[derive(Debug, Clone, Serialize)]
@@ -11,7 +15,10 @@ pub struct VariantRow {
     pub name: String,
     /// "completed" or "diverged".
     pub status: &'static str,
-    /// Worst position settling time over all agents and axes (s).
+    /// Number of agents observed (0 when the run diverged at its first sample).
+    pub agents: usize,
+    /// Worst position settling time over all agents and axes (s; `null` if an axis
+    /// never settled or no agent was observed).
     pub position_settling: Option<f64>,
     /// Position bound (s).
     pub position_bound: f64,
@@ -65,6 +72,24 @@ pub struct FormationRow {
     pub final_plan_offset: f64,
 }
 
+/// max that propagates NaN (`f64::max` drops it).
+pub fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// min that propagates NaN.
+pub fn nan_min(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.min(b)
+    }
+}
+
 fn formation_row(s: &RunSummary) -> Option<FormationRow> {
     let fs: Vec<_> = s
         .agents
@@ -74,11 +99,15 @@ fn formation_row(s: &RunSummary) -> Option<FormationRow> {
     if fs.is_empty() {
         return None;
     }
+    // NaN is kept (a NaN metric is a finding, never folded away); +inf (no approach
+    // tracked) is not a distance
     let min = |v: &mut dyn Iterator<Item = f64>| {
-        v.filter(|x| x.is_finite())
-            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x))))
+        v.filter(|x| *x != f64::INFINITY)
+            .fold(None, |m: Option<f64>, x| {
+                Some(m.map_or(x, |m| nan_min(m, x)))
+            })
     };
-    let max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, f64::max);
+    let max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, nan_max);
     Some(FormationRow {
         stuck: fs.iter().any(|f| f.stuck),
         longest_stall: max(&mut fs.iter().map(|f| f.longest_stall)),
@@ -118,9 +147,10 @@ pub fn comparison(scenario: &str, results: &[(String, RunSummary)]) -> Compariso
             VariantRow {
                 name: name.clone(),
                 status: s.status,
-                position_settling: s.position_settling(),
+                agents: s.agents.len(),
+                position_settling: s.position_settling().filter(|_| !s.agents.is_empty()),
                 position_bound: s.bounds.position,
-                attitude_settling: s.attitude_settling(),
+                attitude_settling: s.attitude_settling().filter(|_| !s.agents.is_empty()),
                 attitude_bound: s.bounds.attitude,
                 ez_settling: a.and_then(|a| a.position[2].settling_time),
                 max_abs_e_after_bound: a
@@ -148,171 +178,37 @@ pub fn comparison(scenario: &str, results: &[(String, RunSummary)]) -> Compariso
     }
 }
 
-fn opt(v: Option<f64>, prec: usize) -> String {
-    v.map_or("never".to_string(), |v| format!("{v:.prec$}"))
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skyform::scenario::Scenario;
 
-/// The short table printed after `skyform run`.
-pub fn table(scenario: &str, results: &[(String, RunSummary)]) -> String {
-    let c = comparison(scenario, results);
-    let mut s = String::new();
-    let _ = writeln!(s, "scenario: {scenario}");
-    let _ = writeln!(
-        s,
-        "{:<16} {:<10} {:>14} {:>14} {:>24} {:>12} {:>9} {:>10} {:>12}",
-        "variant",
-        "status",
-        "pos settle s",
-        "att settle s",
-        "max|e| after bound (m)",
-        "steady|ez|",
-        "ratio",
-        "peak T N",
-        "tau TV/s"
-    );
-    for r in &c.variants {
-        let _ = writeln!(
-            s,
-            "{:<16} {:<10} {:>14} {:>14} {:>24} {:>12} {:>9} {:>10.2} {:>12.1}",
-            r.name,
-            r.status,
-            format!("{} / {}", opt(r.position_settling, 3), r.position_bound),
-            format!("{} / {}", opt(r.attitude_settling, 3), r.attitude_bound),
-            format!(
-                "{:.1e} {:.1e} {:.1e}",
-                r.max_abs_e_after_bound[0], r.max_abs_e_after_bound[1], r.max_abs_e_after_bound[2]
-            ),
-            r.steady_max_abs_ez
-                .map_or("-".into(), |v| format!("{v:.2e}")),
-            r.z_accuracy_ratio_vs_first
-                .map_or("-".into(), |v| format!("{v:.2}")),
-            r.peak_thrust,
-            r.tau_variation_per_s.iter().fold(0.0f64, |m, v| m.max(*v)),
-        );
+    fn two_agent_summary() -> RunSummary {
+        let text =
+            "[simulation]\nduration = 0.05\n[planner]\n[formation]\noffsets = [[3.0, 0.0, 0.0]]\n\
+                    [[obstacles]]\ncenter = [0.0, 20.0, 0.0]\nradius = 2.0\n";
+        let f = Scenario::from_toml(text).expect("valid").variants[0]
+            .file
+            .clone();
+        crate::commands::run_variant(&f, None, "t", None).expect("runs")
     }
-    for (name, sum) in results {
-        if sum.agents.len() > 10 {
-            let _ = writeln!(
-                s,
-                "  {name}: {} agents; per-agent numbers in summary.json (first 10 shown)",
-                sum.agents.len()
-            );
-        }
-        for a in sum.agents.iter().take(10) {
-            if let Some(f) = &a.formation {
-                let min_sphere = f
-                    .min_obstacle_surface_distance
-                    .iter()
-                    .cloned()
-                    .fold(f64::INFINITY, f64::min);
-                let _ = writeln!(
-                    s,
-                    "  {name} agent {}: min distance to obstacle spheres {}, to other agents {}, max |P - xi_d| {:.3} m, stuck {} (longest stall {:.1} s), virtual-force steps {}",
-                    a.agent,
-                    if min_sphere.is_finite() { format!("{min_sphere:.3} m") } else { "-".into() },
-                    f.min_agent_distance.map_or("never in range".into(), |d| format!("{d:.3} m")),
-                    a.position.iter().fold(0.0f64, |m, p| m.max(p.max_abs)),
-                    f.stuck,
-                    f.longest_stall,
-                    f.vf_steps,
-                );
-            }
-        }
-    }
-    s
-}
 
-/// One combination of a sweep.
-#[derive(Debug, Clone, Serialize)]
-pub struct SweepRow {
-    /// `path=value …`
-    pub setting: String,
-    /// The comparison of the scenario's variants at this setting.
-    pub comparison: Comparison,
-}
-
-/// `sweep.csv`: one line per setting and variant.
-pub fn sweep_csv(rows: &[SweepRow]) -> String {
-    let mut s = String::from(
-        "setting,variant,status,steady_max_abs_ez,z_accuracy_ratio_vs_first,ez_settling,max_abs_weight,fz_estimate_rms_error,tau_variation_per_s_max,peak_thrust,stuck,longest_stall,min_obstacle_surface_distance,min_agent_distance,max_planned_acceleration,divergence_t\n",
-    );
-    let o = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
-    for r in rows {
-        for v in &r.comparison.variants {
-            let f = v.formation.as_ref();
-            let _ = writeln!(
-                s,
-                "\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                r.setting.replace('"', "\"\""),
-                v.name,
-                v.status,
-                o(v.steady_max_abs_ez),
-                o(v.z_accuracy_ratio_vs_first),
-                o(v.ez_settling),
-                v.max_abs_weight,
-                v.fz_estimate_rms_error,
-                v.tau_variation_per_s.iter().fold(0.0f64, |m, x| m.max(*x)),
-                v.peak_thrust,
-                f.map_or(String::new(), |f| f.stuck.to_string()),
-                o(f.map(|f| f.longest_stall)),
-                o(f.and_then(|f| f.min_obstacle_surface_distance)),
-                o(f.and_then(|f| f.min_agent_distance)),
-                o(f.map(|f| f.max_planned_acceleration)),
-                o(v.divergence.as_ref().map(|d| d.t)),
-            );
-        }
+    #[test]
+    fn a_nan_metric_is_reported_not_folded_away() {
+        let mut s = two_agent_summary();
+        let fr = formation_row(&s).expect("planner");
+        assert!(fr.longest_stall.is_finite() && fr.max_planned_acceleration.is_finite());
+        // one agent's metric is NaN: the worst-of-all must say NaN, not the other's number
+        let f = s.agents[1].formation.as_mut().expect("formation");
+        f.longest_stall = f64::NAN;
+        f.max_planned_acceleration = f64::NAN;
+        f.min_obstacle_surface_distance[0] = f64::NAN;
+        let fr = formation_row(&s).expect("planner");
+        assert!(fr.longest_stall.is_nan());
+        assert!(fr.max_planned_acceleration.is_nan());
+        assert!(fr.min_obstacle_surface_distance.is_some_and(f64::is_nan));
+        let t = table("t", &[("v".into(), s)]);
+        assert!(t.contains("longest stall NaN"), "{t}");
+        assert!(t.contains("closest to an obstacle sphere   NaN"), "{t}");
     }
-    s
-}
-
-/// The printed sweep table.
-pub fn sweep_table(rows: &[SweepRow]) -> String {
-    let mut s = String::new();
-    let planner = rows
-        .iter()
-        .flat_map(|r| &r.comparison.variants)
-        .any(|v| v.formation.is_some());
-    let _ = write!(
-        s,
-        "{:<44} {:<12} {:<10} {:>12} {:>9} {:>10} {:>9} {:>12}",
-        "setting", "variant", "status", "steady|ez|", "ratio", "ez settle", "max|W|", "tau TV/s"
-    );
-    if planner {
-        let _ = write!(
-            s,
-            " {:>6} {:>9} {:>12} {:>10}",
-            "stuck", "stall s", "min sphere m", "max Γ m/s²"
-        );
-    }
-    s.push('\n');
-    for r in rows {
-        for v in &r.comparison.variants {
-            let _ = write!(
-                s,
-                "{:<44} {:<12} {:<10} {:>12} {:>9} {:>10} {:>9.3} {:>12.1}",
-                r.setting,
-                v.name,
-                v.status,
-                v.steady_max_abs_ez
-                    .map_or("-".into(), |x| format!("{x:.2e}")),
-                v.z_accuracy_ratio_vs_first
-                    .map_or("-".into(), |x| format!("{x:.2}")),
-                opt(v.ez_settling, 3),
-                v.max_abs_weight,
-                v.tau_variation_per_s.iter().fold(0.0f64, |m, x| m.max(*x)),
-            );
-            if let Some(f) = v.formation.as_ref().filter(|_| planner) {
-                let _ = write!(
-                    s,
-                    " {:>6} {:>9.1} {:>12} {:>10.2}",
-                    f.stuck,
-                    f.longest_stall,
-                    opt(f.min_obstacle_surface_distance, 3),
-                    f.max_planned_acceleration
-                );
-            }
-            s.push('\n');
-        }
-    }
-    s
 }

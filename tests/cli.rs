@@ -72,7 +72,7 @@ fn faithful_run_exits_3_and_keeps_what_was_recorded() {
         dir.path(),
     );
     assert_eq!(o.status.code(), Some(3), "{}", text(&o));
-    assert!(text(&o).contains("DIVERGED"));
+    assert!(text(&o).contains("diverged at t = "));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "diverged");
@@ -178,7 +178,7 @@ fn absurd_gains_diverge_and_are_reported() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "diverged");
     assert!(summary["divergence"]["quantity"].as_str().unwrap().len() > 3);
-    assert!(text(&o).contains("agent 0 at t ="));
+    assert!(text(&o).contains("(agent 0: "));
 }
 
 #[test]
@@ -287,10 +287,10 @@ fn sweep_tabulates_every_setting_with_the_formation_numbers() {
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 3);
-    let stuck: Vec<&str> = rows.iter().map(|r| r[col("stuck")]).collect();
+    let stuck: Vec<&str> = rows.iter().map(|r| r[col("stuck_agents")]).collect();
     // the paper's trigger never fires on a head-on approach; head-on gets round after a
     // stall longer than stuck_time (15 s, see paper43); detour without one
-    assert_eq!(stuck, ["true", "true", "false"], "{csv}");
+    assert_eq!(stuck, ["1", "1", "0"], "{csv}");
     for r in &rows {
         let d: f64 = r[col("min_obstacle_surface_distance")].parse().unwrap();
         assert!(d > 0.0, "{csv}");

@@ -25,10 +25,12 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             set,
         } => {
             set_threads(output.threads)?;
+            set_progress(&output)?;
             run::run(&scenario, output.out, output.force, &set)
         }
         Command::Paper { output, readme } => {
             set_threads(output.threads)?;
+            set_progress(&output)?;
             paper::paper(output.out, output.force, readme.as_deref())
         }
         Command::Sweep {
@@ -37,10 +39,25 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             output,
         } => {
             set_threads(output.threads)?;
+            set_progress(&output)?;
             sweep::sweep(&scenario, &param, output.out, output.force)
         }
         Command::Montecarlo(args) => montecarlo::dispatch(args),
     }
+}
+
+fn set_progress(o: &crate::args::OutputArgs) -> Result<(), Failure> {
+    if !(o.progress_every.is_finite() && o.progress_every >= 0.0) {
+        return Err(Failure::input(anyhow!(
+            "--progress-every {}: allowed a number of seconds >= 0",
+            o.progress_every
+        )));
+    }
+    crate::output::set_progress_mode(crate::output::ProgressMode {
+        quiet: o.quiet,
+        every: o.progress_every,
+    });
+    Ok(())
 }
 
 pub(crate) fn set_threads(threads: u16) -> Result<(), Failure> {
@@ -173,11 +190,26 @@ pub fn run_variant(
     label: &str,
     extra: Option<&mut dyn Observer>,
 ) -> Result<RunSummary, Failure> {
+    run_variant_with(file, dir, label, extra, true)
+}
+
+/// [`run_variant`], with or without its progress on stderr.
+pub fn run_variant_with(
+    file: &ScenarioFile,
+    dir: Option<&Path>,
+    label: &str,
+    extra: Option<&mut dyn Observer>,
+    show_progress: bool,
+) -> Result<RunSummary, Failure> {
     let steps = file.steps();
     let mut world = World::new(file.world_setup());
     let obstacles = file.planner.map(|_| file.obstacles.clone());
     let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles);
-    let mut progress = Progress::new(steps, label);
+    let mut progress = if show_progress {
+        Progress::new(steps, label)
+    } else {
+        Progress::silent(steps, label)
+    };
     let mut csv = match dir {
         Some(d) => Some(CsvRecorder::create(
             &d.join("timeseries.csv"),

@@ -40,14 +40,6 @@ pub fn run(path: &Path, out: Option<PathBuf>, force: bool, set: &[String]) -> Re
     }
     let final_path = dir.commit()?;
     println!("{}", report::table(&name, &results));
-    for (n, s) in &results {
-        if let Some(d) = &s.divergence {
-            println!(
-                "DIVERGED: variant `{n}`, agent {} at t = {:.3} s: {} = {}",
-                d.agent, d.t, d.quantity, d.value
-            );
-        }
-    }
     println!("results written to {}", final_path.display());
     Ok(if results.iter().any(|(_, s)| s.divergence.is_some()) {
         exit::DIVERGED

@@ -80,7 +80,7 @@ where
 
 /// Writes `success_vs_e0.png` and `.svg` into `dir`.
 pub fn success_vs_e0(dir: &Path, scenario: &str, variants: &[(String, Tally)]) -> Result<()> {
-    fonts();
+    fonts()?;
     let title = format!("{scenario}: settled within the bound vs initial error");
     let png = dir.join("success_vs_e0.png");
     draw(

@@ -1,0 +1,352 @@
+//! The tables `skyform run` prints: one row per variant with the worst numbers over all
+//! agents, a diverged variant as one "diverged at t = …" cell, and for formations and
+//! swarms the totals (worst agent and its id, closest approaches, stuck agents, agents
+//! that used the virtual force).
+
+use super::{nan_max, nan_min};
+use skyform::metrics::{AgentMetrics, RunSummary};
+use skyform::sim::Divergence;
+use std::fmt::Write as _;
+
+/// `v` with three significant digits, no "-0", NaN and infinities spelled out.
+pub fn sig3(v: f64) -> String {
+    if v.is_nan() {
+        return "NaN".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf" } else { "-inf" }.into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    let s = if (1e-3..1e5).contains(&a) {
+        let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        let s = format!("{v:.2e}");
+        match s.split_once('e') {
+            Some((m, x)) if m.contains('.') => {
+                format!("{}e{x}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
+            _ => s,
+        }
+    };
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
+/// "diverged at t = 0.073 s (agent 0: tilt … (deg) = 91.2)": the whole cell of a
+/// diverged run.
+pub fn diverged(d: &Divergence) -> String {
+    format!(
+        "diverged at t = {} s (agent {}: {} = {})",
+        sig3(d.t),
+        d.agent,
+        d.quantity,
+        sig3(d.value)
+    )
+}
+
+/// The largest value with the agent it belongs to; NaN wins (it is never folded away).
+fn worst_by(
+    agents: &[AgentMetrics],
+    f: impl Fn(&AgentMetrics) -> Option<f64>,
+    largest: bool,
+) -> Option<(f64, usize)> {
+    let mut best: Option<(f64, usize)> = None;
+    for a in agents {
+        let Some(v) = f(a) else { continue };
+        best = match best {
+            _ if v.is_nan() => return Some((v, a.agent)),
+            None => Some((v, a.agent)),
+            Some((b, _)) if (largest && v > b) || (!largest && v < b) => Some((v, a.agent)),
+            keep => keep,
+        };
+    }
+    best
+}
+
+/// Settling over all agents and axes: the latest, or "not settled" if any axis still
+/// exceeded the tolerance at the end of the run.
+fn settling(s: &RunSummary, attitude: bool, bound: f64) -> String {
+    let mut latest = 0.0f64;
+    for a in &s.agents {
+        for st in if attitude { &a.attitude } else { &a.position } {
+            match st.settling_time {
+                None => return format!("not settled* / {} s", sig3(bound)),
+                Some(t) if t.is_nan() => return format!("NaN / {} s", sig3(bound)),
+                Some(t) => latest = latest.max(t),
+            }
+        }
+    }
+    format!("{} / {} s", sig3(latest), sig3(bound))
+}
+
+/// Lays out a table: columns padded to their widest cell, the first `left` columns
+/// left-aligned and the others right-aligned; a cell starting with "diverged" in column
+/// `left` spans the rest of its row and does not widen the column.
+pub(super) fn layout(header: &[String], lines: &[Vec<String>], left: usize) -> String {
+    let spans = |k: usize, c: &str| k == left && c.starts_with("diverged");
+    let mut width: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
+    for l in lines {
+        for (k, c) in l.iter().enumerate().take(width.len()) {
+            if !spans(k, c) {
+                width[k] = width[k].max(c.chars().count());
+            }
+        }
+    }
+    let mut s = String::new();
+    for l in std::iter::once(header).chain(lines.iter().map(Vec::as_slice)) {
+        for (k, c) in l.iter().enumerate() {
+            let pad = " ".repeat(
+                width
+                    .get(k)
+                    .copied()
+                    .unwrap_or(0)
+                    .saturating_sub(c.chars().count()),
+            );
+            if spans(k, c) {
+                s.push_str(c);
+            } else if k <= left {
+                let _ = write!(s, "{c}{pad}  ");
+            } else {
+                let _ = write!(s, "{pad}{c}  ");
+            }
+        }
+        let end = s.trim_end().len();
+        s.truncate(end);
+        s.push('\n');
+    }
+    s
+}
+
+/// The printed table of a run's variants.
+pub fn table(scenario: &str, results: &[(String, RunSummary)]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "scenario: {scenario}");
+    let header: Vec<String> = [
+        "variant",
+        "status",
+        "pos settle / bound",
+        "att settle / bound",
+        "max|e| after bound",
+        "steady max|ez|",
+        "ez ratio",
+        "peak cmd T",
+        "max τ TV/s",
+    ]
+    .map(String::from)
+    .to_vec();
+    let steady = |r: &RunSummary| worst_by(&r.agents, |a| a.steady_max_abs_ez, true);
+    let base = results.first().and_then(|(_, r)| steady(r)).map(|v| v.0);
+    let mut unsettled = false;
+    let mut lines = Vec::new();
+    for (name, r) in results {
+        if let Some(d) = &r.divergence {
+            lines.push(vec![name.clone(), diverged(d)]);
+            continue;
+        }
+        if r.agents.is_empty() {
+            lines.push(vec![name.clone(), "no agents were observed".into()]);
+            continue;
+        }
+        let pos = settling(r, false, r.bounds.position);
+        let att = settling(r, true, r.bounds.attitude);
+        unsettled |= pos.contains('*') || att.contains('*');
+        let after = if r.t_end > r.bounds.position {
+            worst_by(
+                &r.agents,
+                |a| Some(a.max_position_error_after_bound()),
+                true,
+            )
+            .map_or("-".into(), |(v, _)| format!("{} m", sig3(v)))
+        } else {
+            "- (run < bound)".into()
+        };
+        let st = steady(r);
+        let ratio = match (base, st) {
+            (Some(b), Some((x, _))) if x > 0.0 => sig3(b / x),
+            _ => "-".into(),
+        };
+        let thrust = worst_by(&r.agents, |a| Some(a.peak_thrust), true);
+        let tv = worst_by(
+            &r.agents,
+            |a| Some(a.tau_variation_per_s.iter().copied().fold(0.0, nan_max)),
+            true,
+        );
+        lines.push(vec![
+            name.clone(),
+            r.status.to_string(),
+            pos,
+            att,
+            after,
+            st.map_or("-".into(), |(v, _)| format!("{} m", sig3(v))),
+            ratio,
+            thrust.map_or("-".into(), |(v, _)| format!("{} N", sig3(v))),
+            tv.map_or("-".into(), |(v, _)| sig3(v)),
+        ]);
+    }
+    s.push_str(&layout(&header, &lines, 1));
+    if unsettled {
+        let _ = writeln!(
+            s,
+            "* not settled: |e| still exceeded the tolerance at the end of the run, so it never \
+             settled (e.g. a limit cycle larger than the tolerance); see max|e| after bound"
+        );
+    }
+    let _ = writeln!(
+        s,
+        "numbers are the worst over all agents and axes; cmd T is the thrust the controller \
+         commanded (not what rotors delivered)"
+    );
+    for (name, r) in results {
+        if r.agents.len() > 1 || r.agents.iter().any(|a| a.formation.is_some()) {
+            s.push_str(&totals(name, r));
+        }
+    }
+    s
+}
+
+/// The formation / swarm totals of one variant.
+pub fn totals(name: &str, r: &RunSummary) -> String {
+    let mut s = String::new();
+    let n = r.agents.len();
+    let _ = writeln!(
+        s,
+        "{name}: {n} agent{}, worst over all of them{}:",
+        if n == 1 { "" } else { "s" },
+        r.divergence
+            .as_ref()
+            .map_or(String::new(), |d| format!(" up to t = {} s", sig3(d.t)))
+    );
+    let at = |v: Option<(f64, usize)>, unit: &str| {
+        v.map_or("-".to_string(), |(v, a)| {
+            format!("{} {unit} (agent {a})", sig3(v))
+        })
+    };
+    if r.t_end > r.bounds.position {
+        let _ = writeln!(
+            s,
+            "  max |P - ξ_d| after the bound   {}",
+            at(
+                worst_by(
+                    &r.agents,
+                    |a| Some(a.max_position_error_after_bound()),
+                    true
+                ),
+                "m"
+            )
+        );
+    }
+    let form = |a: &AgentMetrics| a.formation.clone();
+    if r.agents.iter().any(|a| a.formation.is_some()) {
+        let sphere = worst_by(
+            &r.agents,
+            |a| {
+                form(a).and_then(|f| {
+                    f.min_obstacle_surface_distance
+                        .iter()
+                        .copied()
+                        .filter(|v| *v != f64::INFINITY)
+                        .reduce(nan_min)
+                })
+            },
+            false,
+        );
+        let _ = writeln!(
+            s,
+            "  closest to an obstacle sphere   {}",
+            sphere.map_or("- (no obstacles)".into(), |v| at(Some(v), "m"))
+        );
+        let pair = worst_by(
+            &r.agents,
+            |a| form(a).and_then(|f| f.min_agent_distance),
+            false,
+        );
+        let _ = writeln!(
+            s,
+            "  closest between two agents      {}",
+            pair.map_or(
+                "- (no two agents came within metrics.pair_range)".into(),
+                |v| at(Some(v), "m")
+            )
+        );
+        let stuck = r
+            .agents
+            .iter()
+            .filter(|a| a.formation.as_ref().is_some_and(|f| f.stuck))
+            .count();
+        let _ = writeln!(
+            s,
+            "  stuck                           {stuck} agent{}; longest stall {}",
+            if stuck == 1 { "" } else { "s" },
+            at(
+                worst_by(&r.agents, |a| form(a).map(|f| f.longest_stall), true),
+                "s"
+            )
+        );
+        let vf = r
+            .agents
+            .iter()
+            .filter(|a| a.formation.as_ref().is_some_and(|f| f.vf_steps > 0))
+            .count();
+        let _ = writeln!(
+            s,
+            "  used the virtual force          {vf} agent{}",
+            if vf == 1 { "" } else { "s" }
+        );
+        let _ = writeln!(
+            s,
+            "  largest planned ‖Γ‖             {}",
+            at(
+                worst_by(
+                    &r.agents,
+                    |a| form(a).map(|f| f.max_planned_acceleration),
+                    true
+                ),
+                "m/s²"
+            )
+        );
+        let _ = writeln!(
+            s,
+            "  largest final ‖ξ_d - ξ_r‖       {}",
+            at(
+                worst_by(&r.agents, |a| form(a).map(|f| f.final_plan_offset), true),
+                "m"
+            )
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn three_significant_digits_and_no_negative_zero() {
+        assert_eq!(sig3(1.51234), "1.51");
+        assert_eq!(sig3(13.26), "13.3");
+        assert_eq!(sig3(529.4), "529");
+        assert_eq!(sig3(28045.4), "28045");
+        assert_eq!(sig3(0.0065321), "0.00653");
+        assert_eq!(sig3(5.5), "5.5");
+        assert_eq!(sig3(0.073), "0.073");
+        assert_eq!(sig3(2.0), "2");
+        assert_eq!(sig3(2.7e-11), "2.7e-11");
+        assert_eq!(sig3(1.234e-7), "1.23e-7");
+        assert_eq!(sig3(1e-20), "1e-20");
+        assert_eq!(sig3(-0.0), "0");
+        assert_eq!(sig3(-0.0004), "-4e-4");
+        assert_eq!(sig3(f64::NAN), "NaN");
+        assert_eq!(sig3(f64::INFINITY), "inf");
+    }
+}
