@@ -25,7 +25,7 @@ SCEN = ROOT / "scenarios"
 # How skyform resolves what the spec and docs leave open, found by comparison (docs/crosscheck.md,
 # "Findings"). Every comparison uses them; `test_negative_controls` shows that the spec's
 # versions are detected where they differ.
-SKYFORM = dict(filter_start="attitude", ftsmc_guard_both=True, rotor_start="hover",
+SKYFORM = dict(ftsmc_guard_both=True, rotor_start="hover",
                stage_normalise=True, spin=(1, -1, 1, -1), planner_held=("s_a", "vf_a", "on_o"),
                parallel_tol=1e-3)
 
@@ -117,6 +117,21 @@ def test_41_ptsmc_paper_plant(tmp_path):
     assert_within(difference(theirs, mine, cols), tol, "§4.1 PTSMC")
 
 
+def test_41_ptsmc_spec_filter_start(tmp_path):
+    """§4.1 PTSMC with the command filter started as the spec says, x_f(0) = A_d(0)
+    (`controller.filter.start = "command"`; skyform's default starts at A(0), errata 17).
+    Same tolerances and reasons as above."""
+    scen = SCEN / "paper-4.1-ptsmc.toml"
+    sets = {"simulation.duration": 3.0, "simulation.output_every": 5,
+            "controller.filter.start": '"command"'}
+    theirs = run_skyform(scen, tmp_path / "run", sets)
+    mine, status = ours(scen, sets)
+    assert status[0] == "completed"
+    cols = ["x", "y", "z", "roll", "pitch", "roll_f", "pitch_f", "thrust"]
+    tol = {c: TIGHT_M for c in cols} | {"thrust": 1e-7}
+    assert_within(difference(theirs, mine, cols), tol, "§4.1 PTSMC, filter start A_d(0)")
+
+
 def test_negative_controls(tmp_path):
     """The comparison can fail: small changes of the kind a misreading would make, applied
     to the independent side only, exceed the tolerances above by orders of magnitude."""
@@ -124,8 +139,8 @@ def test_negative_controls(tmp_path):
     sets = {"simulation.duration": 1.0, "simulation.output_every": 5}
     theirs = run_skyform(scen, tmp_path / "run", sets)
     cols = ["x", "y", "z", "roll", "pitch"]
-    # the spec's filter start x_f(0) = A_d(0) instead of skyform's x_f(0) = A(0)
-    mine, _ = ours(scen, sets, filter_start="desired")
+    # the spec's filter start x_f(0) = A_d(0) instead of skyform's default x_f(0) = A(0)
+    mine, _ = ours(scen, sets, filter_start="command")
     d = difference(theirs, mine, cols)
     print("filter start A_d(0):", d)
     assert max(d.values()) > 1e3 * TIGHT_M

@@ -95,6 +95,7 @@ class Setup:
     attitude: dict
     guard: dict
     omega_f: float
+    filter_start: str
     rbf: dict | None
     planner: dict | None
     obstacles: list = field(default_factory=list)
@@ -213,6 +214,9 @@ def _build(name: str, doc: dict) -> Setup:
     gd.done()
     flt = ctl.sub("filter")
     omega_f = flt.get("omega", 40.0)
+    filter_start = flt.get("start", "attitude")
+    if filter_start not in ("attitude", "command"):
+        raise ValueError(f"independent: controller.filter.start = {filter_start}")
     flt.done()
     est = ctl.sub("estimator")
     rbf = None
@@ -247,7 +251,8 @@ def _build(name: str, doc: dict) -> Setup:
                  drag=drag, inertia=inertia, arm=arm, model=model, yaw_coefficient=kappa,
                  rotor_tau=rtau, rotor_min=rmin, rotor_max=rmax, reference=reference,
                  offsets=offsets, p0=p0_all, v0=v0, att0=att0, disturbances=dists, yaw_d=yaw_d,
-                 position=position, attitude=attitude, guard=guard, omega_f=omega_f, rbf=rbf,
+                 position=position, attitude=attitude, guard=guard, omega_f=omega_f,
+                 filter_start=filter_start, rbf=rbf,
                  planner=planner, obstacles=obstacles)
 
 

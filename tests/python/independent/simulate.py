@@ -44,7 +44,8 @@ class World:
     spec's text or our first reading; docs/crosscheck.md says which values skyform uses
     and how they were found):
 
-    - `filter_start`: "desired" x_f(0) = A_d(0) (spec §5) or "attitude" x_f(0) = A(0).
+    - `filter_start`: overrides the scenario's `controller.filter.start`: "command"
+      x_f(0) = A_d(0) (spec §5) or "attitude" x_f(0) = A(0) (skyform's default).
     - `ftsmc_guard_both`: also evaluate the non-singular |e|^{b−1} at max(|e|, ε_sing).
     - `rotor_start`: rotor thrusts at t = 0 with motor lag: "command" (the first command)
       or "hover" (m g / 4 each).
@@ -59,11 +60,11 @@ class World:
       virtual-force directions.
     """
 
-    def __init__(self, su: Setup, filter_start="desired", ftsmc_guard_both=False,
+    def __init__(self, su: Setup, filter_start=None, ftsmc_guard_both=False,
                  rotor_start="command", spin=(1, -1, 1, -1), renormalise=True,
                  stage_normalise=False, planner_held=(), parallel_tol=1e-9):
         self.su = su
-        self.filter_start = filter_start
+        self.filter_start = filter_start or su.filter_start
         self.gb = ftsmc_guard_both
         self.rotor_start = rotor_start
         self.renormalise = renormalise
@@ -159,7 +160,7 @@ class World:
         T, Ad, guarded, infeasible = laws.extract(U, su.mass, su.yaw_d, su.guard)
         A, Adot = self.attitude(Y)
         if first:
-            Y[:, L["xf"]] = Ad if self.filter_start == "desired" else A
+            Y[:, L["xf"]] = Ad if self.filter_start == "command" else A
             Y[:, L["xfd"]] = 0.0
         xf, xfd = Y[:, L["xf"]], Y[:, L["xfd"]]
         w2 = su.omega_f ** 2
