@@ -9,14 +9,15 @@ and what the two implementations share.
 from __future__ import annotations
 
 import csv
-import os
+import json
 import subprocess
+import tomllib
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from independent import load_scenario, simulate
+from independent.laws import Rbf
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = ROOT / "target" / "release" / "skyform"
@@ -38,8 +39,12 @@ def run_skyform(scenario: Path, out: Path, sets: dict, variant: str | None = Non
         args += ["--set", f"{k}={v}"]
     proc = subprocess.run(args, capture_output=True, text=True)
     assert proc.returncode in (0, 3), proc.stderr
-    path = out / variant / "timeseries.csv" if variant else out / "timeseries.csv"
-    with open(path, newline="") as f:
+    return run_skyform_output(out / variant if variant else out)
+
+
+def run_skyform_output(folder: Path) -> dict:
+    """timeseries.csv of one run folder as arrays of shape (samples, agents)."""
+    with open(folder / "timeseries.csv", newline="") as f:
         rows = list(csv.reader(f))
     head, data = rows[0], np.array(rows[1:], float)
     n_agents = int(data[:, 1].max()) + 1
@@ -55,11 +60,8 @@ def ours(scenario: Path, sets: dict, variant: str = "default", **options):
 
 
 def _toml_value(v):
-    if isinstance(v, str):
-        import tomllib
-
-        return tomllib.loads(f"v = {v}")["v"]
-    return v
+    """A `--set` value as skyform reads it: strings are TOML."""
+    return tomllib.loads(f"v = {v}")["v"] if isinstance(v, str) else v
 
 
 # timeseries.csv column -> (record key, component)
@@ -95,11 +97,19 @@ def assert_within(diff: dict, tol: dict, case: str):
 
 # Tolerances for cases that are not chaotic. Both sides integrate the same ODE with the
 # same dt, control hold and RK4 in float64, so they differ only by rounding (operation
-# order, libm): measured ≤ 1e-15 m / 4e-14 rad over 6 s of §4.1 (docs/crosscheck.md).
-# 1e-9 leaves six orders of magnitude for rounding growth and is still ~10⁷ below the
-# smallest modelling difference tried in `test_negative_controls`.
-TIGHT_M = 1e-9
+# order, libm): measured ≤ 1e-12 m / rad in every case below (docs/crosscheck.md).
+# 1e-9 leaves three orders of magnitude for rounding growth and is still ≥ 10⁴ below the
+# modelling differences tried in the negative controls (5e-5 m for ε_N 1 % larger); it even
+# resolves an integration detail (the rigid body's thrust direction from the unnormalised
+# stage quaternion: 7.5e-9 rad in 2 s).
+TIGHT_M = 1e-9  # m, and m/s² for f̂_z
 TIGHT_RAD = 1e-9
+TIGHT_N = 1e-7  # thrust is 10–400 N here: the same ≈1e-9 relative bound
+
+
+def tight(cols):
+    angles = {"roll", "pitch", "yaw", "roll_f", "pitch_f"}
+    return {c: TIGHT_RAD if c in angles else TIGHT_N if c == "thrust" else TIGHT_M for c in cols}
 
 
 def test_41_ptsmc_paper_plant(tmp_path):
@@ -113,8 +123,7 @@ def test_41_ptsmc_paper_plant(tmp_path):
     mine, status = ours(scen, sets)
     assert status[0] == "completed"
     cols = ["x", "y", "z", "roll", "pitch", "yaw", "roll_f", "pitch_f", "thrust"]
-    tol = {c: TIGHT_M for c in cols} | {"thrust": 1e-9 * 100}  # N: thrust ≈ 10–80 N, same relative bound
-    assert_within(difference(theirs, mine, cols), tol, "§4.1 PTSMC")
+    assert_within(difference(theirs, mine, cols), tight(cols), "§4.1 PTSMC")
 
 
 def test_41_ptsmc_spec_filter_start(tmp_path):
@@ -128,8 +137,7 @@ def test_41_ptsmc_spec_filter_start(tmp_path):
     mine, status = ours(scen, sets)
     assert status[0] == "completed"
     cols = ["x", "y", "z", "roll", "pitch", "roll_f", "pitch_f", "thrust"]
-    tol = {c: TIGHT_M for c in cols} | {"thrust": 1e-7}
-    assert_within(difference(theirs, mine, cols), tol, "§4.1 PTSMC, filter start A_d(0)")
+    assert_within(difference(theirs, mine, cols), tight(cols), "§4.1 PTSMC, filter start A_d(0)")
 
 
 def test_negative_controls(tmp_path):
@@ -152,8 +160,6 @@ def test_negative_controls(tmp_path):
     # the RBF leakage α₂υ doubled (2υ, errata 5 / issue 11's mutation)
     scen = SCEN / "paper-4.2.toml"
     theirs = run_skyform(scen, tmp_path / "rbf", sets, "rbf-ptsmc")
-    from independent.laws import Rbf
-
     su = load_scenario(str(scen))["rbf-ptsmc"]
     leak = Rbf(su.rbf, su.position).leak
     mine, _ = ours(scen, {**sets, "rbf-ptsmc:controller.estimator.leakage": 2 * leak}, "rbf-ptsmc")
@@ -199,8 +205,7 @@ def test_41_ftsmc_paper_plant(tmp_path):
     mine, status = ours(scen, sets)
     assert status[0] == "completed"
     cols = ["x", "y", "z", "roll", "pitch", "thrust"]
-    tol = {c: TIGHT_M for c in cols} | {"thrust": 1e-7}
-    assert_within(difference(theirs, mine, cols, t_max=0.1), tol, "§4.1 FTSMC, t ≤ 0.1 s")
+    assert_within(difference(theirs, mine, cols, t_max=0.1), tight(cols), "§4.1 FTSMC, t ≤ 0.1 s")
     spread = {c: 0.0 for c in cols}
     for p in ("[1e-15, 0.0, 0.0]", "[0.0, -1e-15, 0.0]"):
         pert, _ = ours(scen, {**sets, "initial.position": p})
@@ -228,15 +233,14 @@ def test_42_ptsmc_and_rbf_ptsmc(tmp_path):
     scen = SCEN / "paper-4.2.toml"
     sets = {"simulation.duration": 3.0, "simulation.output_every": 5}
     cols = ["x", "y", "z", "roll", "pitch", "fz_hat"]
-    tol = {c: TIGHT_M for c in cols}
+    run_skyform(scen, tmp_path / "run", sets, "ptsmc")  # writes both variants
     for variant in ("ptsmc", "rbf-ptsmc"):
-        theirs = run_skyform(scen, tmp_path / "run", sets, variant) if variant == "ptsmc" else \
-            run_skyform(scen, tmp_path / "run2", sets, variant)
+        theirs = run_skyform_output(tmp_path / "run" / variant)
         mine, status = ours(scen, sets, variant)
         assert status[0] == "completed"
         if variant == "rbf-ptsmc":
             assert np.max(np.abs(mine["fz_hat"])) > 0.3  # the estimate is really exercised
-        assert_within(difference(theirs, mine, cols), tol, f"§4.2 {variant}")
+        assert_within(difference(theirs, mine, cols), tight(cols), f"§4.2 {variant}")
 
 
 # Small APF cases (beyond the shipped files, which take 200 s): three agents closer than
@@ -296,7 +300,7 @@ def _apf_case(tmp_path, text, sets, case, min_vf_steps):
     theirs = run_skyform(scen, tmp_path / "run", sets)
     mine, status = ours(scen, sets)
     assert status[0] == "completed"
-    assert_within(difference(theirs, mine, APF_COLS), {c: TIGHT_M for c in APF_COLS}, case)
+    assert_within(difference(theirs, mine, APF_COLS), tight(APF_COLS), case)
     n = min(theirs["t"].shape[0], mine["t"].shape[0])
     for col in ("vf_inter", "vf_obstacle"):
         flags = theirs[col][:n].astype(bool)
@@ -332,6 +336,20 @@ def test_apf_paper_rule(tmp_path):
     _apf_case(tmp_path, BOUNCE, {}, "APF paper", {"vf_inter": 50, "vf_obstacle": 10})
 
 
+def test_43_shipped_scenario_start(tmp_path):
+    """The shipped §4.3 file for its first 2 s: three agents 60 m apart (no interaction
+    yet), RBF-PTSMC with the disturbance, the planner tracking the line reference. Every
+    agent starts exactly on its plan (E = 0), so the zero-error branches of Ψ and the
+    ε_sing guard of Ψ̇ are taken on the first step. Tight tolerances (measured ≤ 8e-15)."""
+    scen = SCEN / "paper-4.3.toml"
+    sets = {"simulation.duration": 2.0, "simulation.output_every": 5}
+    theirs = run_skyform(scen, tmp_path / "run", sets)
+    mine, status = ours(scen, sets)
+    assert status[0] == "completed"
+    cols = ["x", "y", "z", "roll", "pitch", "xd", "yd", "zd", "fz_hat"]
+    assert_within(difference(theirs, mine, cols), tight(cols), "§4.3 shipped, 2 s")
+
+
 def test_rigid_body(tmp_path):
     """The rigid body (beyond the paper), §4.1 PTSMC: ideal rotors and 5 ms motor lag for
     2 s, 20 ms lag until it diverges, rotor limits 0…8 N for 2 s. Tight tolerances
@@ -339,15 +357,12 @@ def test_rigid_body(tmp_path):
     scen = SCEN / "rigid-4.1.toml"
     sets = {"simulation.duration": 2.0, "simulation.output_every": 5}
     cols = ["x", "y", "z", "roll", "pitch", "yaw", "thrust"]
-    tol = {c: TIGHT_M for c in cols} | {"thrust": 1e-7}
     cases = [("rigid-ideal", {}), ("rigid-ideal", {"vehicle.rotors.time_constant": 0.005}),
              ("rigid-lag", {}), ("rigid-limits", {})]
     for k, (variant, extra) in enumerate(cases):
         run_sets = {**sets, **{f"{variant}:{p}": v for p, v in extra.items()}}
         theirs = run_skyform(scen, tmp_path / f"run{k}", run_sets, variant)
         mine, status = ours(scen, run_sets, variant)
-        import json
-
         summary = json.loads((tmp_path / f"run{k}" / variant / "summary.json").read_text())
         name = f"rigid {variant} {extra or ''}"
         if summary["status"] == "diverged":
@@ -355,4 +370,4 @@ def test_rigid_body(tmp_path):
             assert status[0] == "diverged" and abs(status[1] - summary["divergence"]["t"]) < 1e-9
         else:
             assert status[0] == "completed"
-        assert_within(difference(theirs, mine, cols), tol, name)
+        assert_within(difference(theirs, mine, cols), tight(cols), name)
