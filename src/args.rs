@@ -47,6 +47,9 @@ pub enum Command {
         /// (`VARIANT:PATH=VALUE` for one variant only).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
+        /// Also write `replay.html` (an offline 3-D replay, see `skyform view`) per variant.
+        #[arg(long)]
+        replay: bool,
     },
     /// Reproduce the paper: §4.1–§4.3, figures 4–13, report.md with every claim.
     Paper {
@@ -74,6 +77,15 @@ pub enum Command {
     /// Fly random samples of a scenario (every variant on the same draws) and certify how
     /// often the position error settles within the controller's bound; see docs/montecarlo.md.
     Montecarlo(MonteCarloArgs),
+    /// Write a self-contained 3-D replay (`replay.html`) of a run folder: opens offline in
+    /// a browser (docs/viewer.md).
+    View {
+        /// A run folder with `timeseries.csv` and `summary.json` (one variant's folder).
+        run_dir: PathBuf,
+        /// The HTML file to write [default: RUN_DIR/replay.html]; an existing file is replaced.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 /// `skyform montecarlo SCENARIO …` or `skyform montecarlo merge DIR… --out DIR`.

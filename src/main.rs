@@ -5,6 +5,7 @@ mod args;
 mod commands;
 mod output;
 mod plot;
+mod replay;
 mod report;
 
 use std::process::ExitCode;

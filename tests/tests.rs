@@ -12,3 +12,4 @@ mod paper42;
 mod paper43;
 mod reliability;
 mod rigid;
+mod view;

@@ -4,6 +4,7 @@ pub mod montecarlo;
 pub mod paper;
 pub mod run;
 pub mod sweep;
+pub mod view;
 
 use crate::args::{Cli, Command};
 use crate::output::write_json;
@@ -23,10 +24,11 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             scenario,
             output,
             set,
+            replay,
         } => {
             set_threads(output.threads)?;
             set_progress(&output)?;
-            run::run(&scenario, output.out, output.force, &set)
+            run::run(&scenario, output.out, output.force, &set, replay)
         }
         Command::Paper { output, readme } => {
             set_threads(output.threads)?;
@@ -43,6 +45,7 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             sweep::sweep(&scenario, &param, output.out, output.force)
         }
         Command::Montecarlo(args) => montecarlo::dispatch(args),
+        Command::View { run_dir, out } => view::view(&run_dir, out),
     }
 }
 

@@ -7,7 +7,13 @@ use crate::{exit, Failure};
 use std::path::{Path, PathBuf};
 
 /// Runs the scenario at `path`; returns the exit code (3 if any variant diverged).
-pub fn run(path: &Path, out: Option<PathBuf>, force: bool, set: &[String]) -> Result<u8, Failure> {
+pub fn run(
+    path: &Path,
+    out: Option<PathBuf>,
+    force: bool,
+    set: &[String],
+    replay: bool,
+) -> Result<u8, Failure> {
     let mut overrides = Vec::new();
     for s in set {
         let (k, v) = parse_assignment(s)?;
@@ -30,6 +36,9 @@ pub fn run(path: &Path, out: Option<PathBuf>, force: bool, set: &[String]) -> Re
             dir.path().to_path_buf()
         };
         let summary = run_into(&vdir, &name, v, &v.name, None)?;
+        if replay {
+            super::view::write(&vdir, None)?;
+        }
         results.push((v.name.clone(), summary));
     }
     if scenario.has_variants {

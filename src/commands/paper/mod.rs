@@ -256,6 +256,11 @@ pub fn paper(out: Option<PathBuf>, force: bool, readme: Option<&Path>) -> Result
             .ok_or_else(|| Failure::from(anyhow!("run {k} missing")))
     };
     figures::figures(dir.path(), &results).map_err(Failure::from)?;
+    let replays = results.iter().filter(|(k, _)| k.starts_with("4.3"));
+    super::view::write_all(
+        dir.path(),
+        replays.map(|(_, r)| r.source.replace("/summary.json", "")),
+    )?;
     let mut claims = claims::claims(&|k| get_in("", k))?;
     let alternatives = sensitivity::ALTERNATIVES
         .iter()

@@ -1,0 +1,221 @@
+"""The offline replay (`skyform view`, docs/viewer.md) in a real headless Chromium.
+
+Debian's `chromium` (installed by scripts/test) driven by Playwright; never a browser
+download. Without chromium or Playwright the tests skip locally and FAIL under CI=true.
+They use the release binary (target/release/skyform, built by scripts/test).
+
+Set SKYFORM_VIEWER_SCREENSHOT=docs/figures/viewer.png to refresh the documentation's
+screenshot from the §4.3 detour run.
+"""
+
+import csv
+import io
+import json
+import math
+import os
+import re
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+BINARY = ROOT / "target" / "release" / "skyform"
+CHROMIUM = Path("/usr/bin/chromium")
+CI = os.environ.get("CI") == "true"
+FLAGS = [
+    "--no-sandbox",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--enable-unsafe-swiftshader",
+    "--use-angle=swiftshader",
+]
+BUDGET_BYTES = 20_000_000  # src/replay.rs BUDGET_BYTES, documented in docs/viewer.md
+# The swarm page must show its first frames within this time (documented in docs/viewer.md;
+# measured ≈3 s on the 2-core CI machine with SwiftShader, so 60 s only catches a hang).
+SWARM_OPEN_SECONDS = 60
+
+
+def require(ok, what):
+    if not ok:
+        if CI:
+            pytest.fail(f"{what}; under CI=true a missing tool fails the test")
+        pytest.skip(what)
+
+
+def skyform(*args):
+    require(BINARY.is_file(), f"{BINARY} is missing (run `cargo build --release`)")
+    r = subprocess.run([str(BINARY), *args], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, f"skyform {' '.join(args)} exited {r.returncode}:\n{r.stderr}"
+    return r
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    require(CHROMIUM.is_file(), f"{CHROMIUM} is missing (apt-get install chromium)")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        require(False, "the Python package playwright is missing")
+    profile = tmp_path_factory.mktemp("chromium-profile")
+    with sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(
+            str(profile),
+            executable_path=str(CHROMIUM),
+            headless=True,
+            args=FLAGS,
+            viewport={"width": 1280, "height": 800},
+        )
+        yield ctx
+        ctx.close()
+
+
+class Page:
+    """A replay page with every request and console error recorded."""
+
+    def __init__(self, ctx, html):
+        self.url = html.resolve().as_uri()
+        self.page = ctx.new_page()
+        self.requests = []
+        self.errors = []
+        self.page.on("request", lambda r: self.requests.append(r.url))
+        self.page.on(
+            "console",
+            lambda m: self.errors.append(m.text) if m.type == "error" else None,
+        )
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+        # anything that is not the page itself is aborted (and recorded above)
+        self.page.route(
+            "**/*",
+            lambda route: route.continue_()
+            if route.request.url == self.url
+            else route.abort(),
+        )
+
+    def open(self, timeout_s):
+        start = time.monotonic()
+        self.page.goto(self.url)
+        self.page.wait_for_function(
+            "window.skyformViewer && window.skyformViewer.state().rendered >= 2",
+            timeout=timeout_s * 1000,
+        )
+        return time.monotonic() - start
+
+    def external_requests(self):
+        return [u for u in self.requests if u != self.url]
+
+    def slide_to(self, t):
+        # the real slider: set its value and fire the input event a drag fires
+        self.page.eval_on_selector(
+            "#time",
+            "(el, t) => { el.value = String(t); el.dispatchEvent(new Event('input')); }",
+            t,
+        )
+        self.page.wait_for_timeout(300)  # a few animation frames
+
+    def canvas_pixels(self):
+        from PIL import Image
+        import numpy as np
+
+        png = self.page.locator("#view canvas").screenshot()
+        return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+
+def row_at(csv_path, t, agent):
+    with open(csv_path, newline="") as f:
+        for r in csv.DictReader(f):
+            if int(r["agent"]) == agent and abs(float(r["t"]) - t) < 1e-9:
+                return {k: float(v) for k, v in r.items()}
+    raise AssertionError(f"no row t={t} agent={agent}")
+
+
+@pytest.fixture(scope="module")
+def detour(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "detour"
+    skyform("run", "scenarios/paper-4.3-detour.toml", "--out", str(out), "--replay")
+    return out
+
+
+def test_detour_replay_is_offline_renders_moves_and_picks(browser, detour):
+    import numpy as np
+
+    html = detour / "replay.html"
+    assert html.is_file()
+    page = Page(browser, html)
+    page.open(timeout_s=60)
+    page.page.click("#play")  # it starts playing; pause for still pictures
+    assert page.page.evaluate("window.skyformViewer.state().playing") is False
+
+    page.slide_to(0)
+    before = page.canvas_pixels()
+    # a rendered scene, not a blank or lost WebGL context (one colour)
+    colours = len(np.unique(before.reshape(-1, 3), axis=0))
+    assert colours > 200, f"canvas has only {colours} colours"
+    assert before.std() > 5.0, f"canvas is nearly uniform (std {before.std():.2f})"
+    p0 = page.page.evaluate("window.skyformViewer.screenPosition(1)")
+
+    page.slide_to(100)
+    assert page.page.evaluate("window.skyformViewer.state().time") == 100
+    assert "t = 100.00 s" in page.page.inner_text("#time-value")
+    after = page.canvas_pixels()
+    changed = int((np.abs(after - before).max(axis=2) > 40).sum())
+    # three quadrotors drawn ≈9 m across at ≈400 m move ≈140 m: thousands of pixels
+    assert changed > 500, f"only {changed} pixels changed between t = 0 and t = 100 s"
+    p1 = page.page.evaluate("window.skyformViewer.screenPosition(1)")
+    moved = math.hypot(p1["x"] - p0["x"], p1["y"] - p0["y"])
+    assert moved > 50, f"agent 1 moved only {moved:.1f} px on screen"
+
+    # click agent 1 where it is drawn; the panel shows its id and numbers
+    page.page.mouse.click(p1["x"], p1["y"])
+    assert page.page.inner_text("#pick-id") == "agent 1"
+    r = row_at(detour / "timeseries.csv", 100.0, 1)
+    err = math.dist((r["x"], r["y"], r["z"]), (r["xd"], r["yd"], r["zd"]))
+    shown = float(page.page.inner_text("#pick-err").split()[0])
+    # float32 positions of ~100 m carry ~1e-5 m; the display rounds to 3 significant digits
+    assert abs(shown - err) <= max(0.005 * err, 2e-5), (shown, err)
+    shown_obs = page.page.inner_text("#pick-obs")
+    obstacles = [((0, 80, 80), 50), ((60, 120, 120), 50), ((-60, 120, 120), 50)]
+    surface = min(math.dist((r["x"], r["y"], r["z"]), c) - rad for c, rad in obstacles)
+    assert abs(float(shown_obs.split()[0]) - surface) < 0.01, (shown_obs, surface)
+    acts = json.loads((detour / "summary.json").read_text())["vf_activations"]
+    active = any(a["agent"] == 1 and a["start"] <= 100 <= a["end"] for a in acts)
+    assert page.page.inner_text("#pick-vf") == ("obstacle: active" if active else "inactive")
+
+    shot = os.environ.get("SKYFORM_VIEWER_SCREENSHOT")
+    if shot:
+        page.page.screenshot(path=str(ROOT / shot))
+    assert page.errors == [], page.errors
+    assert page.external_requests() == [], page.external_requests()
+    assert page.requests == [page.url]
+
+
+def test_swarm_1000_replay_is_under_budget_and_opens(browser, tmp_path):
+    import numpy as np
+
+    # shortened to 5 s of flight (11 frames) to keep CI time down; the full 30 s run
+    # writes 61 frames (3.9 MB), see docs/viewer.md
+    out = tmp_path / "swarm"
+    skyform(
+        "run", "scenarios/swarm-1000.toml", "--set", "simulation.duration=5",
+        "--out", str(out), "--replay",
+    )
+    html = out / "replay.html"
+    size = html.stat().st_size
+    assert size <= BUDGET_BYTES, f"{size} bytes"
+    page = Page(browser, html)
+    seconds = page.open(timeout_s=SWARM_OPEN_SECONDS)
+    print(f"swarm-1000 replay: {size} bytes, first frames after {seconds:.1f} s")
+    assert page.page.evaluate("window.skyformViewer.agents") == 1000
+    assert re.search(r"All 11 recorded frames", page.page.inner_text("#note"))
+    page.page.click("#play")
+    page.slide_to(0)
+    before = page.canvas_pixels()
+    page.slide_to(5)
+    after = page.canvas_pixels()
+    changed = int((np.abs(after - before).max(axis=2) > 40).sum())
+    assert changed > 1000, f"only {changed} pixels changed in 5 s of a 1 000-agent swarm"
+    assert page.errors == [], page.errors
+    assert page.external_requests() == [], page.external_requests()
