@@ -147,6 +147,45 @@ fn write_manifest(dir: &Path) -> Result<()> {
     write_json(&dir.join(MANIFEST), &m)
 }
 
+/// Lists `file`, written later into a run folder of an output directory skyform wrote
+/// (`skyform view`'s replay.html), in that directory's manifest, so that `--force` still
+/// replaces the directory. The manifest is looked for in the file's folder and two above,
+/// and used only if it already lists a file of that folder; otherwise nothing changes.
+pub fn add_to_manifest(file: &Path) -> Result<()> {
+    let Some(folder) = file.parent() else {
+        return Ok(());
+    };
+    for dir in folder.ancestors().take(3) {
+        let path = dir.join(MANIFEST);
+        let Ok(text) = fs::read_to_string(&path) else {
+            continue;
+        };
+        let Ok(mut m) = serde_json::from_str::<Manifest>(&text) else {
+            return Ok(());
+        };
+        let rel = |p: &Path| -> Option<String> {
+            let parts: Vec<String> = p
+                .strip_prefix(dir)
+                .ok()?
+                .components()
+                .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                .collect();
+            Some(parts.join("/"))
+        };
+        let (Some(f), Some(sibling)) = (rel(file), rel(&folder.join("summary.json"))) else {
+            return Ok(());
+        };
+        if m.files.binary_search(&sibling).is_ok() {
+            if let Err(at) = m.files.binary_search(&f) {
+                m.files.insert(at, f);
+                write_json(&path, &m)?;
+            }
+        }
+        return Ok(());
+    }
+    Ok(())
+}
+
 /// Refuses to replace `path` unless it is a folder skyform wrote, unchanged: it holds
 /// [`MANIFEST`] and no file that the manifest does not list.
 fn check_replaceable(path: &Path) -> Result<()> {

@@ -55,6 +55,31 @@ fn run_replay_writes_one_self_contained_page() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("replay of 3 agents, 51 of 51 frames"));
     assert_eq!(std::fs::read_to_string(&other).unwrap(), html);
+    // a replay written later into a skyform output folder is listed in its manifest, so
+    // `run --force` still replaces the folder
+    let plain = dir.path().join("plain");
+    let sc = scenario_path("paper-4.3-detour.toml");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            sc.to_str().unwrap(),
+            "--set",
+            "simulation.duration=1",
+            "--out",
+            plain.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = skyform(&args, dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+    };
+    run(&[]);
+    let manifest = || std::fs::read_to_string(plain.join("skyform-manifest.json")).unwrap();
+    assert!(!manifest().contains("replay.html"));
+    let o = skyform(&["view", plain.to_str().unwrap()], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(manifest().contains("\"replay.html\""), "{}", manifest());
+    run(&["--force"]);
+    assert!(!plain.join("replay.html").exists());
 }
 
 /// Copies the run, breaks it with `f`, and expects exit 2, `msg`, and no file written.

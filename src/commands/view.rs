@@ -82,6 +82,7 @@ pub fn write(run_dir: &Path, out: Option<&Path>) -> Result<Written, Failure> {
     }
     let path = out.map_or_else(|| run_dir.join("replay.html"), Path::to_path_buf);
     write_atomic(&path, html.as_bytes()).map_err(Failure::input)?;
+    crate::output::add_to_manifest(&path)?;
     Ok(Written {
         path,
         bytes: html.len(),
