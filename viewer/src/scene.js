@@ -105,7 +105,7 @@ export class Viewer {
     this.extent = Math.max(box.getSize(new THREE.Vector3()).length(), 1);
     const spacing = d.n > 1 ? initialSpacing(d) : Infinity;
     // drawn size: visible in the whole scene, but smaller than the gap between agents
-    this.size = Math.max(Math.min(this.extent / 40, 0.6 * spacing), this.extent / 2000);
+    this.size = Math.max(Math.min(this.extent / 40, 0.45 * spacing), this.extent / 2000);
 
     this.camera = new THREE.PerspectiveCamera(45, 1, this.extent / 5000, this.extent * 20);
     this.camera.up.set(0, 0, 1);
@@ -156,7 +156,7 @@ export class Viewer {
     const m = new THREE.Matrix4();
     const sphere = new THREE.InstancedMesh(
       new THREE.SphereGeometry(1, 48, 24),
-      new THREE.MeshLambertMaterial({ color: COLORS.obstacle, transparent: true, opacity: 0.3, depthWrite: false }),
+      new THREE.MeshLambertMaterial({ color: COLORS.obstacle, transparent: true, opacity: 0.38, depthWrite: false }),
       obs.length,
     );
     obs.forEach((o, k) => sphere.setMatrixAt(k, m.makeScale(o.radius, o.radius, o.radius).setPosition(...o.center)));
@@ -166,7 +166,7 @@ export class Viewer {
       // the repulsion shell: obstacle radius + planner range
       const shell = new THREE.InstancedMesh(
         new THREE.SphereGeometry(1, 24, 12),
-        new THREE.MeshBasicMaterial({ color: COLORS.obstacle, wireframe: true, transparent: true, opacity: 0.12, depthWrite: false }),
+        new THREE.MeshBasicMaterial({ color: COLORS.obstacle, wireframe: true, transparent: true, opacity: 0.07, depthWrite: false }),
         obs.length,
       );
       obs.forEach((o, k) => {
@@ -186,7 +186,8 @@ export class Viewer {
     const c = new THREE.Color();
     for (let i = 0; i < d.n; i++) {
       c.setHex(i === 0 ? COLORS.leader : COLORS.follower);
-      if (i > 0 && d.n <= ALL_PATHS_MAX) c.offsetHSL(((i * 0.13) % 0.3) - 0.15, 0, 0);
+      // followers: blues to teals (violet and red mean a virtual force)
+      if (i > 0 && d.n <= ALL_PATHS_MAX) c.offsetHSL((((i - 1) * 0.37) % 0.16) - 0.1, 0, ((i % 3) - 1) * 0.08);
       this.baseColor.push(c.getHex());
       this.agents.setColorAt(i, c);
     }

@@ -190,10 +190,11 @@ export class Ui {
     g.fillStyle = '#8893a5';
     g.strokeStyle = '#2c3444';
     g.lineWidth = 1;
+    const every = (B - T) / (top - bottom) < 14 ? 2 : 1;
     for (let dec = bottom; dec <= top; dec++) {
       const y = ys(10 ** dec);
       g.beginPath(); g.moveTo(L, y); g.lineTo(R, y); g.stroke();
-      g.fillText(`1e${dec}`, 2, y + 3);
+      if ((top - dec) % every === 0) g.fillText(`1e${dec}`, 2, y + 3);
     }
     g.fillText(`${this.t0.toFixed(0)} s`, L, H - 3);
     g.fillText(`${this.t1.toFixed(0)} s`, R - 30, H - 3);
