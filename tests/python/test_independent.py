@@ -350,6 +350,62 @@ def test_43_shipped_scenario_start(tmp_path):
     assert_within(difference(theirs, mine, cols), tight(cols), "§4.3 shipped, 2 s")
 
 
+def _diverges_alike(tmp_path, scen, sets, cols, case):
+    """Both sides diverge at the same step and agree on the trajectory up to it (tight
+    tolerances)."""
+    theirs = run_skyform(scen, tmp_path / "run", sets)
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    mine, status = ours(scen, sets)
+    print(f"{case}: diverged at {summary['divergence']['t']} s ({summary['divergence']['quantity']}),"
+          f" independent {status}")
+    assert summary["status"] == "diverged" and status[0] == "diverged"
+    assert abs(status[1] - summary["divergence"]["t"]) < 1e-9
+    assert_within(difference(theirs, mine, cols), tight(cols), case)
+    return theirs, mine
+
+
+def test_41_faithful_diverges(tmp_path):
+    """§4.1 as the paper writes it (no u_z floor): the command becomes infeasible (u_z ≤ 0),
+    atan2 commands an inverted attitude and the tilt passes 90° (README: 0.073 s)."""
+    scen = SCEN / "paper-4.1-ptsmc-faithful.toml"
+    sets = {"simulation.duration": 0.2, "simulation.output_every": 1}
+    theirs, mine = _diverges_alike(tmp_path, scen, sets, ["x", "y", "z", "roll", "pitch", "thrust"],
+                                   "§4.1 faithful")
+    n = min(theirs["t"].shape[0], mine["t"].shape[0])
+    assert np.array_equal(theirs["infeasible"][:n].astype(bool), mine["infeasible"][:n])
+    assert mine["infeasible"].sum() > 10
+
+
+# A plan inside an obstacle's sphere (the follower) and one 0.05 m outside it (the leader):
+# the obstacle push uses X = max(distance to the sphere, min_distance) = 0.1 m and points
+# outward (spec §3 [choice], docs/scenarios.md `min_distance`), ≈ 4.9e4 m/s². No vehicle
+# follows that; the run ends on the speed limit.
+INSIDE = """
+name = "xcheck-inside"
+[simulation]
+dt = 0.001
+duration = 0.3
+output_every = 1
+[reference]
+kind = "hover"
+position = [0.0, 0.0, 0.0]
+[formation]
+offsets = [[0.5, 1.0, 0.0]]
+[initial]
+from_reference = true
+[planner]
+[[obstacles]]
+center = [0.0, 2.05, 0.0]
+radius = 2.0
+"""
+
+
+def test_apf_inside_obstacle_sphere(tmp_path):
+    scen = tmp_path / "scenario.toml"
+    scen.write_text(INSIDE)
+    _diverges_alike(tmp_path, scen, {}, APF_COLS, "APF inside a sphere")
+
+
 def test_rigid_body(tmp_path):
     """The rigid body (beyond the paper), §4.1 PTSMC: ideal rotors and 5 ms motor lag for
     2 s, 20 ms lag until it diverges, rotor limits 0…8 N for 2 s. Tight tolerances

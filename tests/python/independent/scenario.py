@@ -71,6 +71,7 @@ class Setup:
     dt: float
     duration: float
     output_every: int
+    limits: dict
     # vehicle
     mass: float
     gravity: float
@@ -128,7 +129,11 @@ def _build(name: str, doc: dict) -> Setup:
     integ = sim.get("integrator", "rk4")
     if integ != "rk4":
         raise ValueError("independent: only rk4")
-    sim.get("parallel"), sim.get("limits")
+    sim.get("parallel")
+    lim = sim.sub("limits")
+    limits = dict(max_error=lim.get("max_error", 1000.0), max_speed=lim.get("max_speed", 1000.0),
+                  max_tilt=math.radians(lim.get("max_tilt_deg", 90.0)))
+    lim.done()
     sim.done()
 
     veh = top.sub("vehicle")
@@ -218,9 +223,10 @@ def _build(name: str, doc: dict) -> Setup:
     if filter_start not in ("attitude", "command"):
         raise ValueError(f"independent: controller.filter.start = {filter_start}")
     flt.done()
+    has_est = "estimator" in ctl.data  # an empty table is the estimator with its defaults
     est = ctl.sub("estimator")
     rbf = None
-    if est.data:
+    if has_est:
         if est.get("kind", "rbf") != "rbf":
             raise ValueError("independent: only the rbf estimator")
         rbf = dict(inputs=est.get("inputs", ["ez", "ez_dot", "sz"]),
@@ -231,9 +237,10 @@ def _build(name: str, doc: dict) -> Setup:
     est.done()
     ctl.done()
 
+    has_planner = "planner" in top.data  # an empty table is the planner with its defaults
     pl = top.sub("planner")
     planner = None
-    if pl.data:
+    if has_planner:
         vf = pl.sub("virtual_force")
         planner = dict(c1=pl.get("c1", 1.0), c2=pl.get("c2", 2.0), k_rep=pl.get("k_rep", 50.0),
                        range=pl.get("range", 5.0), min_distance=pl.get("min_distance", 0.1),
@@ -247,7 +254,7 @@ def _build(name: str, doc: dict) -> Setup:
     top.get("metrics")
     top.done()
 
-    return Setup(name=name, dt=dt, duration=duration, output_every=out_every, mass=mass, gravity=g,
+    return Setup(name=name, dt=dt, duration=duration, output_every=out_every, limits=limits, mass=mass, gravity=g,
                  drag=drag, inertia=inertia, arm=arm, model=model, yaw_coefficient=kappa,
                  rotor_tau=rtau, rotor_min=rmin, rotor_max=rmax, reference=reference,
                  offsets=offsets, p0=p0_all, v0=v0, att0=att0, disturbances=dists, yaw_d=yaw_d,

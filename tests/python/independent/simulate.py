@@ -196,6 +196,17 @@ class World:
         hi = np.inf if self.su.rotor_max is None else self.su.rotor_max
         return np.clip(f, lo, hi)
 
+    def diverged(self, Y, t):
+        """Non-finite state, or beyond `simulation.limits` (docs/scenarios.md)."""
+        L, lim = self.L, self.su.limits
+        if not np.all(np.isfinite(Y)):
+            return True
+        xi = Y[:, L["xi"]] if self.su.planner is not None else self.reference(t)[0]
+        A = self.attitude(Y)[0]
+        return bool(np.any(np.linalg.norm(Y[:, L["P"]] - xi, axis=1) > lim["max_error"])
+                    or np.any(np.linalg.norm(Y[:, L["V"]], axis=1) > lim["max_speed"])
+                    or np.any(np.abs(A[:, :2]) > lim["max_tilt"]))
+
     # -- the dynamics, evaluated at every RK4 stage -------------------------------------
     def deriv(self, t, Y, held):
         su, L = self.su, self.L
@@ -261,8 +272,7 @@ def simulate(su: Setup, duration=None, **options):
         if world.rigid and world.renormalise:
             q = Y[:, L["q"]]
             Y[:, L["q"]] = q / np.linalg.norm(q, axis=1)[:, None]
-        A = world.attitude(Y)[0]
-        if not np.all(np.isfinite(Y)) or np.any(np.abs(A[:, :2]) > math.pi / 2):
+        if world.diverged(Y, t + dt):
             status = ("diverged", t + dt)
             break
     return {k: np.array(v) for k, v in out.items()}, status
