@@ -280,6 +280,7 @@ fn every_worst_sample_replays_to_its_row() {
         let mut files: Vec<PathBuf> = std::fs::read_dir(out.join(v).join("worst"))
             .expect("worst/")
             .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
             .collect();
         files.sort();
         assert_eq!(files.len(), 4, "montecarlo.worst = 4");
@@ -301,6 +302,21 @@ fn every_worst_sample_replays_to_its_row() {
             assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
             let s = json(&rdir.join("summary.json"));
             assert_eq!(s["status"], row["status"].as_str(), "{v} sample {i}");
+            // the sample flown by montecarlo beside its file, with its replay (docs/viewer.md)
+            let flown = f.with_extension("");
+            let fs = json(&flown.join("summary.json"));
+            assert_eq!(
+                (
+                    &fs["status"],
+                    &fs["t_end"],
+                    &fs["divergence"],
+                    &fs["agents"]
+                ),
+                (&s["status"], &s["t_end"], &s["divergence"], &s["agents"]),
+                "{v} sample {i}"
+            );
+            let page = std::fs::read_to_string(flown.join("replay.html")).expect("replay.html");
+            assert!(page.contains("\"agents\":1,"), "{v} sample {i}");
             if row["status"] == "diverged" {
                 let t = s["divergence"]["t"].as_f64().unwrap();
                 let want: f64 = row["divergence_t"].parse().unwrap();

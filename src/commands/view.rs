@@ -5,6 +5,7 @@
 use crate::replay::{self, BUDGET_BYTES};
 use crate::Failure;
 use anyhow::{anyhow, bail, Context};
+use skyform::scenario::Variant;
 use std::path::{Path, PathBuf};
 
 /// The page; `{{TITLE}}`, `{{LICENSES}}`, `{{DATA}}`, `{{SCRIPT}}` are filled in, in order.
@@ -123,6 +124,16 @@ pub fn write_all<P: AsRef<Path>>(
         write(&base.join(r), None)?;
     }
     Ok(())
+}
+
+/// Flies `v` into `dir` (`timeseries.csv`, `summary.json`) and writes its replay there
+/// (`skyform montecarlo`'s worst samples).
+pub fn fly_and_replay(dir: &Path, scenario: &str, v: &Variant) -> Result<(), Failure> {
+    let label = dir
+        .file_name()
+        .map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    super::run_into(dir, scenario, v, &label, None)?;
+    write(dir, None).map(|_| ())
 }
 
 /// `skyform view RUN_DIR [--out FILE]`.

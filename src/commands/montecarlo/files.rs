@@ -338,8 +338,13 @@ fn write_worst(vdir: &Path, plan: &Plan, v: usize, rows: &[SampleResult]) -> Res
         );
         let path = wdir.join(format!("sample-{}.toml", r.sample));
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
-        // Issue 16: a replay of this worst case (for the viewer) belongs here, beside
-        // its scenario file.
+        // flown again beside its scenario file, with its replay (docs/viewer.md)
+        let sample = skyform::scenario::Variant {
+            name: vp.name.clone(),
+            file,
+        };
+        let sdir = wdir.join(format!("sample-{}", r.sample));
+        crate::commands::view::fly_and_replay(&sdir, &plan.name, &sample)?;
     }
     Ok(())
 }
