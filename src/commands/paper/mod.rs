@@ -6,6 +6,7 @@ mod claims;
 mod figures;
 pub mod readme;
 mod sensitivity;
+mod tables;
 
 use super::{default_out, run_into};
 use crate::output::{write_json, AtomicDir};
@@ -226,6 +227,7 @@ fn jobs() -> Result<(Vec<Job>, Vec<Used>), Failure> {
             }
         }
     }
+    jobs.extend(tables::jobs()?);
     Ok((jobs, used))
 }
 
@@ -274,14 +276,16 @@ pub fn paper(out: Option<PathBuf>, force: bool, readme: Option<&Path>) -> Result
     let base_runs: BTreeMap<String, &RunResult> = results
         .iter()
         .filter(|(k, _)| !k.contains('|'))
+        .filter(|(k, _)| !k.starts_with("table"))
         .map(|(k, r)| (k.clone(), r))
         .collect();
     let report = claims::report_md(&claims, &base_runs, &used);
     std::fs::write(dir.path().join("report.md"), &report).context("cannot write report.md")?;
-    let blocks = [
+    let mut blocks = vec![
         ("claims", claims::claims_table(&claims)),
         ("sensitivity", claims::sensitivity_table(&claims)),
     ];
+    blocks.extend(tables::tables(&results)?);
     std::fs::write(dir.path().join("readme.md"), readme::render(&blocks))
         .context("cannot write readme.md")?;
     let final_path = dir.commit()?;

@@ -367,6 +367,34 @@ mod tests {
     }
 
     #[test]
+    fn drag_is_compensated_with_a_plus_sign() {
+        // eq 30 at S = 0 (E = 0, Ė = 0) and ξ̈_d = 0: U = K∘Ṗ + G, K = drag / m. With the
+        // sign of the drag term flipped, U_x would be −0.0909 instead of +0.0909.
+        let c = PtsmcPosition::default();
+        let model = VehicleParams::default().nominal();
+        let v = Vec3::new(1.0, -2.0, 0.5);
+        let k = Kinematics {
+            velocity: v,
+            ..Kinematics::at_rest(Vec3::new(3.0, 1.0, 2.0))
+        };
+        let d = RefPoint {
+            p: k.position,
+            v,
+            a: Vec3::zeros(),
+        };
+        let s = c.surface(&k, &d);
+        assert_eq!(s.s, Vec3::zeros());
+        let u = c.control(&model, &s, &k, &d, &Vec3::zeros());
+        // the paper's vehicle: m = 1.1 kg, drag 0.1 N·s/m per axis
+        let kd = 0.1 / 1.1;
+        let want = Vec3::new(kd, -2.0 * kd, 9.81 + 0.5 * kd);
+        assert!((u - want).norm() < 1e-12, "{u:?} vs {want:?}");
+        // and the estimate F̂ enters with a minus sign
+        let u_hat = c.control(&model, &s, &k, &d, &Vec3::new(0.0, 0.0, 1.5));
+        assert!((u_hat.z - (want.z - 1.5)).abs() < 1e-12);
+    }
+
+    #[test]
     fn tiny_errors_do_not_overflow() {
         let m = PtsmcPosition::default().manifold();
         let p = m.psi(&Vec3::new(1e-300, 0.0, 0.0));

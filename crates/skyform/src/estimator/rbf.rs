@@ -212,6 +212,14 @@ mod tests {
         let cw =
             0.5f64.powf(1.175) * k2 * 2f64.powf(0.175) * 2.0 * (2.35 / 1.35) * 5f64.powf(0.175);
         assert!((n.c_w() - cw).abs() < 1e-12);
+        // the same constants as numbers, worked out from spec eq 35 with the paper's gains
+        // (T_c2 = 5, α₂ = 1, β₂ = 2, η₂ = 0.35, 5 nodes) — they do not move with the code
+        assert!(
+            (n.leakage() - 0.667_639_333_405).abs() < 1e-11,
+            "{}",
+            n.leakage()
+        );
+        assert!((n.c_w() - 2.928_536_698_634).abs() < 1e-11, "{}", n.c_w());
     }
 
     #[test]

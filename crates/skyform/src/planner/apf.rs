@@ -324,6 +324,17 @@ mod tests {
         assert!(a.magnitude(4.9) > 0.0);
         assert!(a.magnitude(1.0) > a.magnitude(2.0));
         assert!((a.magnitude(1.0) - 50.0 * 0.8).abs() < 1e-12);
+        // errata 3: the gradient of ½k(1/X − 1/R)² is k(1/X − 1/R)/X². At X = 1 the square
+        // does not show (1/X = 1/X²); at X = 2: 50 · (1/2 − 1/5) / 4 = 3.75 (without the
+        // square, φ = ½k(1/X − 1/R) and its gradient ½k/X² = 6.25)
+        assert!(
+            (a.magnitude(2.0) - 3.75).abs() < 1e-12,
+            "{}",
+            a.magnitude(2.0)
+        );
+        assert!((a.magnitude(4.0) - 50.0 * (0.25 - 0.2) / 16.0).abs() < 1e-12);
+        // inside min_distance (0.1 m) the push is that of 0.1 m: 50 · (10 − 0.2) / 0.01
+        assert!((a.magnitude(0.05) - 49_000.0).abs() < 1e-8);
         // Pair push points away from the neighbour.
         let f = a.pair_push(&Vec3::new(1.0, 0.0, 0.0), &Vec3::zeros());
         assert!(f.x > 0.0 && f.y == 0.0);
@@ -360,6 +371,33 @@ mod tests {
         }
         // head-on climbs over: ι has a positive z component
         assert!(a.virtual_force(&push, &travel, true).z > 0.0);
+    }
+
+    #[test]
+    fn head_on_and_paper_triggers_switch_at_their_angle() {
+        // ς at p points along −y (away from the sphere ahead); the head-on rule fires while
+        // ∠(ξ̇ᵈ, −ς) < α, the paper's while ∠(ξ̇ᵈ, ς) < α (α = 10° here)
+        let a = apf();
+        let p = Vec3::new(0.0, 6.0, 0.0);
+        let push = a.obstacle_push(&p);
+        assert!(push.y < 0.0 && push.x == 0.0 && push.z == 0.0);
+        let attract = Vec3::new(0.0, 5.0, 0.0);
+        let at = |deg: f64| {
+            let r = deg.to_radians();
+            Vec3::new(r.sin(), r.cos(), 0.0)
+        };
+        for (deg, fires) in [(0.0, true), (9.9, true), (10.1, false), (25.0, false)] {
+            assert_eq!(a.triggers(&at(deg), &attract, &push, 10.0), fires, "{deg}°");
+        }
+        let mut paper = a.clone();
+        paper.params.virtual_force.rule = VirtualForceRule::Paper;
+        for (deg, fires) in [(170.1, true), (169.9, false), (180.0, true)] {
+            assert_eq!(
+                paper.triggers(&at(deg), &attract, &push, 10.0),
+                fires,
+                "{deg}°"
+            );
+        }
     }
 
     #[test]

@@ -1,0 +1,191 @@
+//! The README's sweep tables (§4.2: Γ and ω_f; §4.3 detour: the attraction limit), run by
+//! `skyform paper` next to the claims so that the README's numbers come from one command.
+
+use super::claims::fmt;
+use super::{Job, RunResult};
+use crate::Failure;
+use anyhow::anyhow;
+use skyform::scenario::{EstimatorFile, Scenario, ScenarioFile};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+const S42: &str = include_str!("../../../scenarios/paper-4.2.toml");
+const S43D: &str = include_str!("../../../scenarios/paper-4.3-detour.toml");
+
+/// Γ values of the §4.2 sweep.
+const GAMMA: [f64; 5] = [1.0, 3.0, 10.0, 30.0, 100.0];
+/// ω_f values of the §4.2 sweep (rad/s; 40 is the default).
+const OMEGA: [f64; 6] = [20.0, 30.0, 40.0, 60.0, 80.0, 120.0];
+/// Attraction limits of the §4.3 detour sweep (m; `None` = eq 16 as written).
+const LIMIT: [Option<f64>; 5] = [Some(2.0), Some(5.0), Some(10.0), Some(20.0), None];
+
+fn parse(text: &str) -> Result<Scenario, Failure> {
+    Scenario::from_toml(text).map_err(|e| Failure::from(anyhow!("shipped scenario: {e}")))
+}
+
+fn job(id: String, file: ScenarioFile, name: &str, variant: &str) -> Job {
+    Job {
+        rel: format!("runs/tables/{id}"),
+        id: format!("table|{id}"),
+        scenario: name.to_string(),
+        variant: skyform::scenario::Variant {
+            name: variant.to_string(),
+            file,
+        },
+    }
+}
+
+/// The runs behind the tables.
+pub(super) fn jobs() -> Result<Vec<Job>, Failure> {
+    let mut jobs = Vec::new();
+    let s42 = parse(S42)?;
+    let (plain, rbf) = (&s42.variants[0], &s42.variants[1]);
+    for g in GAMMA {
+        let mut f = rbf.file.clone();
+        if let Some(EstimatorFile::Rbf(r)) = &mut f.controller.estimator {
+            r.learning_rate = g;
+        }
+        jobs.push(job(format!("gamma-{g}"), f, &s42.name, &rbf.name));
+    }
+    for w in OMEGA {
+        for v in [plain, rbf] {
+            let mut f = v.file.clone();
+            f.controller.filter.omega = w;
+            jobs.push(job(format!("omega-{w}/{}", v.name), f, &s42.name, &v.name));
+        }
+    }
+    let s43 = parse(S43D)?;
+    let v = &s43.variants[0];
+    for l in LIMIT {
+        let mut f = v.file.clone();
+        if let Some(p) = &mut f.planner {
+            p.attraction_limit = l;
+        }
+        let id = l.map_or("limit-none".into(), |l| format!("limit-{l}"));
+        jobs.push(job(id, f, &s43.name, &v.name));
+    }
+    Ok(jobs)
+}
+
+fn steady(r: &RunResult) -> Option<f64> {
+    r.summary.agents[0]
+        .steady_max_abs_ez
+        .filter(|_| r.summary.divergence.is_none())
+}
+
+fn tv(r: &RunResult) -> f64 {
+    r.summary.agents[0]
+        .tau_variation_per_s
+        .iter()
+        .fold(0.0, |a, &b| a.max(b))
+}
+
+fn or_diverged(r: &RunResult, text: String) -> String {
+    match &r.summary.divergence {
+        Some(d) => format!("diverges at {} s", fmt(d.t)),
+        None => text,
+    }
+}
+
+/// The tables as README blocks, named.
+pub(super) fn tables(
+    results: &BTreeMap<String, RunResult>,
+) -> Result<Vec<(&'static str, String)>, Failure> {
+    let get = |k: &str| {
+        results
+            .get(&format!("table|{k}"))
+            .or_else(|| results.get(k))
+            .ok_or_else(|| Failure::from(anyhow!("run {k} missing")))
+    };
+    let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => fmt(a / b),
+        _ => "—".into(),
+    };
+    let cell = |v: Option<f64>| v.map_or("—".into(), fmt);
+
+    let plain = get("4.2/ptsmc")?;
+    let mut g = String::from("| Γ | steady max \\|e_z\\| RBF (m) | ratio to PTSMC | e_z settling (s) | max \\|Ŵ\\| | τ TV (rad/s³) |\n|---|---|---|---|---|---|\n");
+    for v in GAMMA {
+        let r = get(&format!("gamma-{v}"))?;
+        let a = &r.summary.agents[0];
+        let settle = a.position[2].settling_time.map_or("never".into(), fmt);
+        let _ = writeln!(
+            g,
+            "| {} | {} | {} | {} | {} | {} |",
+            fmt(v),
+            or_diverged(r, cell(steady(r))),
+            ratio(steady(plain), steady(r)),
+            settle,
+            fmt(a.max_abs_weight),
+            fmt(tv(r))
+        );
+    }
+
+    let mut w = String::from("| ω_f (rad/s) | PTSMC steady max \\|e_z\\| (m) | RBF steady max \\|e_z\\| (m) | ratio | RBF τ TV (rad/s³) |\n|---|---|---|---|---|\n");
+    for v in OMEGA {
+        let p = get(&format!("omega-{v}/ptsmc"))?;
+        let r = get(&format!("omega-{v}/rbf-ptsmc"))?;
+        let label = if v == 40.0 {
+            "40 (default)".to_string()
+        } else {
+            fmt(v)
+        };
+        let _ = writeln!(
+            w,
+            "| {label} | {} | {} | {} | {} |",
+            or_diverged(p, cell(steady(p))),
+            or_diverged(r, cell(steady(r))),
+            ratio(steady(p), steady(r)),
+            or_diverged(r, fmt(tv(r)))
+        );
+    }
+
+    let mut l = String::from("| limit (m) | status | longest stall (s) | closest to a sphere (m) | max ‖Γ‖ (m/s²) | leader max \\|P − ξ_d\\| after 5.5 s (m) |\n|---|---|---|---|---|---|\n");
+    for v in LIMIT {
+        let id = v.map_or("limit-none".into(), |v| format!("limit-{v}"));
+        let r = get(&id)?;
+        let s = &r.summary;
+        let worst = |f: &dyn Fn(&skyform::metrics::FormationMetrics) -> f64, min: bool| {
+            let it = s.agents.iter().filter_map(|a| a.formation.as_ref()).map(f);
+            if min {
+                it.fold(f64::INFINITY, f64::min)
+            } else {
+                it.fold(f64::NEG_INFINITY, f64::max)
+            }
+        };
+        let sphere = worst(
+            &|f| {
+                f.min_obstacle_surface_distance
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min)
+            },
+            true,
+        );
+        let gamma = worst(&|f| f.max_planned_acceleration, false);
+        let (stall, lead) = match &s.divergence {
+            Some(_) => ("—".to_string(), "—".to_string()),
+            None => (
+                fmt(worst(&|f| f.longest_stall, false)),
+                fmt(s.agents[0]
+                    .position
+                    .iter()
+                    .map(|p| p.max_abs_after_bound)
+                    .fold(0.0, f64::max)),
+            ),
+        };
+        let _ = writeln!(
+            l,
+            "| {} | {} | {stall} | {} | {} | {lead} |",
+            v.map_or("none".into(), fmt),
+            or_diverged(r, "completed".into()),
+            fmt(sphere),
+            fmt(gamma)
+        );
+    }
+    Ok(vec![
+        ("sweep-gamma", g),
+        ("sweep-omega", w),
+        ("sweep-attraction-limit", l),
+    ])
+}
