@@ -19,21 +19,47 @@ fn robust_41_position_settles_within_the_predefined_bound() {
     }
 }
 
+/// The §4.1 robust run with one field changed.
+fn with(path: &str, value: toml::Value) -> skyform::metrics::RunSummary {
+    let text = std::fs::read_to_string(crate::common::scenario_path("paper-4.1-ptsmc.toml"))
+        .expect("exists");
+    let s =
+        skyform::scenario::Scenario::from_toml_with(&text, &[(path.into(), value)]).expect("valid");
+    simulate(&s.variants[0].file).1
+}
+
 #[test]
-fn robust_41_attitude_settles_but_misses_its_bound() {
+fn robust_41_attitude_verdict_hangs_on_epsilon_n_and_the_tolerance() {
+    // The mechanism, not a snapshot of a failed claim: the attitude loop tracks the
+    // filtered reference x_f to about 0.011 rad, just above the 0.01 rad tolerance, so the
+    // settling time jumps with anything that moves that peak across 0.01 (README).
     let s = scenario("paper-4.1-ptsmc.toml");
     let (_, sum) = simulate(&s.variants[0].file);
-    let t = sum
-        .attitude_settling()
-        .expect("attitude error settles to 0.01 rad");
-    // Measured 2.83 s against the bound T_c3 + T_c4 = 1.5 s: the bound assumes a
-    // reference with bounded derivatives, but A_d moves fast while the position loop
-    // converges. README reports it; if this starts failing because t < 1.5, update it.
+    let t = sum.attitude_settling().expect("settles");
+    // settling times are read at the 1 ms step: ±2 ms
+    assert!((t - 2.826).abs() <= 2e-3, "attitude settles at {t} s");
+    let late = sum.agents[0]
+        .attitude
+        .iter()
+        .map(|a| a.max_abs_after_bound)
+        .fold(0.0, f64::max);
     assert!(
-        t > sum.bounds.attitude,
-        "attitude now settles in {t} s: update README"
+        late > 0.01 && late < 0.0125,
+        "attitude error after the bound peaks at {late} rad: just above the tolerance"
     );
-    assert!(t < 3.5, "attitude settles at {t} s");
+    // with ε_N = 0 the same loop meets the 1 s claim (0.559 s)
+    let t0 = with("controller.position.epsilon_n", toml::Value::Float(0.0))
+        .attitude_settling()
+        .expect("settles");
+    assert!((t0 - 0.559).abs() <= 2e-3, "ε_N = 0: {t0} s");
+    // the spec's filter start x_f(0) = A_d(0) moves it the other way (3.392 s)
+    let tc = with(
+        "controller.filter.start",
+        toml::Value::String("command".into()),
+    )
+    .attitude_settling()
+    .expect("settles");
+    assert!((tc - 3.392).abs() <= 2e-3, "filter start at A_d(0): {tc} s");
 }
 
 #[test]

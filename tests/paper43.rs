@@ -104,8 +104,8 @@ fn two_agents_meeting_head_on_keep_their_distance() {
         .unwrap()
         .min_agent_distance
         .expect("they meet");
-    // R_ς = 5 m; measured closest approach 2.08 m (README); assert more than 1 m.
-    assert!(d > 1.0, "closest approach {d} m");
+    // R_ς = 5 m; closest approach 2.08 m (README), two decimals printed
+    assert!((d - 2.08).abs() <= 0.005, "closest approach {d} m");
 }
 
 /// Records every agent's state bit for bit.
@@ -185,6 +185,7 @@ fn robust_43_avoids_obstacles_and_tracks_the_plan() {
     let s = scenario("paper-4.3.toml");
     let (outcome, sum) = simulate(&s.variants[0].file);
     assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
+    let (mut worst_gamma, mut worst_stall) = (0.0f64, 0.0f64);
     for a in &sum.agents {
         let f = a.formation.as_ref().unwrap();
         // flown path never enters an obstacle sphere
@@ -201,23 +202,19 @@ fn robust_43_avoids_obstacles_and_tracks_the_plan() {
             a.agent,
             f.final_plan_offset
         );
-        // the planned acceleration stays below 100 m/s² (measured 72.8)
-        assert!(
-            f.max_planned_acceleration < 100.0,
-            "{}",
-            f.max_planned_acceleration
-        );
+        worst_gamma = worst_gamma.max(f.max_planned_acceleration);
+        worst_stall = worst_stall.max(f.longest_stall);
         // Each agent stalls in front of its obstacle (measured 49 s) before it slides
         // around: the head-on trigger only fires while the agent still moves, and the
         // attraction, back once ι stops, pulls the plan to the sphere's front pole while
         // the reference is in the sphere's front half (README; the detour rule below
         // is skyform's answer).
-        assert!(
-            f.stuck && f.longest_stall < 60.0,
-            "stall {}",
-            f.longest_stall
-        );
+        assert!(f.stuck, "agent {} stall {}", a.agent, f.longest_stall);
     }
+    // pinned (README): worst planned acceleration 72.8 m/s² (±0.1 %), worst stall 49.32 s
+    // (±0.05 s; the review's virtual-force angle ×3 moved it to 45.6 s)
+    assert!((worst_gamma - 72.8).abs() < 0.08, "max Γ {worst_gamma}");
+    assert!((worst_stall - 49.323).abs() < 0.05, "stall {worst_stall}");
     // The leader's tracking error after the transient, against the paper's 0.05 m.
     let leader = &sum.agents[0];
     let e = leader.max_position_error_after_bound();
@@ -287,4 +284,57 @@ fn detour_43_gets_everybody_round_without_a_stall() {
     let e = leader.max_position_error_after_bound();
     // measured 0.026 m against the paper's 0.05 m
     assert!(e <= 0.05, "leader max |P - xi_d| after the bound: {e} m");
+}
+
+/// The README's planner-check table, pinned: (rule or "off", longest stall s, closest
+/// approach to the sphere's centre m, final ‖ξ_d − ξ_r‖ m). Tolerances: stalls ±0.1 s
+/// (the table prints one decimal; the review's angle ×3 change moved a stall by 3.7 s),
+/// distances ±0.005 m (two decimals printed), offsets left behind ±0.5 m, offsets back on
+/// the reference below 1e-9 m.
+#[test]
+fn planner_checks_match_the_readme_table() {
+    #[rustfmt::skip]
+    let table: [(&str, bool, f64, f64, f64); 4] = [
+        ("head-on", false, 98.8, 10.74, 101.0),
+        ("paper", true, 98.8, 10.74, 101.0),
+        ("head-on", true, 15.1, 11.21, 0.0),
+        ("detour", true, 0.0, 11.52, 0.0),
+    ];
+    for (rule, enabled, stall, closest, offset) in table {
+        let (_, sum) = head_on(rule, enabled);
+        let f = sum.agents[0].formation.as_ref().expect("planner metrics");
+        let case = format!("{rule} (enabled = {enabled})");
+        assert!(
+            (f.longest_stall - stall).abs() <= 0.1,
+            "{case}: stall {}",
+            f.longest_stall
+        );
+        let c = f.min_obstacle_center_distance[0];
+        assert!((c - closest).abs() <= 0.005, "{case}: closest {c}");
+        let tol = if offset == 0.0 { 1e-9 } else { 0.5 };
+        assert!(
+            (f.final_plan_offset - offset).abs() <= tol,
+            "{case}: offset {}",
+            f.final_plan_offset
+        );
+        if rule == "detour" {
+            let g = f.max_planned_acceleration;
+            assert!((g - 15.5).abs() <= 0.05, "{case}: max Γ {g}");
+            let e = sum.agents[0].max_position_error_after_bound();
+            assert!((e - 0.17).abs() <= 0.005, "{case}: max |P − ξ_d| {e}");
+        }
+    }
+    // two agents head-on 0.3 m apart: closest approach per rule (two decimals printed)
+    for (rule, want) in [("head-on", 2.08), ("detour", 2.21)] {
+        let text = format!("{TWO_AGENTS}[planner.virtual_force]\nrule = \"{rule}\"\n");
+        let s = Scenario::from_toml(&text).expect("valid");
+        let (_, sum) = simulate(&s.variants[0].file);
+        let d = sum.agents[0]
+            .formation
+            .as_ref()
+            .unwrap()
+            .min_agent_distance
+            .expect("they meet");
+        assert!((d - want).abs() <= 0.005, "{rule}: closest approach {d} m");
+    }
 }

@@ -175,10 +175,12 @@ proptest! {
         }
         let mutated = lines.join("\n");
         if let Ok(s) = Scenario::from_toml(&mutated) {
-            // A valid mutation must also build a world without panicking.
+            // A valid mutation must also build a world and step it without panicking
+            // (a divergence is a result; only a panic fails).
             for v in &s.variants {
-                if v.file.agent_offsets().len() <= 5000 {
-                    let _ = World::new(v.file.world_setup());
+                if v.file.agent_offsets().len() <= 500 {
+                    let mut w = World::new(v.file.world_setup());
+                    let _ = run(&mut w, v.file.steps().min(20), &mut []);
                 }
             }
         }

@@ -41,9 +41,9 @@ impl NeighbourGrid {
         self.cells.extend(points.iter().map(|p| {
             if p.iter().all(|x| x.is_finite()) {
                 [
-                    (p.x / cell).floor() as i64,
-                    (p.y / cell).floor() as i64,
-                    (p.z / cell).floor() as i64,
+                    cell_index(p.x, cell),
+                    cell_index(p.y, cell),
+                    cell_index(p.z, cell),
                 ]
             } else {
                 [i64::MIN; 3]
@@ -96,9 +96,43 @@ impl NeighbourGrid {
     }
 }
 
+/// Largest cell index magnitude: 2⁵² keeps every index ± 1 exact and far from the
+/// sentinel `i64::MIN`, so points beyond it (|x| > 2⁵² cells) share the edge cells instead
+/// of overflowing. Neighbours are still found: the exact distance test decides, and the
+/// clamp keeps the order of cells, so two points within one cell edge stay within one cell.
+const MAX_CELL: f64 = 4_503_599_627_370_496.0;
+
+/// The grid cell of coordinate `x` for cell edge `cell`, saturated at ±`MAX_CELL`.
+fn cell_index(x: f64, cell: f64) -> i64 {
+    (x / cell).floor().clamp(-MAX_CELL, MAX_CELL) as i64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn far_points_keep_their_neighbours_and_do_not_overflow() {
+        // at ±1e20 m the cell index saturates instead of overflowing (a debug panic, a wrap
+        // in release) or hitting the "not finite" sentinel (neighbours silently lost)
+        for base in [1e20, -1e20, 1e300, -1e300] {
+            let pts = vec![
+                Vec3::new(base, 0.0, 0.0),
+                Vec3::new(base, 0.0, 0.0),
+                Vec3::new(0.0, 0.0, 0.0),
+            ];
+            let mut g = NeighbourGrid::new();
+            g.build(&pts, 5.0);
+            let mut found = Vec::new();
+            g.for_each_neighbour(&pts, 0, |j| found.push(j));
+            assert_eq!(found, vec![1], "base {base}");
+            let mut none = Vec::new();
+            g.for_each_neighbour(&pts, 2, |j| none.push(j));
+            assert!(none.is_empty());
+        }
+        assert_eq!(cell_index(-0.5, 1.0), -1);
+        assert_eq!(cell_index(1e300, 1.0), MAX_CELL as i64);
+    }
     use proptest::prelude::*;
 
     proptest! {
@@ -179,9 +213,9 @@ impl SphereIndex {
             return &[];
         }
         let key = [
-            (p.x / self.cell).floor() as i64,
-            (p.y / self.cell).floor() as i64,
-            (p.z / self.cell).floor() as i64,
+            cell_index(p.x, self.cell),
+            cell_index(p.y, self.cell),
+            cell_index(p.z, self.cell),
         ];
         self.cells.get(&key).map_or(&[], Vec::as_slice)
     }
