@@ -11,7 +11,10 @@ from __future__ import annotations
 import csv
 import json
 import subprocess
-import tomllib
+try:
+    import tomllib  # Python ≥ 3.11
+except ModuleNotFoundError:  # pragma: no cover - older Pythons: the same parser from PyPI
+    import tomli as tomllib
 from pathlib import Path
 
 import numpy as np
@@ -427,3 +430,9 @@ def test_rigid_body(tmp_path):
         else:
             assert status[0] == "completed"
         assert_within(difference(theirs, mine, cols), tight(cols), name)
+        if variant == "rigid-limits":
+            # negative control: the opposite yaw-reaction sign is detected once rotors clamp
+            flipped, _ = ours(scen, run_sets, variant, spin=(-1, 1, -1, 1))
+            d = difference(theirs, flipped, ["x", "y", "z"])
+            print("rigid-limits with the opposite rotor spin:", d)
+            assert max(d.values()) > 1e3 * TIGHT_M

@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
+try:
+    import tomllib  # Python ≥ 3.11
+except ModuleNotFoundError:  # pragma: no cover - older Pythons: the same parser from PyPI
+    import tomli as tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
