@@ -1,4 +1,5 @@
-"""An independent pure-Python integration of the APF planner (eq 15-16) with skyform's
+"""A pure-Python transliteration of skyform's APF planner (eq 15-16; a port of the Rust, so it
+shares its readings: the independent cross-check is tests/python/independent) with skyform's
 `detour` virtual force and a 5 m attraction limit, for the leader of §4.3
 (`scenarios/paper-4.3-detour.toml`: reference [0, t, t], obstacle [0, 80, 80] of radius
 50 m). Same RK4 with the virtual-force mode held over each 1 ms step.
