@@ -3,6 +3,7 @@
 //! `--shard K/M` and `merge` split one certificate over cluster jobs. The science (draws,
 //! judging, statistics) is `skyform::montecarlo`; this module owns files and progress.
 
+pub(crate) mod certificate;
 mod figure;
 mod files;
 

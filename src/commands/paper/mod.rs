@@ -263,6 +263,7 @@ pub fn paper(out: Option<PathBuf>, force: bool, readme: Option<&Path>) -> Result
         dir.path(),
         replays.map(|(_, r)| r.source.replace("/summary.json", "")),
     )?;
+    let montecarlo = super::montecarlo::certificate::certificate(dir.path())?;
     let mut claims = claims::claims(&|k| get_in("", k))?;
     let alternatives = sensitivity::ALTERNATIVES
         .iter()
@@ -284,6 +285,7 @@ pub fn paper(out: Option<PathBuf>, force: bool, readme: Option<&Path>) -> Result
     let mut blocks = vec![
         ("claims", claims::claims_table(&claims)),
         ("sensitivity", claims::sensitivity_table(&claims)),
+        ("montecarlo-4.1", montecarlo),
     ];
     blocks.extend(tables::tables(&results)?);
     std::fs::write(dir.path().join("readme.md"), readme::render(&blocks))
