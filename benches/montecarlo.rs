@@ -38,18 +38,19 @@ const VARIANTS: [&str; 3] = ["ptsmc-robust", "ptsmc-faithful", "ftsmc"];
 #[divan::bench(args = VARIANTS, sample_count = 10, sample_size = 1)]
 fn pipeline_16_samples(b: Bencher, variant: &str) {
     let (d, seed) = drawer(variant);
-    b.counter(ItemsCount::new(SAMPLES as usize)).bench_local(|| {
-        (0..SAMPLES)
-            .map(|i| {
-                let draw = d.draw(seed, i);
-                let file = d.apply(&draw);
-                file.validate().expect("valid draw");
-                let flight = fly(&file, &mut []).expect("no observer errors");
-                SampleResult::new(draw, &flight)
-            })
-            .filter(|r| r.within_bound)
-            .count()
-    });
+    b.counter(ItemsCount::new(SAMPLES as usize))
+        .bench_local(|| {
+            (0..SAMPLES)
+                .map(|i| {
+                    let draw = d.draw(seed, i);
+                    let file = d.apply(&draw);
+                    file.validate().expect("valid draw");
+                    let flight = fly(&file, &mut []).expect("no observer errors");
+                    SampleResult::new(draw, &flight)
+                })
+                .filter(|r| r.within_bound)
+                .count()
+        });
 }
 
 /// The same 16 sample files flown bare: world construction and executor only.
@@ -57,13 +58,14 @@ fn pipeline_16_samples(b: Bencher, variant: &str) {
 fn bare_simulation_16_samples(b: Bencher, variant: &str) {
     let (d, seed) = drawer(variant);
     let files: Vec<ScenarioFile> = (0..SAMPLES).map(|i| d.apply(&d.draw(seed, i))).collect();
-    b.counter(ItemsCount::new(SAMPLES as usize)).bench_local(|| {
-        files
-            .iter()
-            .map(|f| {
-                let mut w = World::new(f.world_setup());
-                run(&mut w, f.steps(), &mut []).expect("no observers")
-            })
-            .count()
-    });
+    b.counter(ItemsCount::new(SAMPLES as usize))
+        .bench_local(|| {
+            files
+                .iter()
+                .map(|f| {
+                    let mut w = World::new(f.world_setup());
+                    run(&mut w, f.steps(), &mut []).expect("no observers")
+                })
+                .count()
+        });
 }

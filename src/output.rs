@@ -372,7 +372,7 @@ pub fn set_progress_mode(mode: ProgressMode) {
     let _ = MODE.set(mode);
 }
 
-fn progress_mode() -> ProgressMode {
+pub(crate) fn progress_mode() -> ProgressMode {
     MODE.get().copied().unwrap_or(ProgressMode {
         quiet: false,
         every: 10.0,

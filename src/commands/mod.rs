@@ -49,7 +49,7 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
     }
 }
 
-fn set_progress(o: &crate::args::OutputArgs) -> Result<(), Failure> {
+pub(crate) fn set_progress(o: &crate::args::OutputArgs) -> Result<(), Failure> {
     if !(o.progress_every.is_finite() && o.progress_every >= 0.0) {
         return Err(Failure::input(anyhow!(
             "--progress-every {}: allowed a number of seconds >= 0",

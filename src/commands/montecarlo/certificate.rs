@@ -101,7 +101,7 @@ fn table(c: &Certificate, samples: u64, seed: u64) -> String {
     }));
     s.push_str(&row("≥ 99 % in every bin up to e0 =", &|t| {
         t.rate99_up_to_e0
-            .map_or("— (not in the first bin)".to_string(), |e| {
+            .map_or("— (first bin below 99 %)".to_string(), |e| {
                 format!("{} m", m(e))
             })
     }));

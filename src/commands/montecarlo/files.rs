@@ -99,7 +99,9 @@ impl Certificate {
                 t.wilson95[1],
                 t.bound,
                 t.rate99_up_to_e0
-                    .map_or("— (first bin below)".to_string(), |e| format!("{e:.3} m"))
+                    .map_or("— (first bin below 99 %)".to_string(), |e| format!(
+                        "{e:.3} m"
+                    ))
             );
         }
         s

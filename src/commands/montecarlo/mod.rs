@@ -7,9 +7,9 @@ pub(crate) mod certificate;
 mod figure;
 mod files;
 
-use super::{default_out, parse, parse_assignment, parse_value, set_threads, stem};
+use super::{default_out, parse, parse_assignment, parse_value, set_progress, set_threads, stem};
 use crate::args::{MonteCarloArgs, MonteCarloCommand};
-use crate::output::{AtomicDir, Interrupt};
+use crate::output::{progress_mode, AtomicDir, Interrupt};
 use crate::{exit, Failure};
 use anyhow::{anyhow, Context};
 use rayon::prelude::*;
@@ -24,10 +24,12 @@ pub fn dispatch(args: MonteCarloArgs) -> Result<u8, Failure> {
     match args.merge {
         Some(MonteCarloCommand::Merge { dirs, output }) => {
             set_threads(output.threads)?;
+            set_progress(&output)?;
             merge(&dirs, output.out, output.force)
         }
         None => {
             set_threads(args.output.threads)?;
+            set_progress(&args.output)?;
             let started = Instant::now();
             let path = args.scenario.expect("clap requires SCENARIO");
             let text = std::fs::read_to_string(&path)
@@ -268,6 +270,9 @@ struct Timing {
 
 impl Timing {
     fn report(&self, serial: f64) {
+        if progress_mode().quiet {
+            return;
+        }
         let total = self.worker + serial;
         eprintln!(
             "{} sample-runs in {:.2} s ({:.1} per second); outside the simulation (draws, checks, results, files): {:.2} % of {:.2} s of work",
@@ -280,25 +285,43 @@ impl Timing {
     }
 }
 
-/// The progress bar: done/total, ETA and the running rate within the bound.
+/// Progress on stderr: done/total, ETA and the running rate within the bound, as a bar on
+/// a terminal, otherwise as a plain line every `--progress-every` seconds; nothing with
+/// `--quiet`.
 struct Progress {
-    bar: indicatif::ProgressBar,
+    bar: Option<indicatif::ProgressBar>,
+    every: Option<std::time::Duration>,
+    total: u64,
+    start: Instant,
+    last_line: std::sync::Mutex<Instant>,
     within: AtomicU64,
     done: AtomicU64,
 }
 
 impl Progress {
     fn new(total: u64) -> Self {
-        let bar = indicatif::ProgressBar::new(total);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "montecarlo [{bar:30}] {pos}/{len} sample-runs, within bound {msg}, eta {eta}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
+        use std::io::IsTerminal;
+        let mode = progress_mode();
+        let terminal = std::io::stderr().is_terminal();
+        let bar = (terminal && !mode.quiet).then(|| {
+            let bar = indicatif::ProgressBar::new(total);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "montecarlo [{bar:30}] {pos}/{len} sample-runs, within bound {msg}, eta {eta}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            bar
+        });
+        let now = Instant::now();
         Self {
             bar,
+            every: (!terminal && !mode.quiet)
+                .then(|| std::time::Duration::from_secs_f64(mode.every)),
+            total,
+            start: now,
+            last_line: std::sync::Mutex::new(now),
             within: AtomicU64::new(0),
             done: AtomicU64::new(0),
         }
@@ -307,13 +330,29 @@ impl Progress {
     fn add(&self, within: bool) {
         let w = self.within.fetch_add(u64::from(within), Ordering::Relaxed) + u64::from(within);
         let d = self.done.fetch_add(1, Ordering::Relaxed) + 1;
-        self.bar
-            .set_message(format!("{:.1} %", 100.0 * w as f64 / d as f64));
-        self.bar.inc(1);
+        let rate = format!("{:.1} %", 100.0 * w as f64 / d as f64);
+        if let Some(bar) = &self.bar {
+            bar.set_message(rate.clone());
+            bar.inc(1);
+        }
+        if let Some(every) = self.every {
+            let mut last = self.last_line.lock().unwrap_or_else(|e| e.into_inner());
+            if last.elapsed() >= every && d < self.total {
+                *last = Instant::now();
+                let elapsed = self.start.elapsed().as_secs_f64();
+                let eta = elapsed * (self.total - d) as f64 / d as f64;
+                eprintln!(
+                    "montecarlo: {d}/{} sample-runs, within bound {rate}, elapsed {elapsed:.0} s, eta {eta:.0} s",
+                    self.total
+                );
+            }
+        }
     }
 
     fn finish(&self) {
-        self.bar.finish_and_clear();
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
     }
 }
 

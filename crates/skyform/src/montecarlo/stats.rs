@@ -98,8 +98,9 @@ pub struct Tally {
     pub wilson95: [f64; 2],
     /// The position bound (s).
     pub bound: f64,
-    /// Upper e0 edge of the last bin of the run of consecutive bins, from the smallest e0,
-    /// in which every bin has rate ≥ 0.99 (`null` if the first bin has less).
+    /// Upper e0 edge of the last bin of the run of consecutive non-empty bins, from the
+    /// smallest e0, in which every bin has rate ≥ 0.99 (`null` if the first non-empty bin
+    /// has less).
     pub rate99_up_to_e0: Option<f64>,
     /// The bin of largest e0 with rate ≥ 0.99, wherever it is (`null` if none).
     pub largest_bin_rate99: Option<[f64; 2]>,
@@ -131,7 +132,13 @@ impl Tally {
             b.wilson95 = wilson95(b.within_bound, b.n);
         }
         let ok = |b: &Bin| b.rate.is_some_and(|r| r >= 0.99);
-        let run = bins.iter().take_while(|b| ok(b)).last().map(|b| b.e0_max);
+        // empty bins hold no evidence either way: skipped
+        let run = bins
+            .iter()
+            .filter(|b| b.n > 0)
+            .take_while(|b| ok(b))
+            .last()
+            .map(|b| b.e0_max);
         let largest = bins
             .iter()
             .rev()
@@ -235,6 +242,38 @@ mod tests {
             "{lo} {hi}"
         );
         assert_eq!(wilson95(0, 0), None);
+    }
+
+    fn row(sample: u64, e0: f64, within: bool) -> SampleResult {
+        SampleResult {
+            sample,
+            e0,
+            completed: true,
+            settling_time: Some(if within { 1.0 } else { 9.0 }),
+            within_bound: within,
+            values: Vec::new(),
+            divergence: None,
+        }
+    }
+
+    #[test]
+    fn the_99_percent_run_skips_empty_bins_and_stops_at_the_first_low_one() {
+        let edges = [0.01, 0.1, 1.0, 10.0, 100.0];
+        // bin 0 empty, bin 1 all within, bin 2 half, bin 3 all within
+        let rows = [
+            row(0, 0.5, true),
+            row(1, 0.6, true),
+            row(2, 5.0, true),
+            row(3, 6.0, false),
+            row(4, 50.0, true),
+        ];
+        let t = Tally::new(&rows, &edges, 5.5);
+        assert_eq!(t.bins[0].n, 0);
+        assert_eq!(t.bins[0].rate, None);
+        assert_eq!(t.rate99_up_to_e0, Some(1.0));
+        assert_eq!(t.largest_bin_rate99, Some([10.0, 100.0]));
+        assert_eq!((t.within_bound, t.samples, t.rate), (4, 5, 0.8));
+        assert_eq!(worst_order(&rows, 2), vec![3, 0]);
     }
 
     #[test]
