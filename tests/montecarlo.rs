@@ -488,3 +488,56 @@ fn merge_refuses_shards_of_different_runs_and_missing_shards() {
         d,
     );
 }
+
+#[test]
+fn without_a_table_the_initial_error_is_drawn_log_uniform_in_0_01_to_10_m() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let sc = crate::common::scenario_path("paper-4.1-ptsmc.toml");
+    let out = d.join("o");
+    run_ok(
+        &[
+            "montecarlo",
+            sc.to_str().unwrap(),
+            "--samples",
+            "6",
+            "--seed",
+            "3",
+            "--set",
+            "simulation.duration=6.0",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        d,
+    );
+    let mc = json(&out.join("montecarlo.json"));
+    assert_eq!(mc["position_error"]["distribution"], "log-uniform");
+    assert_eq!(
+        mc["position_error"]["range"],
+        serde_json::json!([0.01, 10.0])
+    );
+    assert_eq!(
+        (mc["samples"].as_u64(), mc["seed"].as_u64()),
+        (Some(6), Some(3))
+    );
+    assert_eq!(mc["bins"].as_array().unwrap().len(), 10);
+    let rs = rows(&out.join("samples.csv"));
+    // only the position is drawn: three columns between the fixed ones and the tail
+    assert_eq!(rs[0].len(), 5 + 3 + 2);
+    for r in &rs {
+        let e0: f64 = r["e0"].parse().unwrap();
+        assert!(
+            (0.01 * (1.0 - 1e-9)..=10.0 * (1.0 + 1e-9)).contains(&e0),
+            "{e0}"
+        );
+        // e0 is the distance of the drawn start from ξ_r(0) = [1, 0, 0] (the helix)
+        let p: Vec<f64> = (0..3)
+            .map(|k| r[&format!("initial.position[{k}]")].parse().unwrap())
+            .collect();
+        let dist = ((p[0] - 1.0).powi(2) + p[1].powi(2) + p[2].powi(2)).sqrt();
+        assert!((dist - e0).abs() < 1e-12 * (1.0 + e0), "{dist} vs {e0}");
+    }
+    // no variants: everything in the directory itself, no comparison
+    assert!(!out.join("comparison.json").exists());
+    assert!(out.join("success_vs_e0.svg").exists());
+}

@@ -252,6 +252,49 @@ mod tests {
     }
 
     #[test]
+    fn every_quantity_lands_in_its_range_and_its_field() {
+        let text = "seed = 5\n[vehicle]\nmodel = \"rigid-body\"\n[[disturbance]]\nkind = \"gust\"\nsigma = 0.5\ntau = 1.0\n\
+            [montecarlo]\nposition_error = { distribution = \"uniform\", range = [1.0, 2.0] }\n\
+            velocity = [-1.0, 1.0]\nattitude_deg = [-10.0, 10.0]\nattitude_rate_deg = [-5.0, 5.0]\n\
+            mass_scale = [0.8, 1.2]\ninertia_scale = [0.5, 2.0]\ndrag_scale = [0.0, 3.0]\n\
+            motor_time_constant = [0.005, 0.03]\ndisturbance_scale = [0.5, 1.5]\ngust_seed = true\n";
+        let s = Scenario::from_toml(text).unwrap();
+        let f = &s.variants[0].file;
+        let d = Drawer::new(f.montecarlo.as_ref().unwrap(), f);
+        assert_eq!(d.columns().len(), 3 + 9 + 6);
+        for i in 0..50 {
+            let draw = d.draw(9, i);
+            assert!((1.0..=2.0).contains(&draw.e0), "{}", draw.e0);
+            let g = d.apply(&draw);
+            g.validate().unwrap();
+            assert!(g.montecarlo.is_none() && !g.initial.from_reference);
+            assert!(g.initial.velocity.iter().all(|v| (-1.0..1.0).contains(v)));
+            assert!(g
+                .initial
+                .attitude_deg
+                .iter()
+                .all(|v| (-10.0..10.0).contains(v)));
+            assert!(g
+                .initial
+                .attitude_rate_deg
+                .iter()
+                .all(|v| (-5.0..5.0).contains(v)));
+            let m = g.vehicle.mismatch;
+            assert!((0.8..1.2).contains(&m.mass) && (0.5..2.0).contains(&m.inertia));
+            assert!((0.0..3.0).contains(&m.drag));
+            assert!((0.005..0.03).contains(&g.vehicle.rotors.time_constant));
+            assert!((0.5..1.5).contains(&g.disturbance_scale));
+            assert_eq!(g.seed as f64, *draw.values.last().unwrap());
+            // the controller keeps the nominal model; the flown plant has the drawn one
+            let plant = g.vehicle.plant();
+            assert_eq!(plant.nominal().mass, 1.1);
+            assert_eq!(g.vehicle.actual().mass, 1.1 * m.mass);
+        }
+        // gust seeds differ between samples
+        assert_ne!(d.apply(&d.draw(9, 0)).seed, d.apply(&d.draw(9, 1)).seed);
+    }
+
+    #[test]
     fn enabling_a_quantity_keeps_the_others() {
         let a = drawer("");
         let b = drawer("mass_scale = [0.8, 1.2]\n");

@@ -144,4 +144,23 @@ mod tests {
         assert!(flight.settling_time.is_some_and(|t| t > 0.1));
         assert_eq!(flight.bound, 5.5);
     }
+
+    #[test]
+    fn a_heavier_vehicle_than_the_controller_knows_flies_differently() {
+        let text = "[simulation]\nduration = 6.0\n[initial]\nposition = [0.3, -0.2, 0.1]\n";
+        let heavy = format!("{text}[vehicle.mismatch]\nmass = 1.5\n");
+        let fly_text = |t: &str| {
+            let s = Scenario::from_toml(t).unwrap();
+            let f = &s.variants[0].file;
+            (
+                fly(f, &mut []).unwrap(),
+                f.world_setup().plant.nominal().mass,
+            )
+        };
+        let (nominal, m0) = fly_text(text);
+        let (mismatched, m1) = fly_text(&heavy);
+        // the controller is told the same mass; the flown one differs, so does the flight
+        assert_eq!((m0, m1), (1.1, 1.1));
+        assert_ne!(nominal.settling_time, mismatched.settling_time);
+    }
 }

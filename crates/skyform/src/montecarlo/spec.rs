@@ -206,14 +206,9 @@ impl MonteCarloFile {
             range(&mut out, "disturbance_scale", r, Some((0.0, true)), "");
         }
         if let Some(r) = self.motor_time_constant {
+            // RK4 on the motor lag needs τ_m ≥ dt (as vehicle.rotors.time_constant)
             let dt = f.simulation.dt;
-            range(
-                &mut out,
-                "motor_time_constant",
-                r,
-                Some((dt, true)),
-                " s (at least simulation.dt)",
-            );
+            range(&mut out, "motor_time_constant", r, Some((dt, true)), " s");
         }
         let rigid = f.vehicle.model == PlantModel::RigidBody;
         for (key, given) in [
