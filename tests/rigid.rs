@@ -75,7 +75,7 @@ fn motor_lag_up_to_10_ms_is_tolerated() {
     assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
     // it flies, less precisely (measured steady max |e_z| 10.5 mm vs 6.4 mm without lag)
     let ez = sum.agents[0].steady_max_abs_ez.unwrap();
-    assert!(ez > 0.007 && ez < 0.02, "{ez}");
+    assert!((ez - 0.01052).abs() <= 5e-5, "{ez}");
 }
 
 #[test]
@@ -105,9 +105,126 @@ inertia = [0.0123, 0.0123, 0.0224]
     // the attitude loop asks for hundreds of rad/s² (measured 589 rad/s² in roll), which
     // with J = 0.0123 kg·m² and a 0.21 m arm needs up to 55 N on one rotor (hover 2.7 N)
     let peak = sum.agents[0].peak_tau.iter().fold(0.0f64, |m, t| m.max(*t));
-    assert!(peak > 300.0, "{peak}");
+    // pinned to the README's numbers, ±1 % (they are printed to two or three digits)
+    assert!((peak - 589.0).abs() <= 5.9, "{peak}");
     let demand = sum.agents[0].peak_rotor_demand;
-    assert!(demand > 30.0, "{demand} N");
+    assert!((demand - 55.0).abs() <= 0.55, "{demand} N");
     let (real, _) = hover("min_thrust = 0.0\nmax_thrust = 8.0");
-    assert!(matches!(real, Outcome::Diverged(_)), "{real:?}");
+    let Outcome::Diverged(d) = real else {
+        panic!("{real:?}")
+    };
+    // lost at 0.73 s (README)
+    assert!((d.t - 0.73).abs() <= 0.005, "{d:?}");
+}
+
+/// Flown positions of agent 0 at every step.
+struct Flown(Vec<skyform::math::Vec3>);
+
+impl skyform::sim::Observer for Flown {
+    fn observe(&mut self, s: &skyform::sim::StepView<'_>) -> Result<(), skyform::sim::SimError> {
+        self.0.push(s.samples[0].kin.position);
+        Ok(())
+    }
+}
+
+fn flown(file: &skyform::scenario::ScenarioFile) -> Vec<skyform::math::Vec3> {
+    let mut w = skyform::sim::World::new(file.world_setup());
+    let mut p = Flown(Vec::new());
+    skyform::sim::run(&mut w, file.steps(), &mut [&mut p]).expect("runs");
+    p.0
+}
+
+/// The README's rigid-body table and the numbers of the paragraph below it, pinned.
+/// Tolerances: settling times ±2 ms (read at the 1 ms step), divergence times ±2 ms,
+/// steady errors ±0.05 mm (the table prints 0.1 mm), rotor demands ±0.1 %.
+#[test]
+fn rigid_body_numbers_match_the_readme() {
+    use skyform::control::{AttitudeLaw, FtsmcAttitude, FtsmcPosition, PositionLaw};
+    let s = scenario("rigid-4.1.toml");
+    let file = |name: &str| {
+        s.variants
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("variant {name}"))
+            .file
+            .clone()
+    };
+    let settles = |sum: &RunSummary, want: f64, what: &str| {
+        let t = sum.position_settling().unwrap_or(f64::NAN);
+        assert!(
+            (t - want).abs() <= 2e-3,
+            "{what}: settles {t} s, README {want}"
+        );
+    };
+    let steady = |sum: &RunSummary, want_mm: f64, what: &str| {
+        let e = sum.agents[0].steady_max_abs_ez.expect("steady window") * 1e3;
+        assert!(
+            (e - want_mm).abs() <= 0.05,
+            "{what}: steady {e} mm, README {want_mm}"
+        );
+    };
+    let diverges = |f: &skyform::scenario::ScenarioFile, want: f64, what: &str| {
+        let (o, _) = simulate(f);
+        let Outcome::Diverged(d) = o else {
+            panic!("{what} completed")
+        };
+        assert!(
+            (d.t - want).abs() <= 2e-3,
+            "{what}: diverges {} s, README {want}",
+            d.t
+        );
+    };
+
+    let paper = file("paper-model");
+    let ideal = file("rigid-ideal");
+    let (_, sp) = simulate(&paper);
+    let (_, si) = simulate(&ideal);
+    settles(&sp, 1.512, "paper-model");
+    steady(&sp, 6.4, "paper-model");
+    settles(&si, 1.511, "rigid-ideal");
+    steady(&si, 6.3, "rigid-ideal");
+    // the rigid body with ideal rotors stays within 2.7 mm of the paper model over 20 s
+    let gap = flown(&paper)
+        .iter()
+        .zip(flown(&ideal))
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!((gap - 2.697e-3).abs() <= 0.01e-3, "gap {gap} m");
+    // peak rotor demand with the paper's J: 31 330 N on one rotor
+    let demand = si.agents[0].peak_rotor_demand;
+    assert!((demand - 31_330.0).abs() <= 31.0, "{demand} N");
+
+    for (tc, settle, mm) in [(0.005, Some(1.461), 8.8), (0.01, None, 10.5)] {
+        let mut f = ideal.clone();
+        f.vehicle.rotors.time_constant = tc;
+        let (o, sum) = simulate(&f);
+        assert!(matches!(o, Outcome::Completed { .. }), "{tc}: {o:?}");
+        match settle {
+            Some(t) => settles(&sum, t, "rigid-ideal with lag"),
+            // z never gets back under 0.01 m for good
+            None => assert_eq!(sum.agents[0].position[2].settling_time, None),
+        }
+        steady(&sum, mm, "rigid-ideal with lag");
+    }
+    diverges(&file("rigid-lag"), 0.094, "rigid-lag");
+    diverges(&file("rigid-limits"), 2.145, "rigid-limits");
+    diverges(&file("rigid-realistic"), 0.229, "rigid-realistic");
+
+    // the FTSMC baseline survives the 20 ms lag (settles 1.627 s) but not the rotor limits
+    let ftsmc = |mut f: skyform::scenario::ScenarioFile| {
+        f.controller.position = PositionLaw::Ftsmc(FtsmcPosition::default());
+        f.controller.attitude = AttitudeLaw::Ftsmc(FtsmcAttitude::default());
+        f
+    };
+    let (o, sum) = simulate(&ftsmc(file("rigid-lag")));
+    assert!(
+        matches!(o, Outcome::Completed { .. }),
+        "FTSMC with lag: {o:?}"
+    );
+    settles(&sum, 1.627, "FTSMC with 20 ms lag");
+    let (o, _) = simulate(&ftsmc(file("rigid-limits")));
+    assert!(
+        matches!(o, Outcome::Diverged(_)),
+        "FTSMC with limits: {o:?}"
+    );
 }

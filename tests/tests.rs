@@ -12,4 +12,5 @@ mod paper42;
 mod paper43;
 mod reliability;
 mod rigid;
+mod swarm;
 mod view;
