@@ -210,6 +210,11 @@ def test_swarm_1000_replay_is_under_budget_and_opens(browser, tmp_path):
     print(f"swarm-1000 replay: {size} bytes, first frames after {seconds:.1f} s")
     assert page.page.evaluate("window.skyformViewer.agents") == 1000
     assert re.search(r"All 11 recorded frames", page.page.inner_text("#note"))
+    # playback rate, reported, not asserted (software WebGL on a shared 2-core machine)
+    r0 = page.page.evaluate("window.skyformViewer.state().rendered")
+    page.page.wait_for_timeout(2000)
+    fps = (page.page.evaluate("window.skyformViewer.state().rendered") - r0) / 2
+    print(f"swarm-1000 replay: {fps:.1f} frames/s while playing")
     page.page.click("#play")
     page.slide_to(0)
     before = page.canvas_pixels()
@@ -217,5 +222,36 @@ def test_swarm_1000_replay_is_under_budget_and_opens(browser, tmp_path):
     after = page.canvas_pixels()
     changed = int((np.abs(after - before).max(axis=2) > 40).sum())
     assert changed > 1000, f"only {changed} pixels changed in 5 s of a 1 000-agent swarm"
+    assert page.errors == [], page.errors
+    assert page.external_requests() == [], page.external_requests()
+
+
+def test_a_10000_agent_run_opens(browser, tmp_path):
+    import numpy as np
+
+    # swarm-1000's obstacles with a 40 × 10 × 25 lattice (10 000 agents, clear of the
+    # spheres), 0.5 s of flight: 2 frames, to keep CI time down
+    out = tmp_path / "swarm10k"
+    skyform(
+        "run", "scenarios/swarm-1000.toml",
+        "--set", "formation.lattice.count=[40,10,25]",
+        "--set", "simulation.duration=0.5",
+        "--out", str(out), "--replay", "--quiet",
+    )
+    html = out / "replay.html"
+    assert html.stat().st_size <= BUDGET_BYTES
+    page = Page(browser, html)
+    seconds = page.open(timeout_s=SWARM_OPEN_SECONDS * 2)
+    print(f"10 000-agent replay: {html.stat().st_size} bytes, first frames after {seconds:.1f} s")
+    assert page.page.evaluate("window.skyformViewer.agents") == 10_000
+    page.page.click("#play")
+    page.slide_to(0.5)
+    pixels = page.canvas_pixels()
+    colours = len(np.unique(pixels.reshape(-1, 3), axis=0))
+    assert colours > 200, f"canvas has only {colours} colours"
+    # a pick among 10 000 instanced agents
+    p = page.page.evaluate("window.skyformViewer.screenPosition(9999)")
+    page.page.mouse.click(p["x"], p["y"])
+    assert page.page.inner_text("#pick-id").startswith("agent ")
     assert page.errors == [], page.errors
     assert page.external_requests() == [], page.external_requests()

@@ -10,13 +10,16 @@ function start() {
   let last = performance.now();
   let frames = 0;
   const loop = (now) => {
-    ui.tick(Math.min((now - last) / 1000, 0.25));
+    ui.tick(Math.min((now - last) / 1000, 1)); // at most 1 s per frame (after a hidden tab)
     last = now;
-    viewer.render();
-    frames++;
+    if (viewer.dirty) {
+      viewer.render();
+      frames++;
+    }
     requestAnimationFrame(loop);
   };
   viewer.render();
+  frames++;
   requestAnimationFrame(loop);
   // For scripted use (the browser test): positions on screen, seeking, state.
   window.skyformViewer = {

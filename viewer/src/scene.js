@@ -18,10 +18,12 @@ export const COLORS = {
 };
 /** Above this many agents only the leader's and the picked agent's paths are drawn. */
 export const ALL_PATHS_MAX = 50;
+/** Above this many agents: no antialiasing, pixel ratio 1, coarse rotors (software WebGL). */
+export const SWARM = 200;
 /** Above this many agents the leader-follower links are not drawn. */
 export const LINKS_MAX = 64;
 
-function quadrotorGeometry() {
+function quadrotorGeometry(segments) {
   // arm span 1 (rotor centre to rotor centre across), nose along body +x
   const parts = [];
   for (const angle of [Math.PI / 4, -Math.PI / 4]) {
@@ -35,7 +37,7 @@ function quadrotorGeometry() {
   parts.push(nose);
   const r = 0.5 / Math.SQRT2;
   for (const [sx, sy] of [[1, 1], [1, -1], [-1, 1], [-1, -1]]) {
-    const rotor = new THREE.CylinderGeometry(0.17, 0.17, 0.02, 20);
+    const rotor = new THREE.CylinderGeometry(0.17, 0.17, 0.02, segments);
     rotor.rotateX(Math.PI / 2);
     rotor.translate(sx * r, sy * r, 0.04);
     parts.push(rotor);
@@ -94,8 +96,10 @@ export class Viewer {
   constructor(container, d) {
     this.d = d;
     this.container = container;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true });
-    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+    const swarm = d.n > SWARM;
+    this.renderer = new THREE.WebGLRenderer({ antialias: !swarm });
+    this.renderer.setPixelRatio(swarm ? 1 : Math.min(window.devicePixelRatio || 1, 2));
+    this.dirty = true; // render only when something changed
     container.appendChild(this.renderer.domElement);
     this.scene = new THREE.Scene();
     this.scene.background = new THREE.Color(COLORS.background);
@@ -114,6 +118,7 @@ export class Viewer {
     this.controls.target.copy(this.center);
     this.controls.enableDamping = false;
     this.controls.update();
+    this.controls.addEventListener('change', () => { this.dirty = true; });
 
     this.scene.add(new THREE.HemisphereLight(0xdde8ff, 0x303540, 1.6));
     const sun = new THREE.DirectionalLight(0xffffff, 1.6);
@@ -180,7 +185,7 @@ export class Viewer {
 
   addAgents() {
     const d = this.d;
-    this.agents = new THREE.InstancedMesh(quadrotorGeometry(), new THREE.MeshLambertMaterial(), d.n);
+    this.agents = new THREE.InstancedMesh(quadrotorGeometry(d.n > SWARM ? 6 : 20), new THREE.MeshLambertMaterial(), d.n);
     this.agents.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
     this.baseColor = [];
     const c = new THREE.Color();
@@ -267,6 +272,7 @@ export class Viewer {
     group.add(polyline(d, d.p, i, this.baseColor[i]));
     this.pathGroups.set(i, group);
     this.paths.add(group);
+    this.dirty = true;
   }
 
   hidePaths(i) {
@@ -278,11 +284,13 @@ export class Viewer {
       if (o.material) o.material.dispose();
     });
     this.pathGroups.delete(i);
+    this.dirty = true;
   }
 
   // Swarms: every flown path at once, faint (one draw call).
   setAllFlown(on) {
     const d = this.d;
+    this.dirty = true;
     if (!on) {
       if (this.allFlown) {
         this.scene.remove(this.allFlown);
@@ -314,11 +322,13 @@ export class Viewer {
     this.renderer.setSize(w, h);
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
+    this.dirty = true;
   }
 
   // Places everything at `time`.
   setTime(time) {
     const d = this.d;
+    this.dirty = true;
     this.time = Math.min(Math.max(time, d.t[0]), d.t[d.K - 1]);
     const { k, f } = locate(d, this.time);
     const att = new Float32Array(3);
@@ -419,7 +429,7 @@ export class Viewer {
   }
 
   render() {
-    this.controls.update();
+    this.dirty = false;
     this.renderer.render(this.scene, this.camera);
   }
 }

@@ -35,6 +35,15 @@ export class Ui {
     if (d.n > 64) notes.push('Formation links not drawn (more than 64 agents).');
     $('note').textContent = notes.join(' ');
     if (d.n > ALL_PATHS_MAX) $('allpaths-row').hidden = false;
+    // legend rows of what this run does not have
+    const absent = {
+      followers: d.n < 2,
+      'vf-obstacle': !d.vf.some((v) => v.kind === 'obstacle'),
+      'vf-inter': !d.vf.some((v) => v.kind === 'inter-agent'),
+      links: !viewer.links,
+      obstacles: d.obstacles.length === 0,
+    };
+    for (const el of document.querySelectorAll('[data-row]')) el.hidden = absent[el.dataset.row];
 
     const slider = $('time');
     slider.min = String(this.t0);
@@ -220,6 +229,6 @@ export class Ui {
         this.seek(this.t1);
         this.setPlaying(false);
       } else this.seek(t);
-    } else if (this.v.follow >= 0) this.v.setTime(this.v.time);
+    }
   }
 }
