@@ -268,22 +268,33 @@ fn rates_intervals_and_pairs_follow_from_the_rows() {
     assert_eq!(pair["neither"], count(|a, b| !a && !b));
 }
 
-#[test]
-fn every_worst_sample_replays_to_its_row() {
-    let (dir, sc) = setup(SCENARIO);
+/// Runs `body` and replays every worst sample of each of `variants` (none: the directory
+/// itself) with `skyform run`; returns how many were replayed.
+fn replay_worst(body: &str, variants: &[&str], worst: usize) -> usize {
+    let (dir, sc) = setup(body);
     let d = dir.path();
     let out = d.join("o");
     run_ok(&["montecarlo", &sc, "--out", out.to_str().unwrap()], d);
     let mut replayed = 0;
-    for v in ["robust", "faithful"] {
-        let rs = rows(&out.join(v).join("samples.csv"));
-        let mut files: Vec<PathBuf> = std::fs::read_dir(out.join(v).join("worst"))
+    let list: Vec<&str> = if variants.is_empty() {
+        vec![""]
+    } else {
+        variants.to_vec()
+    };
+    for v in list {
+        let vdir = if v.is_empty() {
+            out.clone()
+        } else {
+            out.join(v)
+        };
+        let rs = rows(&vdir.join("samples.csv"));
+        let mut files: Vec<PathBuf> = std::fs::read_dir(vdir.join("worst"))
             .expect("worst/")
             .map(|e| e.unwrap().path())
             .filter(|p| p.extension().is_some_and(|x| x == "toml"))
             .collect();
         files.sort();
-        assert_eq!(files.len(), 4, "montecarlo.worst = 4");
+        assert_eq!(files.len(), worst, "montecarlo.worst");
         for f in files {
             let i: usize = f
                 .file_stem()
@@ -338,7 +349,48 @@ fn every_worst_sample_replays_to_its_row() {
             replayed += 1;
         }
     }
-    assert_eq!(replayed, 8);
+    replayed
+}
+
+#[test]
+fn every_worst_sample_replays_to_its_row() {
+    assert_eq!(replay_worst(SCENARIO, &["robust", "faithful"], 4), 8);
+}
+
+#[test]
+fn worst_samples_with_every_quantity_drawn_replay_on_the_rigid_body() {
+    let body = r#"
+name = "mc-rigid"
+[simulation]
+duration = 6.0
+[reference]
+kind = "helix"
+radius = 1.0
+rate = 0.5
+climb = 0.5
+[vehicle]
+model = "rigid-body"
+[[disturbance]]
+kind = "gust"
+sigma = 0.3
+tau = 0.5
+[montecarlo]
+samples = 6
+seed = 2
+worst = 6
+position_error = { distribution = "uniform", range = [0.2, 3.0] }
+velocity = [-0.3, 0.3]
+attitude_deg = [-5.0, 5.0]
+attitude_rate_deg = [-10.0, 10.0]
+mass_scale = [0.9, 1.1]
+inertia_scale = [0.8, 1.25]
+drag_scale = [0.5, 2.0]
+motor_time_constant = [0.002, 0.01]
+disturbance_scale = [0.5, 1.5]
+gust_seed = true
+"#;
+    // all six: never settled, settled and (depending on the draws) diverged ones
+    assert_eq!(replay_worst(body, &[], 6), 6);
 }
 
 /// Bad input: exit 2, a message naming the field or flag and the allowed range, and no
