@@ -257,11 +257,7 @@ pub(super) fn finalize(
         let vdir = variant_dir(dir, plan, v);
         create(&vdir)?;
         write_samples(&vdir.join("samples.csv"), &header(plan, v), rows)?;
-        let bound = vp
-            .drawer
-            .apply(&vp.drawer.draw(plan.seed, 0))
-            .bounds()
-            .position;
+        let bound = vp.drawer.base().bounds().position;
         let tally = Tally::new(rows, &edges, bound);
         write_json(
             &vdir.join("montecarlo.json"),

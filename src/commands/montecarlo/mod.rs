@@ -190,19 +190,22 @@ impl Plan {
 
     /// Checks every drawn sample file before anything is flown.
     fn check_draws(&self, k: u64, m: u64) -> Result<(), Failure> {
-        self.indices(k, m).par_bridge().try_for_each(|i| {
-            for v in &self.variants {
+        let indices: Vec<u64> = self.indices(k, m).collect();
+        // the first invalid sample (lowest index), whatever the thread count
+        let bad = indices.par_iter().find_map_first(|&i| {
+            self.variants.iter().find_map(|v| {
                 let file = v.drawer.apply(&v.drawer.draw(self.seed, i));
-                if let Err(errors) = file.validate() {
-                    let e = &errors[0];
-                    return Err(Failure::input(anyhow!(
-                        "sample {i} of variant \"{}\" draws an invalid scenario: {e}; narrow the [montecarlo] ranges",
-                        v.name
-                    )));
-                }
-            }
-            Ok(())
-        })
+                file.validate()
+                    .err()
+                    .map(|errors| (i, v.name.clone(), errors[0].clone()))
+            })
+        });
+        match bad {
+            None => Ok(()),
+            Some((i, name, e)) => Err(Failure::input(anyhow!(
+                "sample {i} of variant \"{name}\" draws an invalid scenario: {e}; narrow the [montecarlo] ranges"
+            ))),
+        }
     }
 
     /// Flies shard k of m; rows per variant, sorted by sample.

@@ -120,6 +120,11 @@ impl Drawer {
         }
     }
 
+    /// The variant the draws are written into.
+    pub fn base(&self) -> &ScenarioFile {
+        &self.base
+    }
+
     /// Names of the drawn values: their dotted scenario paths.
     pub fn columns(&self) -> &[String] {
         &self.columns
