@@ -216,6 +216,46 @@ fn malformed_or_truncated_run_folders_exit_2_and_write_nothing() {
             })
         },
     );
+    rejects(
+        &run,
+        "nan-in-completed-run",
+        "`x` = NaN is not finite (float32) in a completed run",
+        |d| {
+            edit(&csv(d), |s| {
+                let mut lines: Vec<String> = s.lines().map(str::to_string).collect();
+                let mut f: Vec<String> = lines[9].split(',').map(str::to_string).collect();
+                f[2] = "NaN".into();
+                lines[9] = f.join(",");
+                lines.join("\n") + "\n"
+            })
+        },
+    );
+    // a diverged run whose last frame is not finite is shown up to the frame before
+    let diverged = run.parent().unwrap().join("diverged");
+    std::fs::create_dir_all(&diverged).unwrap();
+    for file in ["timeseries.csv", "summary.json"] {
+        std::fs::copy(run.join(file), diverged.join(file)).unwrap();
+    }
+    edit(&sum(&diverged), |s| {
+        s.replacen("\"completed\"", "\"diverged\"", 1)
+    });
+    edit(&csv(&diverged), |s| {
+        let mut lines: Vec<String> = s.lines().map(str::to_string).collect();
+        let last = lines.len() - 2; // agent 1 of the last frame (t = 5 s)
+        let mut f: Vec<String> = lines[last].split(',').map(str::to_string).collect();
+        f[3] = "inf".into();
+        lines[last] = f.join(",");
+        lines.join("\n") + "\n"
+    });
+    let o = skyform(&["view", diverged.to_str().unwrap()], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("replay of 3 agents, 50 of 50 frames"),
+        "{}",
+        text(&o)
+    );
+    let page = std::fs::read_to_string(diverged.join("replay.html")).unwrap();
+    assert!(page.contains("not finite; shown up to t = 4.9 s."));
     // a folder of variants names them
     let parent = dir.path().join("variants");
     std::fs::create_dir_all(parent.join("a")).unwrap();

@@ -50,7 +50,10 @@ export class Ui {
     slider.max = String(this.t1);
     slider.step = 'any';
     slider.addEventListener('input', () => this.seek(Number(slider.value)));
-    $('play').addEventListener('click', () => this.setPlaying(!this.playing));
+    $('play').addEventListener('click', (e) => {
+      this.setPlaying(!this.playing);
+      e.currentTarget.blur(); // Space is ours, not a second click of a focused button
+    });
     const speed = $('speed');
     const want = (this.t1 - this.t0) / 20;
     const def = NICE_SPEEDS.reduce((b, s) => (Math.abs(Math.log(s / want)) < Math.abs(Math.log(b / want)) ? s : b), 1);
