@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod crosscheck;
 mod everyday;
+mod flight;
 mod montecarlo;
 mod paper;
 mod paper41;

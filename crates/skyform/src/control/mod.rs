@@ -5,10 +5,12 @@
 //! estimator reads) and the *control* (which uses the estimate), so that one controller
 //! serves with and without an estimator.
 
+pub mod allocation;
 pub mod command;
 pub mod filter;
 pub mod ftsmc;
 pub mod ptsmc;
+pub mod se3;
 
 use crate::math::Vec3;
 use crate::plant::{Kinematics, NominalModel};
@@ -19,6 +21,7 @@ pub use command::{extract, Command, CommandGuard};
 pub use filter::{CommandFilter, FilterStart};
 pub use ftsmc::{FtsmcAttitude, FtsmcPosition};
 pub use ptsmc::{PtsmcAttitude, PtsmcPosition};
+pub use se3::{Se3Attitude, Se3Position};
 
 /// Errors and sliding variable of one loop at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,7 +72,7 @@ pub trait AttitudeControl {
     fn settling_bound(&self) -> f64;
 }
 
-/// Position law selected in a scenario: `kind = "ptsmc" | "ftsmc"`.
+/// Position law selected in a scenario: `kind = "ptsmc" | "ftsmc" | "se3"`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum PositionLaw {
@@ -77,6 +80,8 @@ pub enum PositionLaw {
     Ptsmc(PtsmcPosition),
     /// Fixed-time SMC baseline (spec §8).
     Ftsmc(FtsmcPosition),
+    /// Beyond the paper: the SE(3) controller's PD position loop (FLIGHT.md §2).
+    Se3(Se3Position),
 }
 
 impl Default for PositionLaw {
@@ -85,7 +90,7 @@ impl Default for PositionLaw {
     }
 }
 
-/// Attitude law selected in a scenario: `kind = "ptsmc" | "ftsmc"`.
+/// Attitude law selected in a scenario: `kind = "ptsmc" | "ftsmc" | "se3"`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum AttitudeLaw {
@@ -93,6 +98,9 @@ pub enum AttitudeLaw {
     Ptsmc(PtsmcAttitude),
     /// Fixed-time SMC baseline (spec §8).
     Ftsmc(FtsmcAttitude),
+    /// Beyond the paper: the geometric SE(3) attitude loop (FLIGHT.md §2), which takes
+    /// its target from the thrust acceleration U itself (the command filter is unused).
+    Se3(Se3Attitude),
 }
 
 impl Default for AttitudeLaw {
@@ -106,6 +114,7 @@ impl PositionLaw {
         match self {
             PositionLaw::Ptsmc(c) => c,
             PositionLaw::Ftsmc(c) => c,
+            PositionLaw::Se3(c) => c,
         }
     }
 }
@@ -134,6 +143,7 @@ impl AttitudeLaw {
         match self {
             AttitudeLaw::Ptsmc(c) => c,
             AttitudeLaw::Ftsmc(c) => c,
+            AttitudeLaw::Se3(c) => c,
         }
     }
 }

@@ -210,7 +210,7 @@ impl MonteCarloFile {
             let dt = f.simulation.dt;
             range(&mut out, "motor_time_constant", r, Some((dt, true)), " s");
         }
-        let rigid = f.vehicle.model == PlantModel::RigidBody;
+        let rigid = f.vehicle.model != PlantModel::Paper;
         for (key, given) in [
             ("inertia_scale", self.inertia_scale.is_some()),
             ("motor_time_constant", self.motor_time_constant.is_some()),
@@ -218,7 +218,7 @@ impl MonteCarloFile {
             if given && !rigid {
                 out.push((
                     format!("montecarlo.{key}"),
-                    "has no effect on the paper model (Ä = τ has no inertia or motors); allowed only with vehicle.model = \"rigid-body\"".into(),
+                    "has no effect on the paper model (Ä = τ has no inertia or motors); allowed only with vehicle.model = \"rigid-body\" or \"rotor-speed\"".into(),
                 ));
             }
         }

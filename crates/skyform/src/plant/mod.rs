@@ -5,10 +5,14 @@
 //! rigid body with quaternion attitude) can be added without touching them.
 
 pub mod paper;
+pub mod presets;
 pub mod rigid;
+pub mod rotor;
 
 pub use paper::PaperQuadrotor;
+pub use presets::Preset;
 pub use rigid::{RigidQuadrotor, RotorParams};
+pub use rotor::RotorSpeedQuadrotor;
 
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
@@ -77,12 +81,19 @@ pub enum PlantModel {
     /// Beyond the paper: a rigid body with quaternion attitude and four rotors
     /// ([`RigidQuadrotor`]).
     RigidBody,
+    /// Beyond the paper: the rigid body with RotorPy's rotor-speed model (lag on rotor
+    /// speed, thrust k_η ω², rotor positions; [`RotorSpeedQuadrotor`]).
+    RotorSpeed,
 }
 
 /// Physical parameters of one quadrotor (paper §4 values by default).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct VehicleParams {
+    /// An airframe whose parameters are the base of this table ([`Preset`]; FLIGHT.md
+    /// §1.5). Default none (the paper's vehicle).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preset: Option<Preset>,
     /// Mass m (kg). Paper: 1.1.
     pub mass: f64,
     /// Gravity g (m/s²). Paper: 9.81.
@@ -130,6 +141,7 @@ impl Default for Mismatch {
 impl Default for VehicleParams {
     fn default() -> Self {
         Self {
+            preset: None,
             mass: 1.1,
             gravity: 9.81,
             drag: [0.1, 0.1, 0.1],
@@ -174,6 +186,7 @@ impl VehicleParams {
         match self.model {
             PlantModel::Paper => std::sync::Arc::new(PaperQuadrotor::new(*self)),
             PlantModel::RigidBody => std::sync::Arc::new(RigidQuadrotor::new(*self)),
+            PlantModel::RotorSpeed => std::sync::Arc::new(RotorSpeedQuadrotor::new(*self)),
         }
     }
 

@@ -29,6 +29,26 @@ pub struct RotorParams {
     pub min_thrust: Option<f64>,
     /// Largest rotor thrust (N); `None` = unlimited. [choice] none.
     pub max_thrust: Option<f64>,
+    /// Thrust coefficient k_η (N/(rad/s)²), rotor-speed model only: T_i = k_η ω_i².
+    /// [choice] 5e-6 (px4-quadx).
+    pub thrust_coefficient: f64,
+    /// Yaw-moment coefficient k_m (N·m/(rad/s)²), rotor-speed model only: Q_i = d_i k_m ω_i².
+    /// [choice] 1e-7 (px4-quadx).
+    pub moment_coefficient: f64,
+    /// Lowest rotor speed ω_min (rad/s), rotor-speed model only. [choice] 0.
+    pub min_speed: f64,
+    /// Highest rotor speed ω_max (rad/s), rotor-speed model only. [choice] 1000.
+    pub max_speed: f64,
+    /// Rotor hub positions (x, y) in the body frame (m), rotor-speed model only; `None` =
+    /// an X at radial distance `vehicle.arm`: (+ℓ, +ℓ), (+ℓ, −ℓ), (−ℓ, −ℓ), (−ℓ, +ℓ),
+    /// ℓ = arm/√2 (RotorPy's crazyflie/hummingbird order).
+    pub positions: Option<[[f64; 2]; 4]>,
+    /// Spin directions d_i = ±1 (+1: reaction torque along +z_B), rotor-speed model only.
+    /// [choice] [1, −1, 1, −1].
+    pub directions: [f64; 4],
+    /// Allocation of the rotor-speed model: `"plain"` (A⁻¹ then clip each rotor, as
+    /// RotorPy) or `"prioritised"` (roll/pitch, then collective, then yaw). [choice] plain.
+    pub allocation: crate::control::allocation::AllocationMode,
 }
 
 impl Default for RotorParams {
@@ -38,6 +58,13 @@ impl Default for RotorParams {
             time_constant: 0.0,
             min_thrust: None,
             max_thrust: None,
+            thrust_coefficient: 5e-6,
+            moment_coefficient: 1e-7,
+            min_speed: 0.0,
+            max_speed: 1000.0,
+            positions: None,
+            directions: [1.0, -1.0, 1.0, -1.0],
+            allocation: Default::default(),
         }
     }
 }
@@ -63,23 +90,23 @@ pub struct RigidQuadrotor {
     pub known_inertia: Vec3,
 }
 
-fn v3(x: &[f64], i: usize) -> Vec3 {
+pub(super) fn v3(x: &[f64], i: usize) -> Vec3 {
     Vec3::new(x[i], x[i + 1], x[i + 2])
 }
 
-fn put(dx: &mut [f64], i: usize, v: &Vec3) {
+pub(super) fn put(dx: &mut [f64], i: usize, v: &Vec3) {
     dx[i..i + 3].copy_from_slice(v.as_slice());
 }
 
 /// W(A): body rates from Euler rates, ω = W Ȧ (ZYX, A = [φ, θ, ψ]).
-fn euler_to_body(a: &Vec3) -> Matrix3<f64> {
+pub(super) fn euler_to_body(a: &Vec3) -> Matrix3<f64> {
     let (sp, cp) = a.x.sin_cos();
     let (st, ct) = a.y.sin_cos();
     Matrix3::new(1.0, 0.0, -st, 0.0, cp, sp * ct, 0.0, -sp, cp * ct)
 }
 
 /// Ẇ(A, Ȧ).
-fn euler_to_body_rate(a: &Vec3, ad: &Vec3) -> Matrix3<f64> {
+pub(super) fn euler_to_body_rate(a: &Vec3, ad: &Vec3) -> Matrix3<f64> {
     let (sp, cp) = a.x.sin_cos();
     let (st, ct) = a.y.sin_cos();
     let (pd, td) = (ad.x, ad.y);
@@ -94,6 +121,33 @@ fn euler_to_body_rate(a: &Vec3, ad: &Vec3) -> Matrix3<f64> {
         -cp * pd,
         -sp * ct * pd - cp * st * td,
     )
+}
+
+/// Kinematics of a state `[P, Ṗ, q(w, x, y, z), ω, …]` (the rigid-body layout).
+pub(super) fn body_kinematics(x: &[f64]) -> Kinematics {
+    let (roll, pitch, yaw) = RigidQuadrotor::attitude(x).euler_angles();
+    let attitude = Vec3::new(roll, pitch, yaw);
+    let w = euler_to_body(&attitude);
+    // Ȧ = W⁻¹ω; W is singular at 90° pitch, where the run is stopped as diverged
+    let attitude_rate = w
+        .try_inverse()
+        .map_or(Vec3::repeat(f64::NAN), |wi| wi * v3(x, 10));
+    Kinematics {
+        position: v3(x, 0),
+        velocity: v3(x, 3),
+        attitude,
+        attitude_rate,
+    }
+}
+
+/// The body torque that gives the Euler-angle acceleration τ in state `x` (rigid-body
+/// layout) with inertia `j`: ω̇_d = W τ + Ẇ Ȧ, τ_b = J ω̇_d + ω × Jω.
+pub(super) fn body_torque(x: &[f64], j: &Vec3, tau: &Vec3) -> Vec3 {
+    let k = body_kinematics(x);
+    let omega = v3(x, 10);
+    let wd = euler_to_body(&k.attitude) * tau
+        + euler_to_body_rate(&k.attitude, &k.attitude_rate) * k.attitude_rate;
+    j.component_mul(&wd) + omega.cross(&j.component_mul(&omega))
 }
 
 impl RigidQuadrotor {
@@ -114,7 +168,7 @@ impl RigidQuadrotor {
         Vec3::from(self.params.inertia)
     }
 
-    fn attitude(x: &[f64]) -> UnitQuaternion<f64> {
+    pub(super) fn attitude(x: &[f64]) -> UnitQuaternion<f64> {
         UnitQuaternion::from_quaternion(Quaternion::new(x[6], x[7], x[8], x[9]))
     }
 
@@ -159,30 +213,12 @@ impl Plant for RigidQuadrotor {
     }
 
     fn kinematics(&self, x: &[f64]) -> Kinematics {
-        let (roll, pitch, yaw) = Self::attitude(x).euler_angles();
-        let attitude = Vec3::new(roll, pitch, yaw);
-        let w = euler_to_body(&attitude);
-        // Ȧ = W⁻¹ω; W is singular at 90° pitch, where the run is stopped as diverged
-        let attitude_rate = w
-            .try_inverse()
-            .map_or(Vec3::repeat(f64::NAN), |wi| wi * v3(x, 10));
-        Kinematics {
-            position: v3(x, 0),
-            velocity: v3(x, 3),
-            attitude,
-            attitude_rate,
-        }
+        body_kinematics(x)
     }
 
     fn hold(&self, x: &[f64], u: &Actuation) -> Actuation {
-        let k = self.kinematics(x);
         // the allocation is part of the controller: it uses the nominal J
-        let j = self.known_inertia;
-        let omega = v3(x, 10);
-        // ω̇_d = W τ + Ẇ Ȧ, τ_b = J ω̇_d + ω × Jω
-        let wd = euler_to_body(&k.attitude) * u.tau
-            + euler_to_body_rate(&k.attitude, &k.attitude_rate) * k.attitude_rate;
-        let tau_b = j.component_mul(&wd) + omega.cross(&j.component_mul(&omega));
+        let tau_b = body_torque(x, &self.known_inertia, &u.tau);
         let demand = self.allocate(u.thrust, &tau_b);
         let rotors = demand.map(|f| self.rotors().clamp(f));
         Actuation {

@@ -354,6 +354,9 @@ impl Scenario {
                 set_here.push((p.to_string(), setting));
             }
             hints::fill_default_kinds(&mut merged);
+            if let Some(toml::Value::Table(v)) = merged.get_mut("vehicle") {
+                crate::plant::presets::expand(v, merge);
+            }
             let blame = |fe: &mut FieldError| {
                 fe.variant = k.map(|_| name.clone());
                 fe.set_by = set_here
@@ -515,7 +518,7 @@ impl ScenarioFile {
         let estimator = c.estimator.as_ref().map(|EstimatorFile::Rbf(p)| {
             let gains = match &c.position {
                 PositionLaw::Ptsmc(g) => *g,
-                PositionLaw::Ftsmc(_) => PtsmcPosition::default(),
+                PositionLaw::Ftsmc(_) | PositionLaw::Se3(_) => PtsmcPosition::default(),
             };
             RbfNetwork::new(p, &gains)
         });

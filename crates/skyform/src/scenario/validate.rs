@@ -257,6 +257,10 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
         );
     }
 
+    if v.model == crate::plant::PlantModel::RotorSpeed {
+        check_rotor_speed(&mut c, v);
+    }
+
     check_reference(&mut c, "reference", &f.reference);
 
     c.vec3("initial.position", &f.initial.position, "m");
@@ -471,6 +475,12 @@ fn check_controller(c: &mut Checker, f: &ScenarioFile) {
             );
         }
         PositionLaw::Ftsmc(p) => check_ftsmc(c, "controller.position", &p.gains()),
+        PositionLaw::Se3(p) => {
+            for k in 0..3 {
+                c.positive(&format!("controller.position.kp[{k}]"), p.kp[k], "1/s^2");
+                c.positive(&format!("controller.position.kd[{k}]"), p.kd[k], "1/s");
+            }
+        }
     }
     match &k.attitude {
         AttitudeLaw::Ptsmc(p) => {
@@ -496,6 +506,10 @@ fn check_controller(c: &mut Checker, f: &ScenarioFile) {
             );
         }
         AttitudeLaw::Ftsmc(p) => check_ftsmc(c, "controller.attitude", &p.gains()),
+        AttitudeLaw::Se3(p) => {
+            c.positive("controller.attitude.kp_att", p.kp_att, "1/s^2");
+            c.positive("controller.attitude.kd_att", p.kd_att, "1/s");
+        }
     }
     c.positive("controller.guard.uz_min", k.guard.uz_min, "m/s^2");
     if let Some(t) = k.guard.max_tilt_deg {
@@ -622,5 +636,57 @@ fn check_reference(c: &mut Checker, pre: &str, r: &Reference) {
             c.finite(&format!("{pre}.climb"), *climb, "m/s");
             c.finite(&format!("{pre}.phase"), *phase, "rad");
         }
+    }
+}
+
+/// The rotor-speed model's fields (FLIGHT.md §1.2).
+fn check_rotor_speed(c: &mut Checker, v: &crate::plant::VehicleParams) {
+    let r = &v.rotors;
+    c.positive(
+        "vehicle.rotors.thrust_coefficient",
+        r.thrust_coefficient,
+        "N/(rad/s)^2",
+    );
+    c.positive(
+        "vehicle.rotors.moment_coefficient",
+        r.moment_coefficient,
+        "N*m/(rad/s)^2",
+    );
+    c.non_negative("vehicle.rotors.min_speed", r.min_speed, "rad/s");
+    let lo = if r.min_speed.is_finite() {
+        r.min_speed.max(0.0)
+    } else {
+        0.0
+    };
+    c.range(
+        "vehicle.rotors.max_speed",
+        r.max_speed,
+        B::Open(lo),
+        B::None,
+        "rad/s",
+    );
+    for (k, d) in r.directions.iter().enumerate() {
+        if *d != 1.0 && *d != -1.0 {
+            c.push(
+                &format!("vehicle.rotors.directions[{k}]"),
+                format!("= {d} is out of range; allowed 1 or -1"),
+            );
+        }
+    }
+    if let Some(p) = &r.positions {
+        for (i, xy) in p.iter().enumerate() {
+            for (k, x) in xy.iter().enumerate() {
+                c.finite(&format!("vehicle.rotors.positions[{i}][{k}]"), *x, "m");
+            }
+        }
+    }
+    let finite = r.thrust_coefficient > 0.0 && r.moment_coefficient > 0.0;
+    if finite && c.errors.is_empty() && crate::plant::rotor::mixer_of(v).is_none() {
+        c.push(
+            "vehicle.rotors.positions",
+            "make the allocation matrix singular; allowed: four rotors whose thrusts can \
+             produce any collective thrust and torque (e.g. an X or a +)"
+                .into(),
+        );
     }
 }

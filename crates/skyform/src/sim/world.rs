@@ -3,7 +3,9 @@
 //! the start of the step) and [`World::advance`] (one RK4 step under zero-order hold).
 
 use super::{Divergence, Sample, Scratch, WorldSetup};
-use crate::control::{extract, AttitudeControl, AttitudeTarget, FilterStart, PositionControl};
+use crate::control::{
+    extract, AttitudeControl, AttitudeLaw, AttitudeTarget, FilterStart, PositionControl,
+};
 use crate::estimator::rbf::MAX_NODES;
 use crate::estimator::RbfNetwork;
 use crate::math::Vec3;
@@ -373,8 +375,17 @@ fn evaluate_agent(
         a_dot: vf,
         a_ddot: c.filter.accel(&cmd.attitude, &xf, &vf),
     };
-    let att_surface = c.attitude.surface(&kin, &target);
-    let tau = c.attitude.control(&att_surface, &target);
+    let (thrust, tau, attitude_err) = match &c.attitude {
+        // the SE(3) loop reads U itself (FLIGHT.md §2)
+        AttitudeLaw::Se3(g) => match g.command(&kin, &u, c.yaw_d, model.mass) {
+            Some(g) => (g.thrust, g.tau, g.e_r),
+            None => return diverged("SE(3) desired attitude (F_des = 0 or along c1d)", 0.0),
+        },
+        law => {
+            let s = law.surface(&kin, &target);
+            (cmd.thrust, law.control(&s, &target), s.e)
+        }
+    };
     if let Some(bad) = non_finite(&tau) {
         return diverged("attitude command tau", bad);
     }
@@ -395,7 +406,7 @@ fn evaluate_agent(
     *held = Held {
         act: setup
             .plant
-            .hold(&x[..l.filter], &Actuation::new(cmd.thrust, tau)),
+            .hold(&x[..l.filter], &Actuation::new(thrust, tau)),
         attitude_cmd: cmd.attitude,
         inter_push,
         mode,
@@ -408,10 +419,10 @@ fn evaluate_agent(
         e: surface.e,
         s: surface.s,
         u,
-        thrust: cmd.thrust,
+        thrust,
         attitude_cmd: cmd.attitude,
         attitude_ref: xf,
-        attitude_err: att_surface.e,
+        attitude_err,
         tau,
         disturbance: agent.disturbance.eval(t, &kin),
         f_hat,

@@ -1,0 +1,209 @@
+//! Beyond the paper: the geometric SE(3) tracking controller of Lee, Leok & McClamroch
+//! (2010) as RotorPy 3.0.0's `SE3Control` implements it (FLIGHT.md §2,
+//! `controllers/quadrotor_control.py:124-162`), the baseline that RotorPy, crazyflow and
+//! PX4 users know.
+//!
+//! Position (`controller.position.kind = "se3"`): F_des/m = −K_p e_x − K_d e_v + ẍ_d + g e3.
+//! Attitude (`controller.attitude.kind = "se3"`): R_d from b3d = F_des/‖F_des‖ and the
+//! heading c1d = [cos ψ_d, sin ψ_d, 0], e_R = ½ vee(R_dᵀR − RᵀR_d), e_ω = ω − [0, 0, ψ̇_d],
+//! u1 = F_des·(R e3), u2 = J(−kp_att e_R − kd_att e_ω) + ω × Jω. RotorPy's simplifications
+//! are kept (no R ᵀR_d Ω_d term, no feedforward of jerk/snap, no saturation handling).
+//!
+//! skyform's plants take an Euler-angle acceleration τ and form the body torque as
+//! τ_b = J(W τ + Ẇ Ȧ) + ω × Jω with the nominal J; [`Se3Attitude::command`] returns
+//! τ = W⁻¹(ω̇_d − Ẇ Ȧ) with ω̇_d = −kp_att e_R − kd_att e_ω, so the body torque is exactly
+//! RotorPy's u2 (J cancels).
+
+use super::{AttitudeControl, AttitudeTarget, PositionControl, Surface};
+use crate::math::Vec3;
+use crate::plant::{Kinematics, NominalModel};
+use crate::reference::RefPoint;
+use nalgebra::{Matrix3, UnitQuaternion};
+use serde::{Deserialize, Serialize};
+
+/// SE(3) position gains (RotorPy's defaults, `quadrotor_control.py:59-60`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Se3Position {
+    /// K_p per axis (s⁻²). RotorPy: [6.5, 6.5, 15].
+    pub kp: [f64; 3],
+    /// K_d per axis (s⁻¹). RotorPy: [4, 4, 9].
+    pub kd: [f64; 3],
+}
+
+impl Default for Se3Position {
+    fn default() -> Self {
+        Self {
+            kp: [6.5, 6.5, 15.0],
+            kd: [4.0, 4.0, 9.0],
+        }
+    }
+}
+
+impl PositionControl for Se3Position {
+    fn surface(&self, k: &Kinematics, d: &RefPoint) -> Surface {
+        let e = k.position - d.p;
+        let e_dot = k.velocity - d.v;
+        Surface {
+            e,
+            e_dot,
+            s: e_dot
+                + Vec3::from(self.kp)
+                    .component_mul(&e)
+                    .component_div(&Vec3::from(self.kd)),
+        }
+    }
+
+    fn control(
+        &self,
+        model: &NominalModel,
+        s: &Surface,
+        _k: &Kinematics,
+        d: &RefPoint,
+        _f_hat: &Vec3,
+    ) -> Vec3 {
+        // F_des/m (FLIGHT.md §2, :126-129)
+        -Vec3::from(self.kp).component_mul(&s.e) - Vec3::from(self.kd).component_mul(&s.e_dot)
+            + d.a
+            + model.gravity_vector()
+    }
+
+    /// No predefined bound: the linear 2 % settling estimate 4/(ζ ω_n) = 8/K_d of the
+    /// slowest axis.
+    fn settling_bound(&self) -> f64 {
+        8.0 / self.kd.iter().fold(f64::INFINITY, |m, k| m.min(*k))
+    }
+}
+
+/// SE(3) attitude gains (RotorPy's `kp_att`, `kd_att`; per airframe in
+/// [`crate::plant::Preset::attitude_gains`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Se3Attitude {
+    /// kp_att (s⁻²). RotorPy default 310 (hummingbird 544).
+    pub kp_att: f64,
+    /// kd_att (s⁻¹). RotorPy default 57 (hummingbird 46.64).
+    pub kd_att: f64,
+}
+
+impl Default for Se3Attitude {
+    fn default() -> Self {
+        Self {
+            kp_att: 310.0,
+            kd_att: 57.0,
+        }
+    }
+}
+
+/// vee of a skew matrix as RotorPy writes it: [−S₁₂, S₀₂, −S₀₁] (:119-121).
+fn vee(s: &Matrix3<f64>) -> Vec3 {
+    Vec3::new(-s[(1, 2)], s[(0, 2)], -s[(0, 1)])
+}
+
+/// W(A): body rates from ZYX Euler rates.
+fn euler_to_body(a: &Vec3) -> Matrix3<f64> {
+    let (sp, cp) = a.x.sin_cos();
+    let (st, ct) = a.y.sin_cos();
+    Matrix3::new(1.0, 0.0, -st, 0.0, cp, sp * ct, 0.0, -sp, cp * ct)
+}
+
+/// Ẇ(A, Ȧ).
+fn euler_to_body_rate(a: &Vec3, ad: &Vec3) -> Matrix3<f64> {
+    let (sp, cp) = a.x.sin_cos();
+    let (st, ct) = a.y.sin_cos();
+    let (pd, td) = (ad.x, ad.y);
+    Matrix3::new(
+        0.0,
+        0.0,
+        -ct * td,
+        0.0,
+        -sp * pd,
+        cp * ct * pd - sp * st * td,
+        0.0,
+        -cp * pd,
+        -sp * ct * pd - cp * st * td,
+    )
+}
+
+/// What the SE(3) attitude law commands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Se3Command {
+    /// Collective thrust u1 = F_des·(R e3) (N).
+    pub thrust: f64,
+    /// Euler-angle acceleration τ that makes the plant's body torque RotorPy's u2.
+    pub tau: Vec3,
+    /// Attitude error e_R.
+    pub e_r: Vec3,
+    /// Desired rotation R_d.
+    pub r_d: Matrix3<f64>,
+}
+
+impl Se3Attitude {
+    /// The command for thrust acceleration `u` (= F_des/m), desired yaw ψ_d and mass m;
+    /// `None` if F_des = 0 or F_des ∥ c1d (R_d undefined; RotorPy has no guard).
+    pub fn command(&self, k: &Kinematics, u: &Vec3, yaw_d: f64, mass: f64) -> Option<Se3Command> {
+        let a = k.attitude;
+        let r = UnitQuaternion::from_euler_angles(a.x, a.y, a.z).to_rotation_matrix();
+        let r = *r.matrix();
+        let w = euler_to_body(&a);
+        let omega = w * k.attitude_rate;
+        let f_des = u * mass;
+        let thrust = f_des.dot(&r.column(2));
+        let b3d = f_des.try_normalize(0.0)?;
+        let c1d = Vec3::new(yaw_d.cos(), yaw_d.sin(), 0.0);
+        let b2d = b3d.cross(&c1d).try_normalize(0.0)?;
+        let b1d = b2d.cross(&b3d);
+        let r_d = Matrix3::from_columns(&[b1d, b2d, b3d]);
+        let e_r = 0.5 * vee(&(r_d.transpose() * r - r.transpose() * r_d));
+        let e_w = omega; // ψ̇_d = 0
+        let wdot_d = -self.kp_att * e_r - self.kd_att * e_w;
+        let tau = w.try_inverse()?
+            * (wdot_d - euler_to_body_rate(&a, &k.attitude_rate) * k.attitude_rate);
+        Some(Se3Command {
+            thrust,
+            tau,
+            e_r,
+            r_d,
+        })
+    }
+}
+
+impl AttitudeControl for Se3Attitude {
+    fn surface(&self, k: &Kinematics, r: &AttitudeTarget) -> Surface {
+        let e = k.attitude - r.a;
+        let e_dot = k.attitude_rate - r.a_dot;
+        Surface {
+            e,
+            e_dot,
+            s: e_dot + e * (self.kp_att / self.kd_att),
+        }
+    }
+
+    /// Only used without a thrust command: a PD on the filtered Euler target (the world
+    /// calls [`Se3Attitude::command`] instead).
+    fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
+        r.a_ddot - self.kp_att * s.e - self.kd_att * s.e_dot
+    }
+
+    /// The attitude loop's linear 2 % estimate 8/kd_att.
+    fn settling_bound(&self) -> f64 {
+        8.0 / self.kd_att
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hover_command_is_weight_and_no_torque() {
+        let g = Se3Attitude::default();
+        let k = Kinematics::at_rest(Vec3::zeros());
+        let c = g.command(&k, &Vec3::new(0.0, 0.0, 9.81), 0.0, 2.0).unwrap();
+        assert!((c.thrust - 19.62).abs() < 1e-12 && c.tau.norm() < 1e-15);
+        // a tilted request: e_R about −x for thrust toward +y (τx > 0 tilts toward −y)
+        let c = g.command(&k, &Vec3::new(0.0, 1.0, 9.81), 0.0, 1.0).unwrap();
+        assert!(c.e_r.x > 0.0 && c.tau.x < 0.0, "{:?}", c.e_r);
+        assert!((c.thrust - 9.81).abs() < 1e-12);
+    }
+}

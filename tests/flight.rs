@@ -1,0 +1,265 @@
+//! Real airframes (issue 13): the rotor-speed model and presets against RotorPy 3.0.0, an
+//! implementation nobody here wrote (FLIGHT.md §1.6).
+//!
+//! The reference runs are RotorPy's `Multirotor(aero=False, cmd_motor_speeds)` from rest at
+//! the origin with the rotors at hover speed, 200 held 10 ms rotor-speed commands (2 s), RK45
+//! at rtol 1e-10 / atol 1e-12, made by `tests/data/rotorpy/openloop_ref.py`. skyform flies
+//! the same commands with RK4 at 1 ms, the quaternion renormalised after each 10 ms step as
+//! RotorPy does.
+
+use skyform::math::Vec3;
+use skyform::plant::{Actuation, Kinematics, Plant, Preset, RotorSpeedQuadrotor};
+use skyform::sim::rk4::{rk4_step, Rk4Scratch};
+use std::path::{Path, PathBuf};
+
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/rotorpy")
+        .join(name)
+}
+
+fn file_name(p: Preset) -> &'static str {
+    match p {
+        Preset::Crazyflie => "crazyflie",
+        Preset::Hummingbird => "hummingbird",
+        Preset::Px4Quadx => "px4_sihsim_quadx",
+    }
+}
+
+/// Rows of a reference CSV (header skipped).
+fn read_csv(path: &Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .collect()
+}
+
+/// The command sequence of `openloop_ref.py` at step start `t`.
+fn command(t: f64, w_h: f64, p: &skyform::plant::VehicleParams) -> [f64; 4] {
+    let r = &p.rotors;
+    let pos = r.positions.expect("presets give positions");
+    let s = |i: usize, f: &dyn Fn(usize) -> f64| w_h * (1.0 + f(i));
+    let roll = |i: usize| pos[i][1].signum();
+    let pitch = |i: usize| -pos[i][0].signum();
+    let yaw = |i: usize| r.directions[i].signum();
+    let e = 1e-9;
+    std::array::from_fn(|i| {
+        if t < 0.2 - e {
+            w_h
+        } else if t < 0.3 - e {
+            s(i, &|i| 0.005 * roll(i))
+        } else if t < 0.4 - e {
+            s(i, &|i| -0.005 * roll(i))
+        } else if t < 0.6 - e {
+            s(i, &|i| 0.01 * yaw(i))
+        } else if t < 1.0 - e {
+            1.03 * w_h
+        } else if t < 1.1 - e {
+            s(i, &|i| 0.004 * pitch(i))
+        } else if t < 1.4 - e {
+            s(i, &|i| -0.01 * yaw(i))
+        } else {
+            0.98 * w_h
+        }
+    })
+}
+
+/// Largest position (m) and Euler-angle (rad) differences from a reference file.
+fn compare(p: Preset, reference: &[Vec<f64>]) -> (f64, f64) {
+    let params = p.params();
+    let b = RotorSpeedQuadrotor::new(params);
+    let mut x = [0.0; 17];
+    b.init(&Kinematics::at_rest(Vec3::zeros()), &mut x);
+    let w_h = b.hover().1;
+    assert_eq!(x[13], w_h, "rotors start at hover speed");
+    let mut s = Rk4Scratch::new(17);
+    let (dt, h) = (0.01, 0.001);
+    let (mut dx_max, mut da_max) = (0.0f64, 0.0f64);
+    for (k, row) in reference.iter().enumerate() {
+        let t = k as f64 * dt;
+        let u = Actuation {
+            rotors: command(t, w_h, &params),
+            ..Actuation::new(0.0, Vec3::zeros())
+        };
+        for j in 0..10 {
+            rk4_step(&mut x, t + j as f64 * h, h, &mut s, |_, x, dx| {
+                b.derivative(x, &u, &Vec3::zeros(), dx)
+            });
+        }
+        let n = x[6..10].iter().map(|v| v * v).sum::<f64>().sqrt();
+        x[6..10].iter_mut().for_each(|v| *v /= n);
+        assert!(
+            (row[0] - (t + dt)).abs() < 1e-9,
+            "row {k} is t = {}",
+            row[0]
+        );
+        let kin = b.kinematics(&x);
+        let pos = Vec3::new(row[1], row[2], row[3]);
+        // RotorPy's yaw, pitch, roll (ZYX) against our [roll, pitch, yaw]
+        let att = Vec3::new(row[16], row[15], row[14]);
+        dx_max = dx_max.max((kin.position - pos).amax());
+        da_max = da_max.max((kin.attitude - att).amax());
+        for i in 0..4 {
+            assert!(
+                (x[13 + i] - row[17 + i]).abs() < 1e-6 * row[17 + i],
+                "rotor {i} at {t}"
+            );
+        }
+    }
+    (dx_max, da_max)
+}
+
+#[test]
+fn open_loop_matches_rotorpy_reference_files_over_2_s() {
+    for p in Preset::ALL {
+        let reference = read_csv(&data(&format!("openloop_{}.csv", file_name(p))));
+        assert_eq!(reference.len(), 200, "2 s of 10 ms steps");
+        let (dx, da) = compare(p, &reference);
+        eprintln!("{p:?}: max |Δx| = {dx:.2e} m, max |Δangle| = {da:.2e} rad over 2 s");
+        // FLIGHT.md §1.6: RK4 at 1 ms is within 6e-10 m of the tight RK45 over 1 s; 1e-6 m /
+        // 1e-6 rad leaves room for 2 s while catching any wrong sign, axis or coefficient
+        // (each pulse moves the attitude by 1e-3 rad or more)
+        assert!(dx < 1e-6 && da < 1e-6, "{p:?}: {dx:e} m, {da:e} rad");
+        let last = reference.last().unwrap();
+        assert!(
+            last[3].abs() > 0.05 && last[15].abs() + last[16].abs() > 1e-3,
+            "{p:?}: the reference really moves"
+        );
+    }
+}
+
+/// Runs RotorPy itself (the same script, into a fresh folder) and compares. RotorPy is
+/// installed by `scripts/test` (tests/python/requirements.txt); under CI=true a missing
+/// RotorPy fails the test.
+#[test]
+fn open_loop_matches_rotorpy_run_now() {
+    let dir = std::env::temp_dir().join(format!("skyform-rotorpy-{}", std::process::id()));
+    let out = std::process::Command::new("python3")
+        .arg(data("openloop_ref.py"))
+        .arg(&dir)
+        .output();
+    let ok = matches!(&out, Ok(o) if o.status.success());
+    if !ok {
+        let why = match &out {
+            Ok(o) => String::from_utf8_lossy(&o.stderr).to_string(),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "RotorPy could not run under CI=true (pip install rotorpy==3.0.0): {why}"
+        );
+        eprintln!("SKIPPED outside CI: RotorPy could not run ({why})");
+        return;
+    }
+    for p in Preset::ALL {
+        let reference = read_csv(&dir.join(format!("openloop_{}.csv", file_name(p))));
+        let (dx, da) = compare(p, &reference);
+        eprintln!("{p:?} (live RotorPy): max |Δx| = {dx:.2e} m, max |Δangle| = {da:.2e} rad");
+        assert!(dx < 1e-6 && da < 1e-6, "{p:?}: {dx:e} m, {da:e} rad");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn bad(body: &str, expect: &[&str]) {
+    use crate::cli::{skyform, text};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sc = dir.path().join("bad.toml");
+    std::fs::write(&sc, body).unwrap();
+    let out = dir.path().join("o");
+    let o = skyform(
+        &["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{body}: {}", text(&o));
+    let t = text(&o);
+    for e in expect {
+        assert!(t.contains(e), "message for {body:?} lacks {e:?}: {t}");
+    }
+    assert!(!out.exists(), "no output directory on bad input");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "nothing written"
+    );
+}
+
+#[test]
+fn bad_airframe_input_exits_2_naming_field_and_range() {
+    bad(
+        "[vehicle]\npreset = \"crazyfly\"\n",
+        &["vehicle.preset", "crazyflie", "hummingbird", "px4-quadx"],
+    );
+    bad(
+        "[vehicle]\npreset = \"px4-quadx\"\n[vehicle.rotors]\nmin_speed = 900.0\nmax_speed = 900.0\n",
+        &["vehicle.rotors.max_speed", "900", "(900, inf)"],
+    );
+    bad(
+        "[vehicle]\npreset = \"hummingbird\"\n[vehicle.rotors]\ntime_constant = -0.01\n",
+        &["vehicle.rotors.time_constant", "-0.01", "allowed 0"],
+    );
+    bad(
+        "[vehicle]\nmodel = \"rotor-speed\"\n[vehicle.rotors]\nthrust_coefficient = 0.0\n",
+        &["vehicle.rotors.thrust_coefficient", "(0, inf)"],
+    );
+    bad(
+        "[vehicle]\npreset = \"crazyflie\"\n[vehicle.rotors]\ndirections = [1.0, 1.0, 1.0, 1.0]\n",
+        &["vehicle.rotors.positions", "singular"],
+    );
+}
+
+#[test]
+fn a_preset_value_can_be_overridden() {
+    let s = skyform::scenario::Scenario::from_toml(
+        "[vehicle]\npreset = \"hummingbird\"\nmass = 0.6\n[vehicle.rotors]\ntime_constant = 0.02\n",
+    )
+    .unwrap();
+    let v = &s.variants[0].file.vehicle;
+    assert_eq!(v.mass, 0.6);
+    assert_eq!(v.rotors.time_constant, 0.02);
+    // the rest is the preset's
+    assert_eq!(v.inertia, [3.65e-3, 3.68e-3, 7.03e-3]);
+    assert_eq!(v.rotors.thrust_coefficient, 5.57e-6);
+    assert_eq!(v.rotors.max_speed, 1500.0);
+    assert_eq!(v.model, skyform::plant::PlantModel::RotorSpeed);
+}
+
+/// Settling time to 1 cm of a 1 m step in x with RotorPy's SE3Control gains.
+fn se3_step(p: Preset) -> (f64, f64) {
+    let (kp, kd) = p.attitude_gains();
+    let text = format!(
+        "[simulation]\nduration = 8.0\n[vehicle]\npreset = \"{}\"\n\
+         [reference]\nkind = \"hover\"\nposition = [1.0, 0.0, 0.0]\n\
+         [controller.position]\nkind = \"se3\"\n\
+         [controller.attitude]\nkind = \"se3\"\nkp_att = {kp}\nkd_att = {kd}\n",
+        p.name()
+    );
+    let s = skyform::scenario::Scenario::from_toml(&text).unwrap();
+    let file = &s.variants[0].file;
+    let mut world = skyform::sim::World::new(file.world_setup());
+    let (mut last_out, mut peak) = (0.0, 0.0f64);
+    for _ in 0..file.steps() {
+        world.evaluate().expect("no divergence");
+        let e = world.samples()[0].e;
+        peak = peak.max(e.x.abs().max(e.y.abs()).max(e.z.abs()));
+        if e.norm() > 0.01 {
+            last_out = world.time();
+        }
+        world.advance();
+    }
+    (last_out, peak)
+}
+
+#[test]
+fn se3_settles_a_1_m_step_to_1_cm_on_every_preset() {
+    for p in Preset::ALL {
+        let (t, peak) = se3_step(p);
+        eprintln!("{p:?}: SE(3) 1 m step inside 1 cm after {t:.3} s");
+        // the xy loop is linear with ω_n = 2.55 rad/s, ζ = 0.78 (FLIGHT.md §2): 1 % of a
+        // unit step is reached after ≈ 2.5 s (5.1/(ζ ω_n)); motor lag (τ_m ≤ 72 ms) and
+        // the attitude loop add a few tenths. 3.5 s fails a wrong gain or a slow or
+        // oscillating attitude loop
+        assert!(t > 1.5 && t < 3.5, "{p:?}: settled after {t} s");
+        assert!(peak <= 1.0 + 1e-9, "{p:?}: error grew to {peak} m");
+    }
+}
