@@ -7,17 +7,7 @@ use std::path::PathBuf;
 
 /// One agent flying along +y straight at a sphere of radius 10 m centred on its path,
 /// 120 s, default planner (append `[planner.virtual_force]` keys to change the rule).
-pub const HEAD_ON: &str = r#"
-[simulation]
-duration = 120.0
-[reference]
-kind = "line"
-velocity = [0.0, 1.0, 0.0]
-[[obstacles]]
-center = [0.0, 30.0, 0.0]
-radius = 10.0
-[planner]
-"#;
+pub const HEAD_ON: &str = include_str!("../scenarios/planner-head-on.toml");
 
 /// Path of a shipped scenario.
 pub fn scenario_path(name: &str) -> PathBuf {

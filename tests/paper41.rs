@@ -69,11 +69,14 @@ fn faithful_41_diverges_with_finite_numbers_before() {
     let Outcome::Diverged(d) = outcome else {
         panic!("faithful §4.1 must diverge, got {outcome:?}")
     };
-    assert!(d.t < 1.0, "diverges within the first second: {d:?}");
+    // at 0.073 s (README), by tilt past 90° (±2 ms: the divergence time is a step index)
+    assert!((d.t - 0.073).abs() <= 2e-3, "{d:?}");
+    assert!(d.quantity.starts_with("tilt") && d.value > 90.0, "{d:?}");
     assert_eq!(sum.status, "diverged");
     let a = &sum.agents[0];
-    assert!(
-        a.infeasible_steps > 0,
+    // u_z < 0 on 57 steps before it (the independent cross-check counts the same)
+    assert_eq!(
+        a.infeasible_steps, 57,
         "u_z turned negative before the divergence"
     );
     assert!(a.peak_thrust.is_finite() && a.position.iter().all(|p| p.max_abs.is_finite()));

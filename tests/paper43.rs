@@ -78,20 +78,8 @@ fn paper_rule_on_a_head_on_approach_is_reported() {
     assert!(f.final_plan_offset > 50.0);
 }
 
-const TWO_AGENTS: &str = r#"
-[simulation]
-duration = 60.0
-[reference]
-kind = "line"
-start = [0.0, -20.0, 0.0]
-velocity = [0.0, 1.0, 0.0]
-[formation]
-offsets = [[0.3, 0.0, 0.0]]
-references = [{ kind = "line", start = [0.0, 20.0, 0.0], velocity = [0.0, -1.0, 0.0] }]
-[initial]
-from_reference = true
-[planner]
-"#;
+/// Two agents meeting head-on 0.3 m apart (shipped: the README's planner checks).
+const TWO_AGENTS: &str = include_str!("../scenarios/planner-two-agents.toml");
 
 #[test]
 fn two_agents_meeting_head_on_keep_their_distance() {
