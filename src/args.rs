@@ -61,6 +61,18 @@ pub enum Command {
         #[arg(long, value_name = "README.md")]
         readme: Option<PathBuf>,
     },
+    /// Redraw figures from the files of output folders (runs, variants, sweeps, paper).
+    Plot {
+        /// Output folders of `skyform run`, `sweep` or `paper`.
+        #[arg(required = true, value_name = "DIR")]
+        dirs: Vec<PathBuf>,
+        /// Where to write [default: DIR/plots for each DIR].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace the figure folder if skyform wrote it.
+        #[arg(long)]
+        force: bool,
+    },
     /// Run a scenario once per value of a field and tabulate the results.
     Sweep {
         /// Scenario file (TOML).

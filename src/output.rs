@@ -186,6 +186,20 @@ pub fn add_to_manifest(file: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Whether `rel` lies in a subfolder of `root` that skyform wrote itself (`skyform plot`
+/// writes `RUN/plots/` with its own manifest) and is listed there.
+fn nested(root: &Path, rel: &str) -> bool {
+    let parts: Vec<&str> = rel.split('/').collect();
+    (1..parts.len()).any(|k| {
+        let sub = root.join(parts[..k].join("/"));
+        let inner = parts[k..].join("/");
+        fs::read_to_string(sub.join(MANIFEST))
+            .ok()
+            .and_then(|t| serde_json::from_str::<Manifest>(&t).ok())
+            .is_some_and(|m| inner == MANIFEST || m.files.binary_search(&inner).is_ok())
+    })
+}
+
 /// Refuses to replace `path` unless it is a folder skyform wrote, unchanged: it holds
 /// [`MANIFEST`] and no file that the manifest does not list.
 fn check_replaceable(path: &Path) -> Result<()> {
@@ -209,7 +223,7 @@ fn check_replaceable(path: &Path) -> Result<()> {
     };
     let foreign: Vec<String> = list_files(path)?
         .into_iter()
-        .filter(|f| f != MANIFEST && m.files.binary_search(f).is_err())
+        .filter(|f| f != MANIFEST && m.files.binary_search(f).is_err() && !nested(path, f))
         .collect();
     if !foreign.is_empty() {
         let shown: Vec<&str> = foreign.iter().take(5).map(String::as_str).collect();
@@ -244,104 +258,6 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     writeln!(out)
         .and_then(|_| out.flush())
         .with_context(|| format!("cannot write {}", path.display()))
-}
-
-/// The leading columns of `timeseries.csv` (see docs/outputs.md).
-pub const CSV_HEADER: &str = "t,agent,x,y,z,vx,vy,vz,xd,yd,zd,roll,pitch,yaw,roll_d,pitch_d,yaw_d,thrust,\
-tau_roll,tau_pitch,tau_yaw,fz,fz_hat,xr,yr,zr,ex,ey,ez,roll_f,pitch_f,yaw_f,ux,uy,uz,guarded,infeasible,vf_inter,vf_obstacle";
-
-/// Streams every `every`-th step to a CSV file (one row per agent per output time).
-pub struct CsvRecorder {
-    out: BufWriter<fs::File>,
-    every: u64,
-    line: String,
-}
-
-impl CsvRecorder {
-    /// Creates the file and writes the header.
-    pub fn create(path: &Path, every: u64) -> Result<Self> {
-        let f =
-            fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-        let mut out = BufWriter::with_capacity(1 << 20, f);
-        writeln!(out, "{CSV_HEADER}")
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        Ok(Self {
-            out,
-            every,
-            line: String::with_capacity(512),
-        })
-    }
-
-    /// Flushes the buffer.
-    pub fn flush(&mut self) -> Result<()> {
-        self.out.flush().context("cannot write timeseries.csv")
-    }
-}
-
-fn io_err(e: std::io::Error) -> SimError {
-    SimError::Observer(Box::new(e))
-}
-
-impl Observer for CsvRecorder {
-    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
-        use std::fmt::Write as _;
-        if !step.step.is_multiple_of(self.every) {
-            return Ok(());
-        }
-        for s in step.samples {
-            let l = &mut self.line;
-            l.clear();
-            let k = &s.kin;
-            let _ = write!(l, "{},{}", step.t, s.agent);
-            for v in [
-                k.position.x,
-                k.position.y,
-                k.position.z,
-                k.velocity.x,
-                k.velocity.y,
-                k.velocity.z,
-                s.desired.p.x,
-                s.desired.p.y,
-                s.desired.p.z,
-                k.attitude.x,
-                k.attitude.y,
-                k.attitude.z,
-                s.attitude_cmd.x,
-                s.attitude_cmd.y,
-                s.attitude_cmd.z,
-                s.thrust,
-                s.tau.x,
-                s.tau.y,
-                s.tau.z,
-                s.disturbance.z,
-                s.f_hat.z,
-                s.reference.p.x,
-                s.reference.p.y,
-                s.reference.p.z,
-                s.e.x,
-                s.e.y,
-                s.e.z,
-                s.attitude_ref.x,
-                s.attitude_ref.y,
-                s.attitude_ref.z,
-                s.u.x,
-                s.u.y,
-                s.u.z,
-            ] {
-                let _ = write!(l, ",{v}");
-            }
-            for b in [s.guarded, s.infeasible, s.vf.inter, s.vf.obstacle] {
-                l.push_str(if b { ",1" } else { ",0" });
-            }
-            l.push('\n');
-            self.out.write_all(l.as_bytes()).map_err(io_err)?;
-        }
-        Ok(())
-    }
-
-    fn finish(&mut self, _: &skyform::sim::Outcome) -> Result<(), SimError> {
-        self.out.flush().map_err(io_err)
-    }
 }
 
 /// Stops the run when Ctrl-C was pressed.

@@ -15,6 +15,8 @@ pub struct Series {
     pub color: RGBColor,
     /// (x, y) points.
     pub points: Vec<(f64, f64)>,
+    /// Dashed (a reference line such as hover thrust) instead of solid.
+    pub dashed: bool,
 }
 
 /// One panel (sub-plot) of a figure.
@@ -25,6 +27,8 @@ pub struct Panel {
     pub y_label: String,
     /// The lines.
     pub series: Vec<Series>,
+    /// Draw |y| on a logarithmic axis (where a small steady error is the claim).
+    pub log: bool,
 }
 
 /// A figure of vertically stacked panels sharing the x axis.
@@ -37,13 +41,25 @@ pub struct Figure {
     pub panels: Vec<Panel>,
 }
 
+/// The y tick labels each drawn panel got (for checks: never all the same).
+pub type TickReport = Vec<(String, Vec<String>)>;
+
 /// Colours of the compared controllers / agents.
-pub const PALETTE: [RGBColor; 4] = [
+pub const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
 ];
+
+/// Whether every panel of `fig` is identically zero (nothing to draw at all).
+pub fn all_zero(fig: &Figure) -> bool {
+    fig.panels.iter().all(identically_zero)
+}
 
 /// Registers the embedded DejaVu font once; a failure is an error of every figure (the
 /// text would be missing), never ignored.
@@ -107,63 +123,257 @@ pub fn tick_label(v: f64, lo: f64, hi: f64, n: usize) -> String {
     }
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Result<()>
+/// SVGs are drawn at this many times their size and shown at 1× (viewBox), so their
+/// coordinates have a quarter-pixel resolution instead of whole pixels.
+const SVG_SCALE: u32 = 4;
+
+/// Sets the SVG's displayed size to 1/[`SVG_SCALE`] of its drawing size.
+fn rescale_svg(path: &Path, w: u32, h: u32) -> Result<()> {
+    let text = std::fs::read_to_string(path)?;
+    let (sw, sh) = (w * SVG_SCALE, h * SVG_SCALE);
+    let old = format!("width=\"{sw}\" height=\"{sh}\" viewBox=\"0 0 {sw} {sh}\"");
+    let new = format!("width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {sw} {sh}\"");
+    if !text.contains(&old) {
+        return Err(anyhow!("{}: unexpected SVG header", path.display()));
+    }
+    std::fs::write(path, text.replacen(&old, &new, 1))?;
+    Ok(())
+}
+
+/// A panel whose every value is exactly zero carries no information: it is not drawn,
+/// and the figure says "≡ 0" instead.
+fn identically_zero(p: &Panel) -> bool {
+    p.series
+        .iter()
+        .filter(|s| !s.dashed)
+        .all(|s| s.points.iter().all(|q| q.1 == 0.0))
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    fig: &Figure,
+    k: u32,
+    ticks: &mut TickReport,
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {x:?}");
+    let z = |v: u32| (v * k) as i32;
     root.fill(&WHITE).map_err(e)?;
-    let root = root.titled(&fig.title, ("sans-serif", 22)).map_err(e)?;
-    let areas = root.split_evenly((fig.panels.len(), 1));
-    for (area, p) in areas.iter().zip(&fig.panels) {
-        let (x0, x1) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
-        let (y0, y1) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1)));
-        let mut chart = ChartBuilder::on(area)
-            .caption(&p.caption, ("sans-serif", 16))
-            .margin(8)
-            .x_label_area_size(34)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc(&fig.x_label)
-            .y_desc(&p.y_label)
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(e)?;
-        for s in &p.series {
-            let c = s.color;
-            chart
-                .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
-                .map_err(e)?
-                .label(&s.name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                });
+    // zero panels are dropped, unless every panel is zero: then they are drawn (a line
+    // at 0 on a ±1 axis) with "≡ 0" in their caption
+    let every = all_zero(fig);
+    let zero: Vec<&str> = fig
+        .panels
+        .iter()
+        .filter(|p| identically_zero(p) && !every)
+        .map(|p| p.caption.as_str())
+        .collect();
+    let title = if zero.is_empty() {
+        fig.title.clone()
+    } else {
+        format!("{} — {} ≡ 0 (not drawn)", fig.title, zero.join(", "))
+    };
+    let root = root.titled(&title, ("sans-serif", z(22))).map_err(e)?;
+    let (root, side) = root.split_horizontally(root.dim_in_pixel().0 as i32 - z(200));
+    let mut entries: Vec<(String, RGBColor, bool)> = Vec::new();
+    for s in fig.panels.iter().flat_map(|p| &p.series) {
+        if !entries.iter().any(|(n, _, _)| *n == s.name) {
+            entries.push((s.name.clone(), s.color, s.dashed));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(e)?;
+    }
+    legend_lines(&side, &entries, k).map_err(e)?;
+    let panels: Vec<&Panel> = fig
+        .panels
+        .iter()
+        .filter(|p| every || !identically_zero(p))
+        .collect();
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    for (area, p) in areas.iter().zip(&panels) {
+        let (x0, x1) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
+        let labels = if p.log {
+            let ys = p
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|q| q.1.abs()));
+            let pos: Vec<f64> = ys.filter(|v| *v > 0.0 && v.is_finite()).collect();
+            let hi = pos.iter().copied().fold(f64::MIN_POSITIVE, f64::max) * 1.5;
+            let lo = pos.iter().copied().fold(hi, f64::min).max(hi * 1e-8) / 1.5;
+            let mut chart = ChartBuilder::on(area)
+                .caption(&p.caption, ("sans-serif", z(17)))
+                .margin(z(8))
+                .x_label_area_size(z(40))
+                .y_label_area_size(z(80))
+                .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
+                .map_err(e)?;
+            let mut seen = Vec::new();
+            chart
+                .configure_mesh()
+                .x_desc(&fig.x_label)
+                .y_desc(&p.y_label)
+                .x_label_formatter(&|v| tick_label(*v, x0, x1, 10))
+                .y_label_formatter(&|v| {
+                    let s = format!("{v:.0e}");
+                    s
+                })
+                .label_style(("sans-serif", z(16)))
+                .axis_desc_style(("sans-serif", z(16)))
+                .draw()
+                .map_err(e)?;
+            for s in &p.series {
+                let c = s.color;
+                let pts = s.points.iter().map(|q| (q.0, q.1.abs().max(lo)));
+                chart
+                    .draw_series(LineSeries::new(pts, c.stroke_width(k * 2)))
+                    .map_err(e)?;
+            }
+            let mut v = lo;
+            while v <= hi {
+                seen.push(format!("{:.0e}", 10f64.powf(v.log10().ceil())));
+                v *= 10.0;
+            }
+            seen.dedup();
+            seen
+        } else {
+            let (y0, y1) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1)));
+            let caption = if every {
+                format!("{} ≡ 0 (exactly zero throughout the run)", p.caption)
+            } else {
+                p.caption.clone()
+            };
+            let mut chart = ChartBuilder::on(area)
+                .caption(&caption, ("sans-serif", z(17)))
+                .margin(z(8))
+                .x_label_area_size(z(40))
+                .y_label_area_size(z(80))
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(e)?;
+            let seen = std::cell::RefCell::new(Vec::new());
+            chart
+                .configure_mesh()
+                .x_desc(&fig.x_label)
+                .y_desc(&p.y_label)
+                .y_labels(6)
+                .x_label_formatter(&|v| tick_label(*v, x0, x1, 10))
+                .y_label_formatter(&|v| {
+                    let l = tick_label(*v, y0, y1, 6);
+                    seen.borrow_mut().push(l.clone());
+                    l
+                })
+                .label_style(("sans-serif", z(16)))
+                .axis_desc_style(("sans-serif", z(16)))
+                .draw()
+                .map_err(e)?;
+            for s in &p.series {
+                let c = s.color;
+                if s.dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            s.points.iter().copied(),
+                            z(10),
+                            z(6),
+                            c.stroke_width(k * 2),
+                        ))
+                        .map_err(e)?;
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(
+                            s.points.iter().copied(),
+                            c.stroke_width(k * 2),
+                        ))
+                        .map_err(e)?;
+                }
+            }
+            let mut l = seen.into_inner();
+            l.dedup();
+            l
+        };
+        ticks.push((format!("{}: {}", fig.title, p.caption), labels));
     }
     root.present().map_err(e)?;
     Ok(())
 }
 
-/// Writes `<stem>.png` and `<stem>.svg` into `dir`.
-pub fn save(dir: &Path, stem: &str, fig: &Figure) -> Result<()> {
-    fonts()?;
-    let h = 260 * fig.panels.len() as u32 + 60;
-    let png = dir.join(format!("{stem}.png"));
-    draw(BitMapBackend::new(&png, (1000, h)).into_drawing_area(), fig)?;
-    let svg = dir.join(format!("{stem}.svg"));
-    draw(SVGBackend::new(&svg, (1000, h)).into_drawing_area(), fig)?;
+/// A legend of line samples (solid or dashed) in its own area beside the plot.
+fn legend_lines<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, RGBColor, bool)],
+    k: u32,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let z = |v: i32| v * k as i32;
+    let font = ("sans-serif", z(16)).into_font();
+    let mut y = z(60);
+    for (name, c, dashed) in entries {
+        if *dashed {
+            area.draw(&PathElement::new(
+                vec![(z(8), y), (z(16), y)],
+                c.stroke_width(k * 2),
+            ))?;
+            area.draw(&PathElement::new(
+                vec![(z(22), y), (z(30), y)],
+                c.stroke_width(k * 2),
+            ))?;
+        } else {
+            area.draw(&PathElement::new(
+                vec![(z(8), y), (z(30), y)],
+                c.stroke_width(k * 2),
+            ))?;
+        }
+        for l in wrap(name, 20) {
+            area.draw(&Text::new(l, (z(36), y - z(8)), font.clone()))?;
+            y += z(20);
+        }
+        y += z(8);
+    }
     Ok(())
+}
+
+/// Splits `s` at spaces into lines of at most about `n` characters.
+fn wrap(s: &str, n: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for w in s.split(' ') {
+        if !line.is_empty() && line.chars().count() + w.chars().count() > n {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(w);
+    }
+    lines.push(line);
+    lines
+}
+
+/// Writes `<stem>.png` and `<stem>.svg` into `dir`; returns the y tick labels of each
+/// drawn panel.
+pub fn save(dir: &Path, stem: &str, fig: &Figure) -> Result<TickReport> {
+    fonts()?;
+    let drawn = fig
+        .panels
+        .iter()
+        .filter(|p| !identically_zero(p))
+        .count()
+        .max(1) as u32;
+    let (w, h) = (1000, 250 * drawn + 70);
+    let png = dir.join(format!("{stem}.png"));
+    let mut ticks = Vec::new();
+    draw(
+        BitMapBackend::new(&png, (w, h)).into_drawing_area(),
+        fig,
+        1,
+        &mut ticks,
+    )?;
+    let svg = dir.join(format!("{stem}.svg"));
+    draw(
+        SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
+        fig,
+        SVG_SCALE,
+        &mut Vec::new(),
+    )?;
+    rescale_svg(&svg, w, h)?;
+    Ok(ticks)
 }
 
 /// A 3-D path.
@@ -172,7 +382,7 @@ pub struct Path3 {
     pub name: String,
     /// Colour.
     pub color: RGBColor,
-    /// Dashed (planned) or solid (flown).
+    /// Dashed and light (planned) instead of solid (flown).
     pub light: bool,
     /// Points.
     pub points: Vec<(f64, f64, f64)>,
@@ -183,12 +393,22 @@ fn draw_3d<DB: DrawingBackend>(
     title: &str,
     paths: &[Path3],
     spheres: &[([f64; 3], f64)],
+    k: u32,
 ) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {x:?}");
+    let z = |v: u32| (v * k) as i32;
     root.fill(&WHITE).map_err(e)?;
+    let (root, side) = root.split_horizontally(root.dim_in_pixel().0 as i32 - z(220));
+    let mut entries: Vec<(String, RGBColor, bool)> = paths
+        .iter()
+        .map(|p| (p.name.clone(), p.color, p.light))
+        .collect();
+    entries.push(("○ start, ▲ end".into(), BLACK, false));
+    entries.push(("obstacle spheres".into(), RGBColor(150, 150, 150), false));
+    legend_lines(&side, &entries, k).map_err(e)?;
     // plotters draws its second coordinate upwards: pass (x, z, y) so that z is up.
     let all = || paths.iter().flat_map(|p| p.points.iter());
     let (x0, x1) = range(
@@ -207,8 +427,8 @@ where
             .chain(spheres.iter().flat_map(|s| [s.0[2] - s.1, s.0[2] + s.1])),
     );
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(20)
+        .caption(title, ("sans-serif", z(20)))
+        .margin(z(20))
         .build_cartesian_3d(x0..x1, z0..z1, y0..y1)
         .map_err(e)?;
     chart.with_projection(|mut p| {
@@ -219,43 +439,54 @@ where
     });
     chart
         .configure_axes()
-        .label_style(("sans-serif", 13))
-        .x_formatter(&|v| format!("x {v:.0} m"))
-        .y_formatter(&|v| format!("z {v:.0} m"))
-        .z_formatter(&|v| format!("y {v:.0} m"))
+        .label_style(("sans-serif", z(14)))
+        .x_formatter(&|v| format!("x {} m", tick_label(*v, x0, x1, 5)))
+        .y_formatter(&|v| format!("z {} m", tick_label(*v, z0, z1, 5)))
+        .z_formatter(&|v| format!("y {} m", tick_label(*v, y0, y1, 5)))
         .draw()
         .map_err(e)?;
     let grey = RGBColor(150, 150, 150);
     for (c, r) in spheres {
         for ring in sphere_rings(c, *r) {
             chart
-                .draw_series(LineSeries::new(ring, grey.mix(0.5)))
+                .draw_series(LineSeries::new(ring, grey.mix(0.5).stroke_width(k)))
                 .map_err(e)?;
         }
     }
     for p in paths {
         let c = p.color;
-        let style = if p.light {
-            c.mix(0.45).stroke_width(3)
+        let pts = p.points.iter().map(|q| (q.0, q.2, q.1));
+        if p.light {
+            // dashes need segments longer than the dash: about 400 points per path
+            let every = (p.points.len() / 400).max(1);
+            let pts = p
+                .points
+                .iter()
+                .step_by(every)
+                .chain(p.points.last())
+                .map(|q| (q.0, q.2, q.1));
+            chart
+                .draw_series(DashedLineSeries::new(
+                    pts,
+                    z(8),
+                    z(5),
+                    c.mix(0.6).stroke_width(k * 2),
+                ))
+                .map_err(e)?;
         } else {
-            c.stroke_width(1)
-        };
-        chart
-            .draw_series(LineSeries::new(
-                p.points.iter().map(|q| (q.0, q.2, q.1)),
-                style,
-            ))
-            .map_err(e)?
-            .label(&p.name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+            chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(k)))
+                .map_err(e)?;
+        }
+        if let (Some(a), Some(b)) = (p.points.first(), p.points.last()) {
+            chart
+                .draw_series([Circle::new((a.0, a.2, a.1), z(5), c.stroke_width(k * 2))])
+                .map_err(e)?;
+            chart
+                .draw_series([TriangleMarker::new((b.0, b.2, b.1), z(6), c.filled())])
+                .map_err(e)?;
+        }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
 }
@@ -296,21 +527,24 @@ pub fn save_3d(
     spheres: &[([f64; 3], f64)],
 ) -> Result<()> {
     fonts()?;
+    let (w, h) = (1000, 800);
     let png = dir.join(format!("{stem}.png"));
     draw_3d(
-        BitMapBackend::new(&png, (1000, 850)).into_drawing_area(),
+        BitMapBackend::new(&png, (w, h)).into_drawing_area(),
         title,
         paths,
         spheres,
+        1,
     )?;
     let svg = dir.join(format!("{stem}.svg"));
     draw_3d(
-        SVGBackend::new(&svg, (1000, 850)).into_drawing_area(),
+        SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
         title,
         paths,
         spheres,
+        SVG_SCALE,
     )?;
-    Ok(())
+    rescale_svg(&svg, w, h)
 }
 
 /// One line of a [`Curves`] figure; `None` is a gap (the run diverged, or the metric does

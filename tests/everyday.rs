@@ -512,3 +512,291 @@ fn parallel_sweep_is_byte_identical_to_serial() {
     };
     assert_eq!(table(&one), table(&two));
 }
+
+/// Reads a Parquet file with the parquet crate: column names and values (flags 0/1).
+fn read_parquet(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let reader = SerializedFileReader::new(std::fs::File::open(path).unwrap()).unwrap();
+    let schema = reader.metadata().file_metadata().schema_descr();
+    let names: Vec<String> = schema
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    let mut rows = Vec::new();
+    for row in reader.get_row_iter(None).unwrap() {
+        let row = row.unwrap();
+        rows.push(
+            row.get_column_iter()
+                .map(|(_, f)| match f {
+                    Field::Double(v) => *v,
+                    Field::Int(v) => f64::from(*v),
+                    Field::Bool(b) => f64::from(u8::from(*b)),
+                    other => panic!("unexpected {other:?}"),
+                })
+                .collect(),
+        );
+    }
+    (names, rows)
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (names, rows)
+}
+
+#[test]
+fn parquet_reads_back_equal_to_the_csv_with_agent_and_column_selection() {
+    let body = "[simulation]\nduration = 2.0\n[formation]\noffsets = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]]\n\
+                [planner]\n[output]\nagents = [0, 2]\ncolumns = [\"ez\", \"x\", \"thrust\", \"vf_inter\"]\n";
+    let (o, d) = run_body(body, &["--set", "output.format=\"parquet\"", "-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let pq = d.path().join("o/timeseries.parquet");
+    assert!(!d.path().join("o/timeseries.csv").exists());
+    let (pn, prow) = read_parquet(&pq);
+    let (o, d2) = run_body(body, &["-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let (cn, crow) = read_csv(&d2.path().join("o/timeseries.csv"));
+    // columns in file order (not list order), t and agent first
+    assert_eq!(cn, ["t", "agent", "x", "thrust", "ez", "vf_inter"]);
+    assert_eq!(pn, cn);
+    // 2 s every 10 ms, t = 0 included, agents 0 and 2 only
+    assert_eq!(crow.len(), 2 * 201);
+    assert!(crow.iter().all(|r| r[1] == 0.0 || r[1] == 2.0));
+    // bit for bit: the CSV numbers are the shortest text that reads back exactly
+    assert_eq!(prow.len(), crow.len());
+    for (p, c) in prow.iter().zip(&crow) {
+        for (a, b) in p.iter().zip(c) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{p:?} vs {c:?}");
+        }
+    }
+    // the summary still covers every agent
+    assert_eq!(summary(d.path(), "")["agents"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn a_flickering_virtual_force_is_one_activation() {
+    let body = format!(
+        "{}[planner.virtual_force]\nrule = \"head-on\"\n",
+        crate::common::HEAD_ON
+    );
+    let (o, d) = run_body(&body, &["-q", "--set", "output.vf_merge_gap=0"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let raw = summary(d.path(), "")["vf_activations"]
+        .as_array()
+        .unwrap()
+        .clone();
+    let (o, d) = run_body(&body, &["-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let merged = summary(d.path(), "")["vf_activations"]
+        .as_array()
+        .unwrap()
+        .clone();
+    // the head-on rule switches on and off while the agent brakes in front of the sphere
+    assert!(
+        raw.len() > merged.len(),
+        "{} raw vs {} merged",
+        raw.len(),
+        merged.len()
+    );
+    assert!(!merged.is_empty());
+    let span = |v: &[serde_json::Value]| {
+        let s = v
+            .iter()
+            .map(|a| a["start"].as_f64().unwrap())
+            .fold(f64::INFINITY, f64::min);
+        let e = v
+            .iter()
+            .map(|a| a["end"].as_f64().unwrap())
+            .fold(0.0, f64::max);
+        (s, e)
+    };
+    assert_eq!(
+        span(&raw),
+        span(&merged),
+        "merging keeps the first start and last end"
+    );
+    // what is left apart is apart by more than the 0.5 s default gap
+    for w in merged.windows(2) {
+        if w[0]["kind"] == w[1]["kind"] {
+            let gap = w[1]["start"].as_f64().unwrap() - w[0]["end"].as_f64().unwrap();
+            assert!(gap > 0.5, "{w:?}");
+        }
+    }
+}
+
+#[test]
+fn paper_figures_have_varied_ticks_and_redraw_from_the_folder() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = dir.path().join("paper");
+    let o = skyform(&["paper", "--out", p.to_str().unwrap(), "-q"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p.join("figures.json")).unwrap()).unwrap();
+    let figs = index.as_array().expect("a list");
+    assert_eq!(figs.len(), 11, "figures 4–13 and 9b");
+    for f in figs {
+        let stem = f["figure"].as_str().unwrap();
+        assert!(p.join(format!("{stem}.png")).exists() && p.join(format!("{stem}.svg")).exists());
+        // the data it was drawn from is in the folder, with the columns it names
+        for src in f["sources"].as_array().unwrap() {
+            let path = p.join(src.as_str().unwrap());
+            let text = std::fs::read_to_string(&path).unwrap_or_else(|_| panic!("{path:?}"));
+            let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+            if path.extension().is_some_and(|e| e == "csv") {
+                for c in f["columns"].as_array().unwrap() {
+                    assert!(
+                        header.contains(&c.as_str().unwrap()),
+                        "{stem}: {c} in {path:?}"
+                    );
+                }
+            }
+        }
+        // no panel whose tick labels all read the same, and no "-0"
+        for panel in f["y_ticks"].as_array().unwrap() {
+            let labels: Vec<&str> = panel[1]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|l| l.as_str().unwrap())
+                .collect();
+            let mut distinct = labels.clone();
+            distinct.sort_unstable();
+            distinct.dedup();
+            assert!(distinct.len() >= 2, "{}: ticks {labels:?}", panel[0]);
+            assert!(
+                labels.iter().all(|l| l
+                    .trim_start_matches('-')
+                    .chars()
+                    .any(|c| c.is_ascii_digit() && c != '0')
+                    || !l.starts_with('-')),
+                "{}: a negative zero in {labels:?}",
+                panel[0]
+            );
+        }
+    }
+    // Fig. 7's τ yaw is identically zero with ψ_d = 0: dropped and said so
+    let fig07 = figs.iter().find(|f| f["figure"] == "fig07_torque").unwrap();
+    assert!(fig07["title"].as_str().unwrap().contains("Fig. 7"));
+    // skyform plot redraws every figure from the files alone, identically
+    let q = dir.path().join("again");
+    let o = skyform(
+        &["plot", p.to_str().unwrap(), "--out", q.to_str().unwrap()],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    for f in figs {
+        let stem = f["figure"].as_str().unwrap();
+        let a = std::fs::read(p.join(format!("{stem}.svg"))).unwrap();
+        let b = std::fs::read(q.join(format!("{stem}.svg"))).unwrap();
+        assert!(a == b, "{stem}.svg differs when redrawn from the folder");
+    }
+    // SVG coordinates are finer than whole pixels: drawn at 4x, shown at 1x
+    let svg = std::fs::read_to_string(p.join("fig04_position_error.svg")).unwrap();
+    assert!(
+        svg.contains("width=\"1000\"") && svg.contains("viewBox=\"0 0 4000 "),
+        "{}",
+        &svg[..300]
+    );
+}
+
+#[test]
+fn plot_redraws_runs_variants_and_sweeps_and_refuses_other_folders() {
+    let body = "[simulation]\nduration = 12.0\n[reference]\nkind = \"line\"\nvelocity = [0.0, 1.0, 0.0]\n\
+                [initial]\nfrom_reference = true\n[formation.lattice]\ncount = [3, 1, 1]\nspacing = 6.0\n\
+                [planner]\n[[obstacles]]\ncenter = [12.0, 9.0, 0.0]\nradius = 2.0\n";
+    let (o, d) = run_body(body, &["-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let run = d.path().join("o");
+    let o = skyform(&["plot", run.to_str().unwrap()], d.path());
+    assert!(o.status.success(), "{}", text(&o));
+    for f in [
+        "position_error",
+        "attitude_error",
+        "thrust",
+        "torque",
+        "paths_3d",
+    ] {
+        assert!(run.join(format!("plots/{f}.png")).exists(), "{f}");
+        assert!(run.join(format!("plots/{f}.svg")).exists(), "{f}");
+    }
+    // no disturbance and no estimator: that figure would be all zeros, so it is not drawn
+    assert!(!run.join("plots/disturbance.png").exists());
+    // the plots folder is skyform's: --force may still replace the run folder
+    let sc = d.path().join("s.toml");
+    let o = skyform(
+        &[
+            "run",
+            sc.to_str().unwrap(),
+            "--out",
+            run.to_str().unwrap(),
+            "--force",
+            "-q",
+        ],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    // variants and a sweep
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = sweep_in(
+        dir.path(),
+        TWO,
+        &["controller.filter.omega=30,40"],
+        &["-q"],
+        "sw",
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let sw = dir.path().join("sw");
+    let o = skyform(
+        &[
+            "plot",
+            sw.to_str().unwrap(),
+            "--out",
+            dir.path().join("swp").to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    for c in ["position_settling", "steady_max_abs_ez", "max_abs_weight"] {
+        let a = std::fs::read(sw.join(format!("sweep_{c}.svg"))).unwrap();
+        let b = std::fs::read(dir.path().join(format!("swp/sweep_{c}.svg"))).unwrap();
+        assert!(!a.is_empty() && !b.is_empty(), "{c}");
+    }
+    let sc = dir.path().join("v.toml");
+    std::fs::write(&sc, TWO).unwrap();
+    let v = dir.path().join("v");
+    let o = skyform(
+        &[
+            "run",
+            sc.to_str().unwrap(),
+            "--out",
+            v.to_str().unwrap(),
+            "-q",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let o = skyform(&["plot", v.to_str().unwrap()], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    for f in [
+        "ptsmc_position_error",
+        "rbf_disturbance",
+        "variants_position_error",
+    ] {
+        assert!(v.join(format!("plots/{f}.png")).exists(), "{f}");
+    }
+    // anything else is bad input
+    let o = skyform(&["plot", dir.path().to_str().unwrap()], dir.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("not a skyform output folder"),
+        "{}",
+        text(&o)
+    );
+}

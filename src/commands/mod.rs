@@ -2,13 +2,15 @@
 
 pub mod montecarlo;
 pub mod paper;
+pub mod plot;
 pub mod run;
 pub mod sweep;
 pub mod view;
 
 use crate::args::{Cli, Command};
 use crate::output::write_json;
-use crate::output::{CsvRecorder, Interrupt, Progress};
+use crate::output::{Interrupt, Progress};
+use crate::record::Recorder;
 use crate::{exit, Failure};
 use anyhow::{anyhow, Context};
 use serde::Serialize;
@@ -46,6 +48,7 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
         }
         Command::Montecarlo(args) => montecarlo::dispatch(args),
         Command::View { run_dir, out } => view::view(&run_dir, out),
+        Command::Plot { dirs, out, force } => plot::plot(&dirs, out, force),
     }
 }
 
@@ -166,7 +169,7 @@ pub struct SummaryFile<'a> {
     pub parameters: &'a ScenarioFile,
 }
 
-/// Runs one variant into `dir` (created): `timeseries.csv` and `summary.json`.
+/// Runs one variant into `dir` (created): the time series and `summary.json`.
 pub fn run_into(
     dir: &Path,
     scenario: &str,
@@ -186,7 +189,8 @@ pub fn run_into(
     Ok(summary)
 }
 
-/// Runs one variant; writes `timeseries.csv` into `dir` when given.
+/// Runs one variant; writes the time series into `dir` when given. Virtual-force
+/// activations closer than `output.vf_merge_gap` are merged.
 pub fn run_variant(
     file: &ScenarioFile,
     dir: Option<&Path>,
@@ -214,9 +218,10 @@ pub fn run_variant_with(
         Progress::silent(steps, label)
     };
     let mut csv = match dir {
-        Some(d) => Some(CsvRecorder::create(
-            &d.join("timeseries.csv"),
+        Some(d) => Some(Recorder::create(
+            d,
             file.simulation.output_every,
+            &file.output,
         )?),
         None => None,
     };
@@ -239,8 +244,8 @@ pub fn run_variant_with(
         Err(e) => return Err(anyhow!(e).context(format!("run `{label}` failed")).into()),
         Ok(Outcome::Diverged(_)) | Ok(Outcome::Completed { .. }) => {}
     }
-    if let Some(c) = csv.as_mut() {
-        c.flush()?;
-    }
-    Ok(metrics.into_summary().expect("finish was called"))
+    let mut summary = metrics.into_summary().expect("finish was called");
+    summary.vf_activations =
+        crate::report::merge_activations(&summary.vf_activations, file.output.vf_merge_gap);
+    Ok(summary)
 }

@@ -1,10 +1,12 @@
-//! The paper's figures 4–13 (and Fig. 9b, the §4.3 detour run) drawn from the runs'
-//! in-memory traces.
+//! The paper's figures 4–13 (and Fig. 9b, the §4.3 detour run), drawn from the runs'
+//! files in the output folder (`runs/<run>/[<variant>/]timeseries.csv` and
+//! `summary.json`), so `skyform plot out/paper` redraws them. `figures.json` lists each
+//! figure's source files and columns and the y tick labels of every panel.
 
-use super::{AgentTrace, RunResult, Trace};
 use crate::plot::{self, Figure, Panel, Path3, Series, PALETTE};
-use anyhow::anyhow;
-use std::collections::BTreeMap;
+use crate::record::{self, Table};
+use anyhow::{anyhow, Context, Result};
+use serde::Serialize;
 use std::path::Path;
 
 pub(super) const FIGURES: [(&str, &str); 11] = [
@@ -51,171 +53,285 @@ pub(super) const FIGURES: [(&str, &str); 11] = [
     ),
 ];
 
-fn series(name: &str, color: usize, t: &[f64], y: impl Iterator<Item = f64>) -> Series {
-    Series {
-        name: name.to_string(),
-        color: PALETTE[color],
-        points: t.iter().copied().zip(y).collect(),
+/// One run read back from its folder.
+pub(crate) struct Run {
+    rel: String,
+    pub(crate) table: Table,
+    pub(crate) summary: serde_json::Value,
+}
+
+impl Run {
+    fn read(root: &Path, id: &str) -> Result<Self> {
+        Self::from_dir(root, &format!("runs/{id}"))
+    }
+
+    /// Reads `root/rel` (its time series and summary.json).
+    pub(crate) fn from_dir(root: &Path, rel: &str) -> Result<Self> {
+        let rel = rel.to_string();
+        let dir = root.join(&rel);
+        let table = record::read_dir(&dir)?;
+        let text = std::fs::read_to_string(dir.join("summary.json"))
+            .with_context(|| format!("cannot read {rel}/summary.json"))?;
+        Ok(Self {
+            rel,
+            table,
+            summary: serde_json::from_str(&text)?,
+        })
+    }
+
+    /// (t, value) of column `name` for one agent.
+    pub(crate) fn col(&self, agent: usize, name: &str) -> Result<Vec<(f64, f64)>> {
+        let t = self.table.get("t").context("no t column")?;
+        let a = self.table.get("agent").context("no agent column")?;
+        let v = self
+            .table
+            .get(name)
+            .ok_or_else(|| anyhow!("{}: no column {name}", self.rel))?;
+        Ok(t.iter()
+            .zip(a)
+            .zip(v)
+            .filter(|((_, a), _)| **a as usize == agent)
+            .map(|((t, _), v)| (*t, *v))
+            .collect())
+    }
+
+    /// `col(a) − col(b)` (attitude error against the filtered reference).
+    pub(crate) fn diff(&self, agent: usize, a: &str, b: &str) -> Result<Vec<(f64, f64)>> {
+        let (x, y) = (self.col(agent, a)?, self.col(agent, b)?);
+        Ok(x.iter().zip(&y).map(|(p, q)| (p.0, p.1 - q.1)).collect())
+    }
+
+    pub(crate) fn agents(&self) -> usize {
+        self.summary["agents"].as_array().map_or(0, Vec::len)
+    }
+
+    fn file(&self) -> String {
+        let csv = format!("{}/timeseries.csv", self.rel);
+        csv
     }
 }
 
-pub(super) fn figures(dir: &Path, results: &BTreeMap<String, RunResult>) -> anyhow::Result<()> {
-    let r = |k: &str| results.get(k).ok_or_else(|| anyhow!("run {k} missing"));
-    let (p, f) = (&r("4.1-ptsmc")?.trace, &r("4.1-ftsmc")?.trace);
+pub(crate) fn line(name: &str, color: usize, points: Vec<(f64, f64)>) -> Series {
+    Series {
+        name: name.to_string(),
+        color: PALETTE[color % PALETTE.len()],
+        points,
+        dashed: false,
+    }
+}
+
+pub(crate) fn panel(caption: &str, y: &str, series: Vec<Series>) -> Panel {
+    Panel {
+        caption: caption.to_string(),
+        y_label: y.to_string(),
+        series,
+        log: false,
+    }
+}
+
+/// What `figures.json` says about one figure.
+#[derive(Serialize)]
+struct FigureIndex {
+    figure: String,
+    title: String,
+    sources: Vec<String>,
+    columns: Vec<String>,
+    y_ticks: Vec<(String, Vec<String>)>,
+}
+
+fn save(
+    index: &mut Vec<FigureIndex>,
+    out: &Path,
+    stem: &str,
+    fig: Figure,
+    runs: &[&Run],
+    columns: &[&str],
+) -> Result<()> {
+    let y_ticks = plot::save(out, stem, &fig)?;
+    index.push(FigureIndex {
+        figure: stem.to_string(),
+        title: fig.title.clone(),
+        sources: runs.iter().map(|r| r.file()).collect(),
+        columns: columns.iter().map(|c| c.to_string()).collect(),
+        y_ticks,
+    });
+    Ok(())
+}
+
+/// Draws every figure of `root` (a `skyform paper` folder) into `out`.
+pub(crate) fn figures(root: &Path, out: &Path) -> Result<()> {
+    let r = |id: &str| Run::read(root, id);
+    let (p, f) = (r("4.1-ptsmc")?, r("4.1-ftsmc")?);
+    let mut index = Vec::new();
     let axes = ["x", "y", "z"];
-    let angles = ["roll φ", "pitch θ", "yaw ψ"];
-    let two = |title: &str,
-               y: &str,
-               names: [&str; 3],
-               get: &dyn Fn(&AgentTrace, usize) -> Vec<f64>,
-               a: &Trace,
-               b: &Trace,
-               la: &str,
-               lb: &str| Figure {
-        title: title.to_string(),
-        x_label: "t (s)".into(),
-        panels: (0..3)
-            .map(|k| Panel {
-                caption: names[k].to_string(),
-                y_label: y.to_string(),
-                series: vec![
-                    series(la, 0, &a.t, get(&a.agents[0], k).into_iter()),
-                    series(lb, 1, &b.t, get(&b.agents[0], k).into_iter()),
-                ],
-            })
-            .collect(),
-    };
-    let e = |a: &AgentTrace, k: usize| a.e.iter().map(|v| v[k]).collect::<Vec<_>>();
-    let att = |a: &AgentTrace, k: usize| a.att.iter().map(|v| v[k]).collect::<Vec<_>>();
-    plot::save(
-        dir,
-        "fig04_position_error",
-        &two(
-            "Fig. 4: position error (§4.1)",
+    let angles = [("roll φ", "roll"), ("pitch θ", "pitch"), ("yaw ψ", "yaw")];
+    let mut e_panels = Vec::new();
+    for a in axes {
+        let c = format!("e{a}");
+        e_panels.push(panel(
+            &format!("e_{a}"),
             "e (m)",
-            [axes[0], axes[1], axes[2]].map(|a| a),
-            &e,
-            p,
-            f,
-            "PTSMC",
-            "FTSMC",
-        ),
-    )?;
-    plot::save(
-        dir,
-        "fig05_attitude_error",
-        &two(
-            "Fig. 5: attitude error against the filtered reference (§4.1)",
-            "e_A (rad)",
-            angles,
-            &att,
-            p,
-            f,
-            "PTSMC",
-            "FTSMC",
-        ),
-    )?;
-    let a0 = &p.agents[0];
-    plot::save(
-        dir,
-        "fig06_lift",
-        &Figure {
-            title: "Fig. 6: lift of PTSMC (§4.1)".into(),
+            vec![
+                line("PTSMC", 0, p.col(0, &c)?),
+                line("FTSMC", 1, f.col(0, &c)?),
+            ],
+        ));
+    }
+    save(
+        &mut index,
+        out,
+        "fig04_position_error",
+        Figure {
+            title: "Fig. 4: position error P − ξ_d (§4.1)".into(),
             x_label: "t (s)".into(),
-            panels: vec![Panel {
-                caption: "thrust T".into(),
-                y_label: "T (N)".into(),
-                series: vec![series("PTSMC", 0, &p.t, a0.thrust.iter().copied())],
-            }],
+            panels: e_panels,
         },
+        &[&p, &f],
+        &["ex", "ey", "ez"],
     )?;
-    plot::save(
-        dir,
+    let mut a_panels = Vec::new();
+    for (name, c) in angles {
+        let cf = format!("{c}_f");
+        a_panels.push(panel(
+            name,
+            "e_A (rad)",
+            vec![
+                line("PTSMC", 0, p.diff(0, c, &cf)?),
+                line("FTSMC", 1, f.diff(0, c, &cf)?),
+            ],
+        ));
+    }
+    save(
+        &mut index,
+        out,
+        "fig05_attitude_error",
+        Figure {
+            title: "Fig. 5: attitude error A − x_f against the filtered reference (§4.1)".into(),
+            x_label: "t (s)".into(),
+            panels: a_panels,
+        },
+        &[&p, &f],
+        &["roll", "pitch", "yaw", "roll_f", "pitch_f", "yaw_f"],
+    )?;
+    let v = &p.summary["parameters"]["vehicle"];
+    let hover = v["mass"].as_f64().unwrap_or(0.0) * v["gravity"].as_f64().unwrap_or(0.0);
+    let thrust = p.col(0, "thrust")?;
+    let hover_line = Series {
+        name: format!("hover m·g = {} N", crate::report::sig3(hover)),
+        color: RGBColor(90, 90, 90),
+        points: vec![
+            (thrust.first().map_or(0.0, |q| q.0), hover),
+            (thrust.last().map_or(1.0, |q| q.0), hover),
+        ],
+        dashed: true,
+    };
+    save(
+        &mut index,
+        out,
+        "fig06_lift",
+        Figure {
+            title: "Fig. 6: lift (commanded thrust T) of PTSMC (§4.1)".into(),
+            x_label: "t (s)".into(),
+            panels: vec![panel(
+                "thrust T",
+                "T (N)",
+                vec![line("PTSMC", 0, thrust), hover_line],
+            )],
+        },
+        &[&p],
+        &["thrust"],
+    )?;
+    let mut t_panels = Vec::new();
+    for (name, c) in angles {
+        t_panels.push(panel(
+            &format!("τ {name}"),
+            "τ (rad/s²)",
+            vec![line("PTSMC", 0, p.col(0, &format!("tau_{c}"))?)],
+        ));
+    }
+    save(
+        &mut index,
+        out,
         "fig07_torque",
-        &Figure {
+        Figure {
             title: "Fig. 7: attitude command τ of PTSMC (§4.1)".into(),
             x_label: "t (s)".into(),
-            panels: (0..3)
-                .map(|k| Panel {
-                    caption: format!("τ {}", angles[k]),
-                    y_label: "τ (rad/s²)".into(),
-                    series: vec![series("PTSMC", 0, &p.t, a0.tau.iter().map(|v| v[k]))],
-                })
-                .collect(),
+            panels: t_panels,
         },
+        &[&p],
+        &["tau_roll", "tau_pitch", "tau_yaw"],
     )?;
-    let (q, rb) = (&r("4.2/ptsmc")?.trace, &r("4.2/rbf-ptsmc")?.trace);
-    let b0 = &rb.agents[0];
-    plot::save(
-        dir,
+    let (q, rb) = (r("4.2/ptsmc")?, r("4.2/rbf-ptsmc")?);
+    save(
+        &mut index,
+        out,
         "fig08_disturbance_estimate",
-        &Figure {
-            title: "Fig. 8: disturbance f_z and its RBF estimate (§4.2)".into(),
+        Figure {
+            title: "Fig. 8: disturbance f_z and its RBF estimate f̂_z (§4.2)".into(),
             x_label: "t (s)".into(),
-            panels: vec![Panel {
-                caption: "f_z = 1 + 0.5 sin t".into(),
-                y_label: "f (m/s²)".into(),
-                series: vec![
-                    series("f_z (true)", 0, &rb.t, b0.fz.iter().copied()),
-                    series("f̂_z (RBF)", 1, &rb.t, b0.fz_hat.iter().copied()),
+            panels: vec![panel(
+                "f_z = 1 + 0.5 sin t",
+                "f (m/s²)",
+                vec![
+                    line("f_z (true)", 0, rb.col(0, "fz")?),
+                    line("f̂_z (RBF estimate)", 1, rb.col(0, "fz_hat")?),
                 ],
-            }],
+            )],
         },
+        &[&rb],
+        &["fz", "fz_hat"],
     )?;
-    plot::save(
-        dir,
+    let ez = |r: &Run| r.col(0, "ez");
+    let mut log_panel = panel(
+        "|e_z| on a log scale: the steady error the claim is about",
+        "|e_z| (m)",
+        vec![line("PTSMC", 0, ez(&q)?), line("RBF-PTSMC", 1, ez(&rb)?)],
+    );
+    log_panel.log = true;
+    save(
+        &mut index,
+        out,
         "fig10_z_error",
-        &Figure {
+        Figure {
             title: "Fig. 10: z error, PTSMC vs RBF-PTSMC (§4.2)".into(),
             x_label: "t (s)".into(),
-            panels: vec![Panel {
-                caption: "e_z".into(),
-                y_label: "e_z (m)".into(),
-                series: vec![
-                    series("PTSMC", 0, &q.t, q.agents[0].e.iter().map(|v| v.z)),
-                    series("RBF-PTSMC", 1, &rb.t, b0.e.iter().map(|v| v.z)),
-                ],
-            }],
+            panels: vec![
+                panel(
+                    "e_z",
+                    "e_z (m)",
+                    vec![line("PTSMC", 0, ez(&q)?), line("RBF-PTSMC", 1, ez(&rb)?)],
+                ),
+                log_panel,
+            ],
         },
+        &[&q, &rb],
+        &["ez"],
     )?;
     for (key, stem, title) in [
         (
             "4.3",
             "fig09_formation_3d",
-            "Fig. 9: planned and flown paths with the obstacle spheres (§4.3, head-on rule)",
+            "Fig. 9: planned (dashed) and flown paths, §4.3, head-on rule",
         ),
         (
             "4.3-detour",
             "fig09b_formation_3d_detour",
-            "Fig. 9b: the same with skyform's detour virtual force (beyond the paper)",
+            "Fig. 9b: the same with skyform's detour rule (beyond the paper)",
         ),
     ] {
         let run = r(key)?;
-        let mut paths = Vec::new();
-        for (i, a) in run.trace.agents.iter().enumerate() {
-            let who = if i == 0 {
-                "leader".to_string()
-            } else {
-                format!("follower {i}")
-            };
-            paths.push(Path3 {
-                name: format!("{who} planned"),
-                color: PALETTE[i % 4],
-                light: true,
-                points: a.xd.iter().map(|v| (v.x, v.y, v.z)).collect(),
-            });
-            paths.push(Path3 {
-                name: format!("{who} flown"),
-                color: PALETTE[i % 4],
-                light: false,
-                points: a.p.iter().map(|v| (v.x, v.y, v.z)).collect(),
-            });
-        }
-        let spheres: Vec<([f64; 3], f64)> =
-            run.obstacles.iter().map(|o| (o.center, o.radius)).collect();
-        plot::save_3d(dir, stem, title, &paths, &spheres)?;
+        let paths = paths_3d(&run)?;
+        let spheres = spheres(&run.summary);
+        plot::save_3d(out, stem, title, &paths, &spheres)?;
+        index.push(FigureIndex {
+            figure: stem.into(),
+            title: title.into(),
+            sources: vec![run.file(), format!("{}/summary.json", run.rel)],
+            columns: ["x", "y", "z", "xd", "yd", "zd"].map(String::from).to_vec(),
+            y_ticks: Vec::new(),
+        });
     }
-    let (fm, fd) = (&r("4.3")?.trace, &r("4.3-detour")?.trace);
+    let (fm, fd) = (r("4.3")?, r("4.3-detour")?);
     for (k, (stem, n)) in [
         ("fig11_leader_x_error", "x"),
         ("fig12_leader_y_error", "y"),
@@ -224,32 +340,81 @@ pub(super) fn figures(dir: &Path, results: &BTreeMap<String, RunResult>) -> anyh
     .into_iter()
     .enumerate()
     {
-        plot::save(
-            dir,
+        let c = format!("e{n}");
+        save(
+            &mut index,
+            out,
             stem,
-            &Figure {
+            Figure {
                 title: format!("Fig. {}: leader {n} tracking error P − ξ_d (§4.3)", 11 + k),
                 x_label: "t (s)".into(),
-                panels: vec![Panel {
-                    caption: format!("e_{n}"),
-                    y_label: format!("e_{n} (m)"),
-                    series: vec![
-                        series(
-                            "head-on rule",
-                            0,
-                            &fm.t,
-                            fm.agents[0].e.iter().map(|v| v[k]),
-                        ),
-                        series(
-                            "detour rule (skyform)",
-                            1,
-                            &fd.t,
-                            fd.agents[0].e.iter().map(|v| v[k]),
-                        ),
+                panels: vec![panel(
+                    &format!("e_{n}"),
+                    &format!("e_{n} (m)"),
+                    vec![
+                        line("head-on rule", 0, fm.col(0, &c)?),
+                        line("detour rule (skyform)", 1, fd.col(0, &c)?),
                     ],
-                }],
+                )],
             },
+            &[&fm, &fd],
+            &[c.as_str()],
         )?;
     }
-    Ok(())
+    crate::output::write_json(&out.join("figures.json"), &index)
 }
+
+/// Planned (dashed) and flown paths of every agent of a run.
+pub(crate) fn paths_3d(run: &Run) -> Result<Vec<Path3>> {
+    let mut paths = Vec::new();
+    for i in 0..run.agents() {
+        let who = if i == 0 {
+            "leader".to_string()
+        } else {
+            format!("follower {i}")
+        };
+        let get = |c: &str| run.col(i, c);
+        let tri = |a: Vec<(f64, f64)>, b: Vec<(f64, f64)>, c: Vec<(f64, f64)>| {
+            a.iter()
+                .zip(&b)
+                .zip(&c)
+                .map(|((x, y), z)| (x.1, y.1, z.1))
+                .collect::<Vec<_>>()
+        };
+        paths.push(Path3 {
+            name: format!("{who} planned ξ_d"),
+            color: PALETTE[i % PALETTE.len()],
+            light: true,
+            points: tri(get("xd")?, get("yd")?, get("zd")?),
+        });
+        paths.push(Path3 {
+            name: format!("{who} flown P"),
+            color: PALETTE[i % PALETTE.len()],
+            light: false,
+            points: tri(get("x")?, get("y")?, get("z")?),
+        });
+    }
+    Ok(paths)
+}
+
+/// The obstacle spheres of a run, from its summary.json parameters.
+pub(crate) fn spheres(summary: &serde_json::Value) -> Vec<([f64; 3], f64)> {
+    summary["parameters"]["obstacles"]
+        .as_array()
+        .map(|list| {
+            list.iter()
+                .filter_map(|o| {
+                    let c = o["center"].as_array()?;
+                    let c = [
+                        c.first()?.as_f64()?,
+                        c.get(1)?.as_f64()?,
+                        c.get(2)?.as_f64()?,
+                    ];
+                    Some((c, o["radius"].as_f64()?))
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+use plotters::style::RGBColor;

@@ -3,7 +3,7 @@
 //! Fig. 9b where the robust setup fails a claim).
 
 mod claims;
-mod figures;
+pub(crate) mod figures;
 pub mod readme;
 mod sensitivity;
 mod tables;
@@ -13,11 +13,8 @@ use crate::output::{write_json, AtomicDir};
 use crate::Failure;
 use anyhow::{anyhow, Context};
 use rayon::prelude::*;
-use skyform::math::Vec3;
 use skyform::metrics::RunSummary;
-use skyform::planner::apf::Obstacle;
 use skyform::scenario::{Scenario, Variant};
-use skyform::sim::{Observer, SimError, StepView};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -90,54 +87,8 @@ const RUNS: &[RunSpec] = &[
     ),
 ];
 
-/// Per-agent signals kept in memory for the figures (at the output decimation).
-#[derive(Default)]
-pub(crate) struct Trace {
-    pub(crate) every: u64,
-    pub(crate) t: Vec<f64>,
-    pub(crate) agents: Vec<AgentTrace>,
-}
-
-#[derive(Default, Clone)]
-pub(crate) struct AgentTrace {
-    pub(crate) e: Vec<Vec3>,
-    pub(crate) att: Vec<Vec3>,
-    pub(crate) thrust: Vec<f64>,
-    pub(crate) tau: Vec<Vec3>,
-    pub(crate) fz: Vec<f64>,
-    pub(crate) fz_hat: Vec<f64>,
-    pub(crate) p: Vec<Vec3>,
-    pub(crate) xd: Vec<Vec3>,
-}
-
-impl Observer for Trace {
-    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
-        if !step.step.is_multiple_of(self.every) {
-            return Ok(());
-        }
-        if self.agents.is_empty() {
-            self.agents = vec![AgentTrace::default(); step.samples.len()];
-        }
-        self.t.push(step.t);
-        for (a, s) in self.agents.iter_mut().zip(step.samples) {
-            a.e.push(s.e);
-            a.att.push(s.attitude_err);
-            a.thrust.push(s.thrust);
-            a.tau.push(s.tau);
-            a.fz.push(s.disturbance.z);
-            a.fz_hat.push(s.f_hat.z);
-            a.p.push(s.kin.position);
-            a.xd.push(s.desired.p);
-        }
-        Ok(())
-    }
-}
-
 pub(crate) struct RunResult {
     pub(crate) summary: RunSummary,
-    pub(crate) trace: Trace,
-    /// The scenario's obstacles (for the 3-D figures).
-    pub(crate) obstacles: Vec<Obstacle>,
     /// summary.json relative to the output directory
     pub(crate) source: String,
     /// m g of the vehicle (N).
@@ -158,21 +109,10 @@ struct Job {
 impl Job {
     fn run(&self, out: &Path) -> Result<RunResult, Failure> {
         let v = &self.variant;
-        let mut trace = Trace {
-            every: v.file.simulation.output_every,
-            ..Trace::default()
-        };
-        let summary = run_into(
-            &out.join(&self.rel),
-            &self.scenario,
-            v,
-            &self.id,
-            Some(&mut trace),
-        )?;
+        // the figures are drawn afterwards from the files this writes
+        let summary = run_into(&out.join(&self.rel), &self.scenario, v, &self.id, None)?;
         Ok(RunResult {
             summary,
-            trace,
-            obstacles: v.file.obstacles.clone(),
             source: format!("{}/summary.json", self.rel),
             hover_thrust: v.file.vehicle.mass * v.file.vehicle.gravity,
         })
@@ -257,7 +197,7 @@ pub fn paper(out: Option<PathBuf>, force: bool, readme: Option<&Path>) -> Result
             .or_else(|| results.get(k))
             .ok_or_else(|| Failure::from(anyhow!("run {k} missing")))
     };
-    figures::figures(dir.path(), &results).map_err(Failure::from)?;
+    figures::figures(dir.path(), dir.path()).map_err(Failure::from)?;
     let replays = results.iter().filter(|(k, _)| k.starts_with("4.3"));
     super::view::write_all(
         dir.path(),

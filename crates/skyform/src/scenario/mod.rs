@@ -8,6 +8,7 @@
 
 mod hints;
 mod locate;
+pub mod output;
 mod validate;
 
 use crate::control::{AttitudeLaw, CommandFilter, CommandGuard, PositionLaw, PtsmcPosition};
@@ -162,6 +163,8 @@ pub struct ScenarioFile {
     pub formation: FormationFile,
     /// Metric settings.
     pub metrics: MetricsConfig,
+    /// What `skyform run` records (format, agents, columns).
+    pub output: output::OutputFile,
     /// What `skyform montecarlo` draws per sample (ignored by the other commands).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub montecarlo: Option<MonteCarloFile>,
@@ -187,6 +190,7 @@ impl Default for ScenarioFile {
             obstacles: Vec::new(),
             formation: FormationFile::default(),
             metrics: MetricsConfig::default(),
+            output: output::OutputFile::default(),
             montecarlo: None,
             variants: Vec::new(),
         }

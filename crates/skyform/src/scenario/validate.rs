@@ -442,6 +442,7 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
             c.push(&path, message);
         }
     }
+    c.errors.extend(super::output::check(f));
     c.errors
 }
 

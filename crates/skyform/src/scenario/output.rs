@@ -1,0 +1,163 @@
+//! What `skyform run` records (`[output]`): the time-series format, which agents and
+//! columns, and how virtual-force activations are merged in `summary.json`. The library
+//! writes no files; it only holds and checks these settings.
+
+use super::{FieldError, ScenarioFile};
+use serde::{Deserialize, Serialize};
+
+/// The columns of the time series after `t` and `agent`, in file order (docs/outputs.md).
+pub const COLUMNS: [&str; 37] = [
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "xd",
+    "yd",
+    "zd",
+    "roll",
+    "pitch",
+    "yaw",
+    "roll_d",
+    "pitch_d",
+    "yaw_d",
+    "thrust",
+    "tau_roll",
+    "tau_pitch",
+    "tau_yaw",
+    "fz",
+    "fz_hat",
+    "xr",
+    "yr",
+    "zr",
+    "ex",
+    "ey",
+    "ez",
+    "roll_f",
+    "pitch_f",
+    "yaw_f",
+    "ux",
+    "uy",
+    "uz",
+    "guarded",
+    "infeasible",
+    "vf_inter",
+    "vf_obstacle",
+];
+
+/// The last four columns are flags (0/1 in CSV, booleans in Parquet).
+pub const FLAG_COLUMNS: usize = 4;
+
+/// Time-series file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OutputFormat {
+    /// `timeseries.csv` (default).
+    #[default]
+    Csv,
+    /// `timeseries.parquet`: typed, compressed columns.
+    Parquet,
+}
+
+/// The `[output]` section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputFile {
+    /// `"csv"` (default) or `"parquet"`.
+    pub format: OutputFormat,
+    /// Agents to record in the time series (indices); absent = all. Metrics and
+    /// `summary.json` always cover every agent.
+    pub agents: Option<Vec<u64>>,
+    /// Columns to record after `t` and `agent` (names of [`COLUMNS`]); absent = all.
+    pub columns: Option<Vec<String>>,
+    /// Virtual-force activations of one agent and kind that are apart by at most this
+    /// (s) are one activation in `summary.json` (a flicker on and off). [choice] 0.5 s.
+    pub vf_merge_gap: f64,
+}
+
+impl Default for OutputFile {
+    fn default() -> Self {
+        Self {
+            format: OutputFormat::Csv,
+            agents: None,
+            columns: None,
+            vf_merge_gap: 0.5,
+        }
+    }
+}
+
+impl OutputFile {
+    /// Indices into [`COLUMNS`] of the recorded columns, in file order.
+    pub fn column_indices(&self) -> Vec<usize> {
+        match &self.columns {
+            None => (0..COLUMNS.len()).collect(),
+            Some(names) => (0..COLUMNS.len())
+                .filter(|k| names.iter().any(|n| n == COLUMNS[*k]))
+                .collect(),
+        }
+    }
+}
+
+/// Number of agents without building them.
+fn agent_count(f: &ScenarioFile) -> u64 {
+    match &f.formation.lattice {
+        Some(l) => l.count.iter().product(),
+        None => f.formation.offsets.len() as u64 + 1,
+    }
+}
+
+/// Checks the `[output]` section.
+pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
+    let o = &f.output;
+    let mut errors = Vec::new();
+    if !(o.vf_merge_gap.is_finite() && o.vf_merge_gap >= 0.0) {
+        errors.push(FieldError::new(
+            "output.vf_merge_gap",
+            format!("= {} s is out of range; allowed [0, inf) s", o.vf_merge_gap),
+        ));
+    }
+    if let Some(agents) = &o.agents {
+        let n = agent_count(f);
+        for (k, a) in agents.iter().enumerate() {
+            if *a >= n {
+                errors.push(FieldError::new(
+                    &format!("output.agents[{k}]"),
+                    format!(
+                        "= {a} is out of range; allowed 0..{} (the scenario has {n} agents)",
+                        n.saturating_sub(1)
+                    ),
+                ));
+            } else if agents[..k].contains(a) {
+                errors.push(FieldError::new(
+                    &format!("output.agents[{k}]"),
+                    format!("= {a} is listed twice"),
+                ));
+            }
+        }
+    }
+    if let Some(cols) = &o.columns {
+        for (k, c) in cols.iter().enumerate() {
+            if c == "t" || c == "agent" {
+                errors.push(FieldError::new(
+                    &format!("output.columns[{k}]"),
+                    format!("= \"{c}\": `t` and `agent` are always written; list only the others"),
+                ));
+            } else if !COLUMNS.contains(&c.as_str()) {
+                errors.push(FieldError::new(
+                    &format!("output.columns[{k}]"),
+                    format!(
+                        "= \"{c}\" is not a time-series column; allowed {}",
+                        COLUMNS.join(", ")
+                    ),
+                ));
+            } else if cols[..k].contains(c) {
+                errors.push(FieldError::new(
+                    &format!("output.columns[{k}]"),
+                    format!("= \"{c}\" is listed twice"),
+                ));
+            }
+        }
+    }
+    errors
+}

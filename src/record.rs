@@ -1,0 +1,401 @@
+//! The time series on disk: `timeseries.csv` (shortest round-trip numbers) or
+//! `timeseries.parquet` (typed, Snappy-compressed columns), with the agents and columns
+//! of `[output]`; and reading either back into memory (for `skyform plot` and tests).
+
+use anyhow::{bail, Context, Result};
+use parquet::basic::Compression;
+use parquet::data_type::{BoolType, DoubleType, Int32Type};
+use parquet::file::properties::WriterProperties;
+use parquet::file::writer::SerializedFileWriter;
+use skyform::scenario::output::{OutputFile, OutputFormat, COLUMNS, FLAG_COLUMNS};
+use skyform::sim::{Observer, Sample, SimError, StepView};
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::sync::Arc;
+
+/// Rows per Parquet row group (≈ 40 MB of buffered columns at most).
+const ROW_GROUP: usize = 131_072;
+
+/// Every column value of one sample, in [`COLUMNS`] order (flags as 0/1).
+fn values(s: &Sample) -> [f64; 37] {
+    let k = &s.kin;
+    let b = |x: bool| if x { 1.0 } else { 0.0 };
+    [
+        k.position.x,
+        k.position.y,
+        k.position.z,
+        k.velocity.x,
+        k.velocity.y,
+        k.velocity.z,
+        s.desired.p.x,
+        s.desired.p.y,
+        s.desired.p.z,
+        k.attitude.x,
+        k.attitude.y,
+        k.attitude.z,
+        s.attitude_cmd.x,
+        s.attitude_cmd.y,
+        s.attitude_cmd.z,
+        s.thrust,
+        s.tau.x,
+        s.tau.y,
+        s.tau.z,
+        s.disturbance.z,
+        s.f_hat.z,
+        s.reference.p.x,
+        s.reference.p.y,
+        s.reference.p.z,
+        s.e.x,
+        s.e.y,
+        s.e.z,
+        s.attitude_ref.x,
+        s.attitude_ref.y,
+        s.attitude_ref.z,
+        s.u.x,
+        s.u.y,
+        s.u.z,
+        b(s.guarded),
+        b(s.infeasible),
+        b(s.vf.inter),
+        b(s.vf.obstacle),
+    ]
+}
+
+/// Appends `v` as the shortest text that reads back to the same f64: plain decimal in
+/// [1e-3, 1e16), scientific outside (`1e-20`, not twenty zeros).
+pub fn push_float(out: &mut String, v: f64) {
+    use std::fmt::Write as _;
+    let a = v.abs();
+    if a == 0.0 || (1e-3..1e16).contains(&a) || !a.is_finite() {
+        let _ = write!(out, "{v}");
+    } else {
+        let _ = write!(out, "{v:e}");
+    }
+}
+
+enum Sink {
+    Csv {
+        out: BufWriter<fs::File>,
+        line: String,
+    },
+    Parquet(Box<ParquetSink>),
+}
+
+struct ParquetSink {
+    writer: Option<SerializedFileWriter<fs::File>>,
+    t: Vec<f64>,
+    agent: Vec<i32>,
+    floats: Vec<Vec<f64>>,
+    flags: Vec<Vec<bool>>,
+}
+
+/// Records every `every`-th step of the selected agents and columns.
+pub struct Recorder {
+    sink: Sink,
+    every: u64,
+    agents: Option<Vec<bool>>,
+    cols: Vec<usize>,
+}
+
+/// The time-series file name for a format.
+pub fn file_name(format: OutputFormat) -> &'static str {
+    match format {
+        OutputFormat::Csv => "timeseries.csv",
+        OutputFormat::Parquet => "timeseries.parquet",
+    }
+}
+
+impl Recorder {
+    /// Creates `dir/timeseries.{csv,parquet}` for `output`, one row per agent every
+    /// `every` steps.
+    pub fn create(dir: &Path, every: u64, output: &OutputFile) -> Result<Self> {
+        let path = dir.join(file_name(output.format));
+        let f =
+            fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        let cols = output.column_indices();
+        let agents = output.agents.as_ref().map(|list| {
+            let n = list.iter().max().map_or(0, |m| *m as usize + 1);
+            let mut mask = vec![false; n];
+            for a in list {
+                mask[*a as usize] = true;
+            }
+            mask
+        });
+        let sink = match output.format {
+            OutputFormat::Csv => {
+                let mut out = BufWriter::with_capacity(1 << 20, f);
+                let mut header = String::from("t,agent");
+                for k in &cols {
+                    header.push(',');
+                    header.push_str(COLUMNS[*k]);
+                }
+                writeln!(out, "{header}")
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+                Sink::Csv {
+                    out,
+                    line: String::with_capacity(512),
+                }
+            }
+            OutputFormat::Parquet => {
+                let float_cols = cols.iter().filter(|k| **k < COLUMNS.len() - FLAG_COLUMNS);
+                let mut schema =
+                    String::from("message timeseries { REQUIRED DOUBLE t; REQUIRED INT32 agent;");
+                for k in float_cols.clone() {
+                    schema.push_str(&format!(" REQUIRED DOUBLE {};", COLUMNS[*k]));
+                }
+                let flag_cols = cols.iter().filter(|k| **k >= COLUMNS.len() - FLAG_COLUMNS);
+                for k in flag_cols.clone() {
+                    schema.push_str(&format!(" REQUIRED BOOLEAN {};", COLUMNS[*k]));
+                }
+                schema.push_str(" }");
+                let schema = Arc::new(parquet::schema::parser::parse_message_type(&schema)?);
+                // dictionaries pay off for the repeated t and agent, not for the signals
+                let props = WriterProperties::builder()
+                    .set_compression(Compression::SNAPPY)
+                    .set_dictionary_enabled(false)
+                    .set_column_dictionary_enabled("t".into(), true)
+                    .set_column_dictionary_enabled("agent".into(), true)
+                    .set_created_by(format!("skyform {}", env!("CARGO_PKG_VERSION")))
+                    .build();
+                let writer = SerializedFileWriter::new(f, schema, Arc::new(props))?;
+                Sink::Parquet(Box::new(ParquetSink {
+                    writer: Some(writer),
+                    t: Vec::new(),
+                    agent: Vec::new(),
+                    floats: vec![Vec::new(); float_cols.count()],
+                    flags: vec![Vec::new(); flag_cols.count()],
+                }))
+            }
+        };
+        Ok(Self {
+            sink,
+            every,
+            agents,
+            cols,
+        })
+    }
+}
+
+impl ParquetSink {
+    fn flush_group(&mut self) -> parquet::errors::Result<()> {
+        if self.t.is_empty() {
+            return Ok(());
+        }
+        let Some(w) = self.writer.as_mut() else {
+            return Ok(());
+        };
+        let mut rg = w.next_row_group()?;
+        let mut k = 0usize;
+        while let Some(mut col) = rg.next_column()? {
+            match k {
+                0 => {
+                    col.typed::<DoubleType>().write_batch(&self.t, None, None)?;
+                }
+                1 => {
+                    col.typed::<Int32Type>()
+                        .write_batch(&self.agent, None, None)?;
+                }
+                _ if k - 2 < self.floats.len() => {
+                    col.typed::<DoubleType>()
+                        .write_batch(&self.floats[k - 2], None, None)?;
+                }
+                _ => {
+                    let j = k - 2 - self.floats.len();
+                    col.typed::<BoolType>()
+                        .write_batch(&self.flags[j], None, None)?;
+                }
+            }
+            col.close()?;
+            k += 1;
+        }
+        rg.close()?;
+        self.t.clear();
+        self.agent.clear();
+        self.floats.iter_mut().for_each(Vec::clear);
+        self.flags.iter_mut().for_each(Vec::clear);
+        Ok(())
+    }
+}
+
+fn io_err(e: impl std::error::Error + Send + Sync + 'static) -> SimError {
+    SimError::Observer(Box::new(e))
+}
+
+impl Observer for Recorder {
+    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
+        if !step.step.is_multiple_of(self.every) {
+            return Ok(());
+        }
+        let nfloat = COLUMNS.len() - FLAG_COLUMNS;
+        for s in step.samples {
+            if let Some(mask) = &self.agents {
+                if !mask.get(s.agent).copied().unwrap_or(false) {
+                    continue;
+                }
+            }
+            let v = values(s);
+            match &mut self.sink {
+                Sink::Csv { out, line } => {
+                    use std::fmt::Write as _;
+                    line.clear();
+                    push_float(line, step.t);
+                    let _ = write!(line, ",{}", s.agent);
+                    for k in &self.cols {
+                        line.push(',');
+                        if *k >= nfloat {
+                            line.push(if v[*k] != 0.0 { '1' } else { '0' });
+                        } else {
+                            push_float(line, v[*k]);
+                        }
+                    }
+                    line.push('\n');
+                    out.write_all(line.as_bytes()).map_err(io_err)?;
+                }
+                Sink::Parquet(p) => {
+                    p.t.push(step.t);
+                    p.agent.push(s.agent as i32);
+                    let (mut fi, mut bi) = (0, 0);
+                    for k in &self.cols {
+                        if *k >= nfloat {
+                            p.flags[bi].push(v[*k] != 0.0);
+                            bi += 1;
+                        } else {
+                            p.floats[fi].push(v[*k]);
+                            fi += 1;
+                        }
+                    }
+                    if p.t.len() >= ROW_GROUP {
+                        p.flush_group().map_err(io_err)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self, _: &skyform::sim::Outcome) -> Result<(), SimError> {
+        match &mut self.sink {
+            Sink::Csv { out, .. } => out.flush().map_err(io_err),
+            Sink::Parquet(p) => {
+                p.flush_group().map_err(io_err)?;
+                if let Some(w) = p.writer.take() {
+                    w.close().map_err(io_err)?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// A time series read back: column names and one `Vec<f64>` per column (`t`, `agent`,
+/// then the recorded columns; flags as 0/1).
+pub struct Table {
+    /// Column names in file order.
+    pub names: Vec<String>,
+    /// Column values.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// The column `name`, if recorded.
+    pub fn get(&self, name: &str) -> Option<&[f64]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|k| self.columns[k].as_slice())
+    }
+}
+
+/// Reads `dir/timeseries.csv` or `dir/timeseries.parquet`, whichever exists.
+pub fn read_dir(dir: &Path) -> Result<Table> {
+    let csv = dir.join(file_name(OutputFormat::Csv));
+    let pq = dir.join(file_name(OutputFormat::Parquet));
+    if csv.exists() {
+        read_csv(&csv)
+    } else if pq.exists() {
+        read_parquet(&pq)
+    } else {
+        bail!(
+            "{} has no timeseries.csv or timeseries.parquet",
+            dir.display()
+        )
+    }
+}
+
+/// Reads a `timeseries.csv`.
+pub fn read_csv(path: &Path) -> Result<Table> {
+    let mut r =
+        csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let names: Vec<String> = r.headers()?.iter().map(String::from).collect();
+    let mut columns = vec![Vec::new(); names.len()];
+    for (line, rec) in r.records().enumerate() {
+        let rec = rec.with_context(|| format!("{}: row {}", path.display(), line + 2))?;
+        for (k, f) in rec.iter().enumerate().take(names.len()) {
+            let v: f64 = f.parse().with_context(|| {
+                format!(
+                    "{}: row {}, column {}: `{f}` is not a number",
+                    path.display(),
+                    line + 2,
+                    names[k]
+                )
+            })?;
+            columns[k].push(v);
+        }
+    }
+    Ok(Table { names, columns })
+}
+
+/// Reads a `timeseries.parquet` (with the parquet crate's record reader).
+pub fn read_parquet(path: &Path) -> Result<Table> {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let f = fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let reader = SerializedFileReader::new(f)?;
+    let names: Vec<String> = reader
+        .metadata()
+        .file_metadata()
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    let mut columns = vec![Vec::new(); names.len()];
+    for row in reader.get_row_iter(None)? {
+        let row = row?;
+        for (k, (_, field)) in row.get_column_iter().enumerate() {
+            let v = match field {
+                Field::Double(v) => *v,
+                Field::Int(v) => f64::from(*v),
+                Field::Bool(b) => f64::from(u8::from(*b)),
+                other => bail!("{}: unexpected value {other:?}", path.display()),
+            };
+            columns[k].push(v);
+        }
+    }
+    Ok(Table { names, columns })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats_are_the_shortest_text_that_reads_back_exactly() {
+        let cases: [(f64, &str); 7] = [
+            (0.1, "0.1"),
+            (1.0 / 3.0, "0.3333333333333333"),
+            (1e-20, "1e-20"),
+            (-2.5e-7, "-2.5e-7"),
+            (12345.678, "12345.678"),
+            (0.0, "0"),
+            (1e300, "1e300"),
+        ];
+        for (v, want) in cases {
+            let mut s = String::new();
+            push_float(&mut s, v);
+            assert_eq!(s, want);
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits());
+        }
+    }
+}
