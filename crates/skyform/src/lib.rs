@@ -23,3 +23,8 @@ pub mod plant;
 pub mod reference;
 pub mod scenario;
 pub mod sim;
+
+/// docs/library.md, compiled and run as a doctest so its examples cannot go stale.
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/library.md")]
+pub struct LibraryGuide;
