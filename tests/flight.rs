@@ -263,3 +263,127 @@ fn se3_settles_a_1_m_step_to_1_cm_on_every_preset() {
         assert!(peak <= 1.0 + 1e-9, "{p:?}: error grew to {peak} m");
     }
 }
+
+#[test]
+fn dryden_reproduces_rotorpy_test_vectors() {
+    use skyform::disturbance::dryden::{DrydenFilter, DrydenParams};
+    // FLIGHT.md §4.3: RotorPy's DrydenGust driven by the recorded u_k (seed 0, Δt = 0.01,
+    // mean (1, 0, 0), σ (1, 2, 3), h = 2), made by tests/data/rotorpy/dryden_vectors.py
+    let rows = read_csv(&data("dryden_vectors.csv"));
+    assert_eq!(rows.len(), 1000);
+    let mut f = DrydenFilter::new(&DrydenParams {
+        mean: [1.0, 0.0, 0.0],
+        sigma: [1.0, 2.0, 3.0],
+        altitude: 2.0,
+        airspeed: 1.0,
+        dt: 0.01,
+    });
+    let mut worst = 0.0f64;
+    for r in &rows {
+        let w = f.next([r[1], r[2], r[3]]);
+        worst = worst.max((w - Vec3::new(r[4], r[5], r[6])).amax());
+    }
+    eprintln!("Dryden: max |Δw| over 1000 samples = {worst:.2e} m/s");
+    // the same recurrence in f64: only round-off differs (outputs are ~1e-2)
+    assert!(worst < 1e-12, "{worst:e}");
+    assert!(
+        (rows[999][4] - 1.02069703).abs() < 1e-8,
+        "FLIGHT.md's output 1000"
+    );
+}
+
+#[test]
+fn dryden_wind_pushes_a_vehicle_through_its_drag_and_bad_values_are_refused() {
+    use skyform::disturbance::{Disturbance, DisturbanceTerm};
+    let term = DisturbanceTerm::Dryden {
+        mean: [2.0, 0.0, 0.0],
+        sigma: [10.0, 10.0, 5.0],
+        altitude: 2.0,
+        airspeed: 1.0,
+        dt: 0.01,
+    };
+    let rest = Kinematics::at_rest(Vec3::zeros());
+    let k = Vec3::new(0.5, 0.5, 0.5);
+    let d = Disturbance::new(&[term], 4, 0).with_air_drag(k);
+    let again = Disturbance::new(&[term], 4, 0).with_air_drag(k);
+    let other = Disturbance::new(&[term], 5, 0).with_air_drag(k);
+    let ts: Vec<f64> = (0..500).map(|i| i as f64 * 0.013).collect();
+    let ev = |d: &Disturbance| ts.iter().map(|t| d.eval(*t, &rest)).collect::<Vec<_>>();
+    assert_eq!(ev(&d), ev(&again), "seeded");
+    assert_ne!(ev(&d), ev(&other), "the seed matters");
+    // mean 2 m/s through K = 0.5/s: ≈ 1 m/s² along x, plus turbulence
+    let mean_x = ev(&d).iter().map(|f| f.x).sum::<f64>() / ts.len() as f64;
+    assert!((mean_x - 1.0).abs() < 0.3, "{mean_x}");
+    // held over each 10 ms sample
+    assert_eq!(d.eval(0.101, &rest), d.eval(0.109, &rest));
+    bad(
+        "[[disturbance]]\nkind = \"dryden\"\nsigma = [1.0, 0.0, 1.0]\n",
+        &["disturbance[0].sigma[1]", "(0, inf)"],
+    );
+    bad(
+        "[[disturbance]]\nkind = \"dryden\"\nsigma = [1.0, 1.0, 1.0]\naltitude = -2.0\n",
+        &["disturbance[0].altitude", "(0, 304.8]"],
+    );
+}
+
+/// One variant of a flight scenario: (diverged at, max per-axis |e| after t_after, peak
+/// rotor demand as a fraction of ω_max, share of steps after 1 s with a clipped rotor).
+fn fly(scenario: &str, variant: &str, t_after: f64) -> (Option<f64>, f64, f64, f64) {
+    let s = crate::common::scenario(scenario);
+    let v = s
+        .variants
+        .iter()
+        .find(|v| v.name == variant)
+        .expect("variant");
+    let f = &v.file;
+    let r = &f.vehicle.rotors;
+    let mut world = skyform::sim::World::new(f.world_setup());
+    let (mut emax, mut demand, mut clipped, mut after) = (0.0f64, 0.0f64, 0u64, 0u64);
+    for _ in 0..f.steps() {
+        if let Err(d) = world.evaluate() {
+            let frac = (demand / r.thrust_coefficient).sqrt() / r.max_speed;
+            return (Some(d.t), emax, frac, clipped as f64 / after.max(1) as f64);
+        }
+        let t = world.time();
+        let smp = world.samples()[0];
+        if t >= t_after {
+            emax = emax.max(smp.e.amax());
+        }
+        if t >= 1.0 {
+            demand = demand.max(smp.rotor_demand);
+            after += 1;
+            clipped += smp.rotor_clamped as u64;
+        }
+        world.advance();
+    }
+    let frac = (demand / r.thrust_coefficient).sqrt() / r.max_speed;
+    (None, emax, frac, clipped as f64 / after.max(1) as f64)
+}
+
+#[test]
+fn flight_scenarios_se3_flies_every_preset_and_the_paper_law_does_not() {
+    for name in ["crazyflie", "hummingbird", "px4-quadx"] {
+        let file = format!("flight-{name}.toml");
+        for variant in ["paper", "se3", "ftsmc"] {
+            let (div, e, frac, share) = fly(&file, variant, 2.0);
+            eprintln!(
+                "{name} {variant}: diverged {div:?}, max |e| after 2 s {e:.4} m, \
+                 peak demand {frac:.2} ω_max, clipped {:.1} % of steps after 1 s",
+                100.0 * share
+            );
+            if variant == "se3" {
+                // measured 0.054 / 0.100 / 0.030 m in the Dryden wind of the files (RMS
+                // ≈ 0.65 m/s): SE(3) has no integral action against the mean wind's drag;
+                // 0.15 m fails a controller that loses the helix
+                assert!(div.is_none(), "{name} se3 diverged at {div:?}");
+                assert!(e < 0.15, "{name} se3: {e} m");
+            }
+        }
+        // the paper's PTSMC on a heavy-lag, rotor-limited airframe: diverges (measured
+        // 0.21 s hummingbird, 0.33 s px4-quadx)
+        if name != "crazyflie" {
+            let (div, ..) = fly(&file, "paper", 2.0);
+            assert!(div.is_some_and(|t| t < 1.0), "{name} paper: {div:?}");
+        }
+    }
+}

@@ -103,10 +103,12 @@ fn every_shipped_scenario_loads_and_runs_briefly() {
             let mut w = World::new(v.file.world_setup());
             let outcome = run(&mut w, v.file.steps(), &mut []).expect("runs");
             // diverging within 0.2 s is their measured result (README): the faithful §4.1
-            // setup (0.073 s) and the PTSMC on a rigid body with 20 ms motor lag (0.094 s)
+            // setup (0.073 s), the PTSMC on a rigid body with 20 ms motor lag (0.094 s)
             let name = path.to_string_lossy();
             let early = name.contains("4.1-ptsmc-faithful")
-                || (name.contains("rigid-4.1") && v.name == "rigid-lag");
+                || (name.contains("rigid-4.1") && v.name == "rigid-lag")
+                // FTSMC on the hummingbird airframe: 0.174 s (docs/flight.md)
+                || (name.contains("flight-hummingbird") && v.name == "ftsmc");
             if early {
                 assert!(
                     matches!(outcome, skyform::sim::Outcome::Diverged(_)),

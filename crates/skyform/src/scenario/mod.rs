@@ -570,7 +570,8 @@ impl ScenarioFile {
                     attitude: Vec3::from(init.attitude_deg).map(f64::to_radians),
                     attitude_rate: Vec3::from(init.attitude_rate_deg).map(f64::to_radians),
                 },
-                disturbance: Disturbance::new(&disturbance, self.seed, i as u64),
+                disturbance: Disturbance::new(&disturbance, self.seed, i as u64)
+                    .with_air_drag(self.vehicle.actual().drag_per_mass()),
             })
             .collect();
         WorldSetup {

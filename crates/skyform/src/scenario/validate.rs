@@ -305,6 +305,29 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
                 c.non_negative(&format!("{p}.sigma"), sigma, "m/s^2");
                 c.range(&format!("{p}.tau"), tau, B::Open(0.0), B::Closed(1e6), "s");
             }
+            DisturbanceTerm::Dryden {
+                mean,
+                sigma,
+                altitude,
+                airspeed,
+                dt,
+            } => {
+                c.vec3(&format!("{p}.mean"), &mean, "m/s");
+                for (a, s) in sigma.iter().enumerate() {
+                    c.positive(&format!("{p}.sigma[{a}]"), *s, "m/s");
+                }
+                // MIL-F-8785C's low-altitude form holds below 1000 ft
+                c.range(
+                    &format!("{p}.altitude"),
+                    altitude,
+                    B::Open(0.0),
+                    B::Closed(304.8),
+                    "m",
+                );
+                c.positive(&format!("{p}.airspeed"), airspeed, "m/s");
+                // RotorPy sub-steps beyond 0.05 s; the wind is held per sample
+                c.range(&format!("{p}.dt"), dt, B::Open(0.0), B::Closed(0.05), "s");
+            }
         }
     }
 

@@ -5,8 +5,11 @@
 //! gust is a sum of sinusoids with seeded phases (spectral representation of a
 //! first-order Gauss–Markov / Dryden-like process), reproducible from the scenario seed.
 
+pub mod dryden;
+
 use crate::math::Vec3;
 use crate::plant::Kinematics;
+use dryden::{DrydenParams, DrydenWind};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -77,6 +80,37 @@ pub enum DisturbanceTerm {
         /// Correlation time τ (s).
         tau: f64,
     },
+    /// Beyond the paper: seeded Dryden wind w(t) (RotorPy 3.0.0's recurrence, FLIGHT.md
+    /// §4.2) acting as drag of the air-relative velocity: the term is K w, K = drag/m of
+    /// the vehicle ([`dryden`]).
+    Dryden {
+        /// Mean wind (m/s, world). Default 0.
+        #[serde(default)]
+        mean: [f64; 3],
+        /// Filter gains σ (m/s; RotorPy's `sig_wind`, not the RMS: RMS = σ√(Δt/(3π))).
+        sigma: [f64; 3],
+        /// Altitude h (m) setting the length scales. Default 2 (RotorPy).
+        #[serde(default = "default_altitude")]
+        altitude: f64,
+        /// Airspeed V of the spectra (m/s). Default 1 (RotorPy).
+        #[serde(default = "default_airspeed")]
+        airspeed: f64,
+        /// Sample time Δt (s), the wind held in between. Default 0.01 (RotorPy at 100 Hz).
+        #[serde(default = "default_wind_dt")]
+        dt: f64,
+    },
+}
+
+fn default_altitude() -> f64 {
+    2.0
+}
+
+fn default_airspeed() -> f64 {
+    1.0
+}
+
+fn default_wind_dt() -> f64 {
+    0.01
 }
 
 impl DisturbanceTerm {
@@ -88,6 +122,10 @@ impl DisturbanceTerm {
             Self::Sine { amplitude, .. } => *amplitude *= scale,
             Self::QuadraticDrag { coefficient, .. } => *coefficient *= scale,
             Self::Gust { sigma, .. } => *sigma *= scale,
+            Self::Dryden { mean, sigma, .. } => {
+                *mean = mean.map(|m| m * scale);
+                *sigma = sigma.map(|s| s * scale);
+            }
         }
         t
     }
@@ -103,6 +141,8 @@ enum Term {
     QuadraticDrag(usize, f64),
     /// axis, (amplitude, frequency, phase) per component
     Gust(usize, Vec<(f64, f64, f64)>),
+    /// wind and the drag per mass K it acts through
+    Dryden(Box<DrydenWind>, Vec3),
 }
 
 /// A disturbance ready to evaluate: the terms with their random parts drawn.
@@ -139,9 +179,38 @@ impl Disturbance {
                     rng.set_stream(stream.wrapping_mul(1 << 16).wrapping_add(k as u64));
                     Term::Gust(axis.index(), gust_components(&mut rng, sigma, tau))
                 }
+                DisturbanceTerm::Dryden {
+                    mean,
+                    sigma,
+                    altitude,
+                    airspeed,
+                    dt,
+                } => {
+                    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                    rng.set_stream(stream.wrapping_mul(1 << 16).wrapping_add(k as u64));
+                    let p = DrydenParams {
+                        mean,
+                        sigma,
+                        altitude,
+                        airspeed,
+                        dt,
+                    };
+                    Term::Dryden(Box::new(DrydenWind::new(p, rng)), Vec3::zeros())
+                }
             })
             .collect();
         Self { terms }
+    }
+
+    /// Sets the drag per mass K (1/s) through which wind terms act (the flown vehicle's
+    /// drag/m): without it a wind has no effect.
+    pub fn with_air_drag(mut self, k: Vec3) -> Self {
+        for t in &mut self.terms {
+            if let Term::Dryden(_, kk) = t {
+                *kk = k;
+            }
+        }
+        self
     }
 
     /// True when there is no term at all.
@@ -166,6 +235,8 @@ impl Disturbance {
                         .map(|(a, w, p)| a * (w * t + p).cos())
                         .sum::<f64>();
                 }
+                // drag of the air-relative velocity −K(Ṗ − w) = −KṖ + K w
+                Term::Dryden(w, k) => f += k.component_mul(&w.at(t)),
             }
         }
         f
