@@ -429,6 +429,7 @@ where
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", z(20)))
         .margin(z(20))
+        .margin_left(z(80))
         .build_cartesian_3d(x0..x1, z0..z1, y0..y1)
         .map_err(e)?;
     chart.with_projection(|mut p| {
