@@ -17,51 +17,6 @@ use std::sync::Arc;
 /// Rows per Parquet row group (≈ 40 MB of buffered columns at most).
 const ROW_GROUP: usize = 131_072;
 
-/// Every column value of one sample, in [`COLUMNS`] order (flags as 0/1).
-fn values(s: &Sample) -> [f64; 37] {
-    let k = &s.kin;
-    let b = |x: bool| if x { 1.0 } else { 0.0 };
-    [
-        k.position.x,
-        k.position.y,
-        k.position.z,
-        k.velocity.x,
-        k.velocity.y,
-        k.velocity.z,
-        s.desired.p.x,
-        s.desired.p.y,
-        s.desired.p.z,
-        k.attitude.x,
-        k.attitude.y,
-        k.attitude.z,
-        s.attitude_cmd.x,
-        s.attitude_cmd.y,
-        s.attitude_cmd.z,
-        s.thrust,
-        s.tau.x,
-        s.tau.y,
-        s.tau.z,
-        s.disturbance.z,
-        s.f_hat.z,
-        s.reference.p.x,
-        s.reference.p.y,
-        s.reference.p.z,
-        s.e.x,
-        s.e.y,
-        s.e.z,
-        s.attitude_ref.x,
-        s.attitude_ref.y,
-        s.attitude_ref.z,
-        s.u.x,
-        s.u.y,
-        s.u.z,
-        b(s.guarded),
-        b(s.infeasible),
-        b(s.vf.inter),
-        b(s.vf.obstacle),
-    ]
-}
-
 /// Appends `v` as the shortest text that reads back to the same f64: plain decimal in
 /// [1e-3, 1e16), scientific outside (`1e-20`, not twenty zeros).
 pub fn push_float(out: &mut String, v: f64) {
@@ -234,7 +189,7 @@ impl Observer for Recorder {
                     continue;
                 }
             }
-            let v = values(s);
+            let v = s.values();
             match &mut self.sink {
                 Sink::Csv { out, line } => {
                     use std::fmt::Write as _;

@@ -15,7 +15,7 @@ use crate::{exit, Failure};
 use anyhow::{anyhow, Context};
 use serde::Serialize;
 use skyform::metrics::{MetricsObserver, RunSummary};
-use skyform::scenario::{Scenario, ScenarioError, ScenarioFile, Variant};
+use skyform::scenario::{Scenario, ScenarioFile, Variant};
 use skyform::sim::{run as execute, Observer, Outcome, SimError, World};
 use std::path::{Path, PathBuf};
 
@@ -114,26 +114,7 @@ pub fn parse(
     overrides: &[(String, toml::Value)],
 ) -> Result<Scenario, Failure> {
     let scenario = Scenario::from_toml_with(text, overrides).map_err(|e| {
-        let msg = match e {
-            ScenarioError::Syntax(m) => format!("{}: {m}", path.display()),
-            ScenarioError::Invalid(list) => list
-                .iter()
-                .map(|fe| match (fe.line, fe.column) {
-                    _ if fe.set_by.is_some() => {
-                        let mut fe = fe.clone();
-                        let set = fe.set_by.take().unwrap_or_default();
-                        format!("command line `{set}`: {fe}")
-                    }
-                    (Some(l), Some(c)) => {
-                        let mut fe = fe.clone();
-                        fe.line = None;
-                        format!("{}:{l}:{c}: {fe}", path.display())
-                    }
-                    _ => format!("{}: {fe}", path.display()),
-                })
-                .collect::<Vec<_>>()
-                .join("\n"),
-        };
+        let msg = e.report(&path.display().to_string(), "command line");
         Failure::input(anyhow!("invalid scenario\n{msg}"))
     })?;
     for w in &scenario.warnings {

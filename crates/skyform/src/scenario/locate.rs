@@ -98,3 +98,29 @@ pub(super) fn attach_positions(text: &str, errors: &mut [FieldError]) {
         }
     }
 }
+
+impl super::ScenarioError {
+    /// The error as the command line prints it after "invalid scenario": one line per
+    /// problem, prefixed by `source` (the file name) and, when the file writes the field,
+    /// its line and column; a problem caused by an override is blamed on the override,
+    /// introduced by `setter` (the CLI says "command line").
+    pub fn report(&self, source: &str, setter: &str) -> String {
+        match self {
+            super::ScenarioError::Syntax(m) => format!("{source}: {m}"),
+            super::ScenarioError::Invalid(list) => list
+                .iter()
+                .map(|fe| {
+                    let mut fe = fe.clone();
+                    if let Some(set) = fe.set_by.take() {
+                        format!("{setter} `{set}`: {fe}")
+                    } else if let (Some(l), Some(c)) = (fe.line.take(), fe.column) {
+                        format!("{source}:{l}:{c}: {fe}")
+                    } else {
+                        format!("{source}: {fe}")
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join("\n"),
+        }
+    }
+}

@@ -8,12 +8,15 @@
 //! the start of the step ([`World::evaluate`]); then plant, filter, planner and RBF
 //! weights advance together over the step ([`World::advance`]).
 
+pub mod columns;
 pub mod dopri;
 pub mod executor;
+mod external;
 pub mod rk4;
 mod world;
 
 pub use executor::{run, Observer, Outcome, SimError, StepView};
+pub use external::External;
 pub use world::World;
 
 use crate::control::{AttitudeLaw, CommandFilter, CommandGuard, PositionLaw};

@@ -2,7 +2,7 @@
 //! the two phases of a step — [`World::evaluate`] (the control chain, from the state at
 //! the start of the step) and [`World::advance`] (one RK4 step under zero-order hold).
 
-use super::{Divergence, Sample, Scratch, WorldSetup};
+use super::{Divergence, External, Sample, Scratch, WorldSetup};
 use crate::control::{
     extract, AttitudeControl, AttitudeLaw, AttitudeTarget, FilterStart, PositionControl,
 };
@@ -64,6 +64,8 @@ pub struct World {
     scratch: Scratch,
     planned: Vec<Vec3>,
     grid: NeighbourGrid,
+    /// Commands supplied from outside the control chain, one per agent (or none).
+    external: Vec<External>,
 }
 
 /// One agent's slice of the world during [`World::evaluate`].
@@ -113,6 +115,7 @@ impl World {
             scratch: Scratch::new(layout.dim),
             planned: vec![Vec3::zeros(); n],
             grid: NeighbourGrid::new(),
+            external: Vec::new(),
             state,
             setup,
         }
@@ -149,6 +152,40 @@ impl World {
         &self.state[i * l.dim + l.weights..(i + 1) * l.dim]
     }
 
+    /// Kinematics of agent `i` at the current time.
+    pub fn kinematics(&self, i: usize) -> Kinematics {
+        let l = self.layout;
+        let x = &self.state[i * l.dim..(i + 1) * l.dim];
+        self.setup.plant.kinematics(&x[..l.filter])
+    }
+
+    /// Position and velocity of ξ_d for agent `i` at the current time: the planned state
+    /// with a planner, the reference without one.
+    pub fn desired(&self, i: usize) -> (Vec3, Vec3) {
+        let l = self.layout;
+        match &self.setup.planner {
+            Some(_) => {
+                let x = &self.state[i * l.dim..(i + 1) * l.dim];
+                (v3(x, l.plan), v3(x, l.plan + 3))
+            }
+            None => {
+                let r = self.setup.agents[i].reference_at(self.time());
+                (r.p, r.v)
+            }
+        }
+    }
+
+    /// Sets the external commands, one per agent, used by every [`World::evaluate`] from
+    /// now on; an empty list returns control to the chain. Returns the expected count
+    /// when the list has another length (nothing changes then).
+    pub fn set_external(&mut self, commands: Vec<External>) -> Result<(), usize> {
+        if !commands.is_empty() && commands.len() != self.agents() {
+            return Err(self.agents());
+        }
+        self.external = commands;
+        Ok(())
+    }
+
     /// Evaluates the whole control chain at the current state, fills [`World::samples`]
     /// and holds the commands for the next [`World::advance`]. Returns the first divergence
     /// (lowest agent index) if any state or command is non-finite or beyond the limits.
@@ -181,18 +218,19 @@ impl World {
         let planned = &self.planned;
         let grid = &self.grid;
         let nodes = self.nodes;
+        let external = &self.external;
         let work = |(i, ((x, held), (drive, sample))): AgentSlot<'_>| {
             evaluate_agent(
                 setup,
                 l,
-                planned,
-                grid,
+                (planned, grid),
                 i,
                 t,
                 x,
                 held,
                 &mut drive[..nodes],
                 sample,
+                external.get(i),
             )
         };
         let stride = nodes.max(1);
@@ -288,14 +326,14 @@ fn non_finite(v: &Vec3) -> Option<f64> {
 fn evaluate_agent(
     setup: &WorldSetup,
     l: Layout,
-    planned: &[Vec3],
-    grid: &NeighbourGrid,
+    (planned, grid): (&[Vec3], &NeighbourGrid),
     i: usize,
     t: f64,
     x: &[f64],
     held: &mut Held,
     drive: &mut [f64],
     out: &mut Sample,
+    external: Option<&External>,
 ) -> Option<Divergence> {
     let diverged = |quantity: &str, value: f64| {
         Some(Divergence {
@@ -356,6 +394,11 @@ fn evaluate_agent(
     }
     let model = setup.plant.nominal();
     let u = c.position.control(&model, &surface, &kin, &desired, &f_hat);
+    let u = match external {
+        Some(External::AddU(d)) => u + d,
+        Some(External::SetU(u)) => *u,
+        _ => u,
+    };
     if let Some(bad) = non_finite(&u) {
         return diverged("thrust acceleration U", bad);
     }
@@ -386,6 +429,13 @@ fn evaluate_agent(
             (cmd.thrust, law.control(&s, &target), s.e)
         }
     };
+    let (thrust, tau) = match external {
+        Some(External::Full { thrust, tau }) => (*thrust, *tau),
+        _ => (thrust, tau),
+    };
+    if !thrust.is_finite() {
+        return diverged("thrust command T", thrust);
+    }
     if let Some(bad) = non_finite(&tau) {
         return diverged("attitude command tau", bad);
     }

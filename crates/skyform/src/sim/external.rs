@@ -1,0 +1,113 @@
+//! External control: a command supplied from outside the control chain, as the Python
+//! package's `Sim` and `Batch` offer it (skyform's, not the paper's).
+
+use crate::math::Vec3;
+
+/// A command supplied from outside the control chain (external control, as the Python
+/// package's `Sim` offers it); skyform's, not the paper's. It acts in
+/// [`World::evaluate`] and holds for the steps until it is changed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum External {
+    /// The position loop's U (m/s²) corrected by δ: U + δ goes on through thrust and
+    /// attitude extraction, command filter and attitude loop.
+    AddU(Vec3),
+    /// U (m/s²) replaced; the inner loops are kept.
+    SetU(Vec3),
+    /// Thrust T (N) and attitude command τ (rad/s²) replace the chain's; the plant's
+    /// actuation limits (rotor allocation) still apply.
+    Full {
+        /// Thrust T (N).
+        thrust: f64,
+        /// Attitude command τ (rad/s²).
+        tau: Vec3,
+    },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::External;
+    use crate::math::Vec3;
+    use crate::scenario::Scenario;
+    use crate::sim::World;
+
+    fn world(text: &str) -> World {
+        let s = Scenario::from_toml(text).expect("valid scenario");
+        World::new(s.variants[0].file.world_setup())
+    }
+
+    const HELIX: &str = "[simulation]\nduration = 1.0\n[initial]\nposition = [0.3, -0.2, 0.1]\n";
+
+    /// Steps `w` n times; before each step `command` may replace the chain's command,
+    /// given the sample the chain computed at that state.
+    fn fly(w: &mut World, n: usize, command: impl Fn(&crate::sim::Sample) -> Option<External>) {
+        for _ in 0..n {
+            w.set_external(Vec::new()).expect("back to the chain");
+            w.evaluate().expect("no divergence");
+            let cmds: Option<Vec<External>> = w.samples().iter().map(&command).collect();
+            if let Some(cmds) = cmds {
+                w.set_external(cmds).expect("one per agent");
+                w.evaluate().expect("no divergence");
+            }
+            w.advance();
+        }
+    }
+
+    #[test]
+    fn the_chain_s_own_command_fed_back_changes_nothing() {
+        // U (inner loops kept) and the full command (T, τ) taken from the chain at the
+        // same state must give the plain run bit for bit: the hook adds nothing of its own
+        let mut plain = world(HELIX);
+        fly(&mut plain, 300, |_| None);
+        for mode in 0..3 {
+            let mut w = world(HELIX);
+            fly(&mut w, 300, |s| {
+                Some(match mode {
+                    0 => External::SetU(s.u),
+                    1 => External::AddU(Vec3::zeros()),
+                    _ => External::Full {
+                        thrust: s.thrust,
+                        tau: s.tau,
+                    },
+                })
+            });
+            assert_eq!(w.kinematics(0), plain.kinematics(0), "mode {mode}");
+        }
+    }
+
+    #[test]
+    fn a_correction_of_u_accelerates_by_itself() {
+        // at hover U is vertical, so δ = +1 m/s² on U_z adds δ to ‖U‖ = T/m: over one step
+        // of 1 ms v_z differs by δ·dt = 1e-3 m/s, up to what the step's drag and attitude
+        // change (< 1 %)
+        let hover = "[reference]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n";
+        let mut a = world(hover);
+        let mut b = world(hover);
+        fly(&mut a, 1, |_| None);
+        fly(&mut b, 1, |_| {
+            Some(External::AddU(Vec3::new(0.0, 0.0, 1.0)))
+        });
+        let dv = b.kinematics(0).velocity.z - a.kinematics(0).velocity.z;
+        assert!((dv - 1e-3).abs() < 1e-5, "dv = {dv}");
+    }
+
+    #[test]
+    fn wrong_counts_are_refused_and_nan_is_a_divergence() {
+        let mut w = world(HELIX);
+        assert_eq!(
+            w.set_external(vec![External::SetU(Vec3::zeros()); 2]),
+            Err(1)
+        );
+        w.set_external(vec![External::Full {
+            thrust: f64::NAN,
+            tau: Vec3::zeros(),
+        }])
+        .expect("one agent");
+        let d = w.evaluate().expect_err("NaN thrust");
+        assert!(d.quantity.contains("thrust"), "{}", d.quantity);
+        w.set_external(vec![External::SetU(Vec3::new(f64::NAN, 0.0, 9.8))])
+            .expect("one agent");
+        assert!(w.evaluate().is_err());
+        w.set_external(Vec::new()).expect("back to the chain");
+        assert!(w.evaluate().is_ok());
+    }
+}
