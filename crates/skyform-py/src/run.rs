@@ -1,0 +1,158 @@
+//! `skyform.run`: one variant run as `skyform run` runs it, with `summary.json` and the
+//! columns of `timeseries.csv` kept in memory.
+
+use crate::convert::json;
+use crate::scenario::PyScenario;
+use numpy::PyArray1;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use skyform::metrics::{MetricsObserver, RunSummary};
+use skyform::scenario::ScenarioFile;
+use skyform::sim::columns::{FLAG_COLUMNS, VALUE_COLUMNS};
+use skyform::sim::{run as execute, Observer, SimError, StepView, World};
+
+/// The rows `timeseries.csv` would hold, column by column.
+#[derive(Default)]
+struct Columns {
+    every: u64,
+    t: Vec<f64>,
+    agent: Vec<i64>,
+    values: Vec<Vec<f64>>,
+    flags: Vec<Vec<bool>>,
+}
+
+impl Observer for Columns {
+    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
+        if !step.step.is_multiple_of(self.every) {
+            return Ok(());
+        }
+        for s in step.samples {
+            self.t.push(step.t);
+            self.agent.push(s.agent as i64);
+            for (col, v) in self.values.iter_mut().zip(s.values()) {
+                col.push(v);
+            }
+            for (col, b) in self.flags.iter_mut().zip(s.flags()) {
+                col.push(b);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs a validated file with metrics and the column recorder (the command line's
+/// `run_variant` without files and progress).
+fn simulate(file: &ScenarioFile) -> Result<(RunSummary, Columns), SimError> {
+    let mut world = World::new(file.world_setup());
+    let obstacles = file.planner.map(|_| file.obstacles.clone());
+    let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles);
+    let mut cols = Columns {
+        every: file.simulation.output_every,
+        values: vec![Vec::new(); VALUE_COLUMNS.len()],
+        flags: vec![Vec::new(); FLAG_COLUMNS.len()],
+        ..Columns::default()
+    };
+    execute(&mut world, file.steps(), &mut [&mut metrics, &mut cols])?;
+    let summary = metrics
+        .into_summary()
+        .ok_or_else(|| SimError::Observer("the run ended without a summary".into()))?;
+    Ok((summary, cols))
+}
+
+/// The result of :func:`skyform.run`.
+#[pyclass(name = "Run", module = "skyform", frozen)]
+pub struct PyRun {
+    status: String,
+    summary: Py<PyAny>,
+    timeseries: Py<PyDict>,
+}
+
+#[pymethods]
+impl PyRun {
+    /// ``"completed"`` or ``"diverged"``.
+    #[getter]
+    fn status(&self) -> String {
+        self.status.clone()
+    }
+
+    /// The dict ``summary.json`` holds (scenario, variant, metrics, parameters).
+    #[getter]
+    fn summary(&self, py: Python<'_>) -> Py<PyAny> {
+        self.summary.clone_ref(py)
+    }
+
+    /// The columns of ``timeseries.csv`` as numpy arrays (``t``, ``agent``, ...).
+    #[getter]
+    fn timeseries(&self, py: Python<'_>) -> Py<PyDict> {
+        self.timeseries.clone_ref(py)
+    }
+
+    /// The time series as a ``pandas.DataFrame`` (needs pandas).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pd = py.import("pandas").map_err(|e| {
+            pyo3::exceptions::PyImportError::new_err(format!(
+                "Run.to_pandas needs pandas (pip install pandas): {e}"
+            ))
+        })?;
+        pd.call_method1("DataFrame", (self.timeseries.bind(py),))
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let n = self.timeseries.bind(py).len();
+        Ok(format!("Run(status={:?}, columns={n})", self.status))
+    }
+}
+
+/// Runs one variant of a scenario as ``skyform run`` does and returns a :class:`Run`.
+///
+/// ``variant``: the variant's name (``None``: the only one). ``threads``: worker threads
+/// for this run (``None``: all cores); results do not depend on it. A diverged run is a
+/// result (``Run.status == "diverged"``, ``Run.summary["divergence"]``), not an error.
+#[pyfunction]
+#[pyo3(signature = (scenario, variant = None, threads = None))]
+pub fn run(
+    py: Python<'_>,
+    scenario: &PyScenario,
+    variant: Option<&str>,
+    threads: Option<usize>,
+) -> PyResult<PyRun> {
+    let v = scenario.variant(variant)?;
+    let file = v.file.clone();
+    let result = py.detach(|| match threads {
+        None => Ok(simulate(&file)),
+        Some(0) => Err("threads must be at least 1".to_string()),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map(|pool| pool.install(|| simulate(&file)))
+            .map_err(|e| format!("cannot start {n} threads: {e}")),
+    });
+    let (summary, cols) = result
+        .map_err(PyValueError::new_err)?
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let mut doc = serde_json::Map::new();
+    doc.insert("scenario".into(), scenario.result_name().into());
+    doc.insert("variant".into(), v.name.clone().into());
+    let to_value = |x: serde_json::Result<serde_json::Value>| {
+        x.map_err(|e| PyRuntimeError::new_err(format!("cannot convert the summary: {e}")))
+    };
+    if let serde_json::Value::Object(m) = to_value(serde_json::to_value(&summary))? {
+        doc.extend(m);
+    }
+    doc.insert("parameters".into(), to_value(serde_json::to_value(&file))?);
+    let ts = PyDict::new(py);
+    ts.set_item("t", PyArray1::from_vec(py, cols.t))?;
+    ts.set_item("agent", PyArray1::from_vec(py, cols.agent))?;
+    for (name, col) in VALUE_COLUMNS.iter().zip(cols.values) {
+        ts.set_item(name, PyArray1::from_vec(py, col))?;
+    }
+    for (name, col) in FLAG_COLUMNS.iter().zip(cols.flags) {
+        ts.set_item(name, PyArray1::from_vec(py, col))?;
+    }
+    Ok(PyRun {
+        status: summary.status.to_string(),
+        summary: json(py, &serde_json::Value::Object(doc))?.unbind(),
+        timeseries: ts.unbind(),
+    })
+}

@@ -1,0 +1,114 @@
+"""Type stubs of the compiled module ``skyform._skyform`` (the Rust bindings)."""
+
+from os import PathLike
+from typing import Any, ClassVar, Literal, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+Control = Optional[Literal["u", "delta_u", "full"]]
+ArrayLike = npt.ArrayLike
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be read or is invalid; the message is the command line's."""
+
+class Scenario:
+    """A validated scenario: TOML text plus ``--set`` style overrides."""
+
+    def __init__(self, text: str = "") -> None: ...
+    @staticmethod
+    def load(path: Union[str, PathLike[str]]) -> "Scenario":
+        """Reads and validates a scenario file (ScenarioError when invalid, OSError when unreadable)."""
+    @staticmethod
+    def from_toml(text: str, name: str = "scenario") -> "Scenario":
+        """Validates scenario text; ``name`` names it in messages and results."""
+    def set(self, path: str, value: Any) -> "Scenario":
+        """Sets a dotted path like ``--set PATH=VALUE`` (``"variant:path"`` for one variant),
+        validates again, returns the scenario; ScenarioError leaves it unchanged."""
+    def copy(self) -> "Scenario": ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def variants(self) -> list[str]: ...
+    @property
+    def warnings(self) -> list[str]: ...
+    @property
+    def toml(self) -> str: ...
+    @property
+    def overrides(self) -> list[tuple[str, str]]: ...
+    def parameters(self, variant: Optional[str] = None) -> dict[str, Any]:
+        """Every parameter of a variant, defaults included (summary.json's "parameters")."""
+    def agents(self, variant: Optional[str] = None) -> int: ...
+
+class Run:
+    """The result of :func:`run`."""
+
+    @property
+    def status(self) -> Literal["completed", "diverged"]: ...
+    @property
+    def summary(self) -> dict[str, Any]:
+        """The dict summary.json holds."""
+    @property
+    def timeseries(self) -> dict[str, np.ndarray]:
+        """The columns of timeseries.csv as numpy arrays."""
+    def to_pandas(self) -> Any:
+        """The time series as a pandas.DataFrame (needs pandas)."""
+
+def run(scenario: Scenario, variant: Optional[str] = None, threads: Optional[int] = None) -> Run:
+    """Runs one variant as ``skyform run`` does (diverging is a result, not an error)."""
+
+class Sim:
+    """One world stepped from Python, optionally under external control."""
+
+    state_columns: ClassVar[list[str]]
+    desired_columns: ClassVar[list[str]]
+    command_columns: ClassVar[list[str]]
+    def __init__(self, scenario: Scenario, variant: Optional[str] = None, control: Control = None) -> None: ...
+    def reset(self, seed: Optional[int] = None, initial: Optional[ArrayLike] = None) -> None: ...
+    def step(self, n: int = 1, command: Optional[ArrayLike] = None) -> bool: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def agents(self) -> int: ...
+    @property
+    def divergence(self) -> Optional[dict[str, Any]]: ...
+    def state(self) -> np.ndarray:
+        """agents × 12 (state_columns)."""
+    def desired(self) -> np.ndarray:
+        """agents × 6 (desired_columns)."""
+    def command(self) -> np.ndarray:
+        """agents × 7 (command_columns): the command applied over the last step."""
+
+class Batch:
+    """W copies of a scenario stepped in one call, in parallel; arrays (W, agents, ...)."""
+
+    state_columns: ClassVar[list[str]]
+    desired_columns: ClassVar[list[str]]
+    command_columns: ClassVar[list[str]]
+    def __init__(self, scenario: Scenario, worlds: int, variant: Optional[str] = None, control: Control = None) -> None: ...
+    def reset(
+        self,
+        seed: Union[None, int, Sequence[int]] = None,
+        worlds: Optional[Sequence[int]] = None,
+        initial: Optional[ArrayLike] = None,
+    ) -> None: ...
+    def step(self, n: int = 1, command: Optional[ArrayLike] = None) -> np.ndarray: ...
+    def alive(self) -> np.ndarray: ...
+    @property
+    def t(self) -> np.ndarray: ...
+    @property
+    def worlds(self) -> int: ...
+    @property
+    def agents(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    def divergences(self) -> list[Optional[dict[str, Any]]]: ...
+    def state(self) -> np.ndarray: ...
+    def desired(self) -> np.ndarray: ...
+    def command(self) -> np.ndarray: ...
