@@ -122,16 +122,8 @@ fn create(dir: &Path) -> Result<(), Failure> {
         .map_err(Failure::from)
 }
 
-const FIXED: [&str; 5] = ["sample", "e0", "status", "settling_time", "within_bound"];
-const TAIL: [&str; 2] = ["divergence_t", "divergence_quantity"];
-
 fn header(plan: &Plan, v: usize) -> Vec<String> {
-    FIXED
-        .iter()
-        .map(|s| s.to_string())
-        .chain(plan.variants[v].drawer.columns().iter().cloned())
-        .chain(TAIL.iter().map(|s| s.to_string()))
-        .collect()
+    skyform::montecarlo::columns(&plan.variants[v].drawer)
 }
 
 fn write_samples(path: &Path, header: &[String], rows: &[SampleResult]) -> Result<(), Failure> {

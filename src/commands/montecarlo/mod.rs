@@ -13,7 +13,7 @@ use crate::output::{progress_mode, AtomicDir, Interrupt};
 use crate::{exit, Failure};
 use anyhow::{anyhow, Context};
 use rayon::prelude::*;
-use skyform::montecarlo::{fly, Drawer, MonteCarloFile, SampleResult};
+use skyform::montecarlo::{checked_draw, fly, spec_for, Drawer, MonteCarloFile, SampleResult};
 use skyform::sim::SimError;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -123,41 +123,7 @@ impl Plan {
             overrides.push((k, value));
         }
         let scenario = parse(path, &text, &overrides)?;
-        let first = scenario.variants[0].file.montecarlo;
-        let mut spec = first.unwrap_or_default();
-        if let Some(v) = scenario
-            .variants
-            .iter()
-            .find(|v| v.file.montecarlo != first)
-        {
-            return Err(invalid(
-                path,
-                vec![format!(
-                    "`montecarlo` differs in variant \"{}\"; every variant must fly the same draws: give [montecarlo] once, outside [[variants]]",
-                    v.name
-                )],
-            ));
-        }
-        if let Some(n) = samples {
-            spec.samples = n;
-        }
-        if let Some(s) = seed {
-            spec.seed = s;
-        }
-        let mut problems = Vec::new();
-        for v in &scenario.variants {
-            for (field, msg) in spec.check_run(&v.file) {
-                let mut line = format!("`{field}` {msg}");
-                if scenario.has_variants {
-                    line.push_str(&format!(" (variant \"{}\")", v.name));
-                }
-                problems.push(line);
-            }
-        }
-        if !problems.is_empty() {
-            problems.dedup();
-            return Err(invalid(path, problems));
-        }
+        let spec = spec_for(&scenario, seed, samples).map_err(|p| invalid(path, p))?;
         let name = if scenario.name.is_empty() {
             file_stem.to_string()
         } else {
@@ -193,18 +159,13 @@ impl Plan {
         let indices: Vec<u64> = self.indices(k, m).collect();
         // the first invalid sample (lowest index), whatever the thread count
         let bad = indices.par_iter().find_map_first(|&i| {
-            self.variants.iter().find_map(|v| {
-                let file = v.drawer.apply(&v.drawer.draw(self.seed, i));
-                file.validate()
-                    .err()
-                    .map(|errors| (i, v.name.clone(), errors[0].clone()))
-            })
+            self.variants
+                .iter()
+                .find_map(|v| checked_draw(&v.drawer, &v.name, self.seed, i).err())
         });
         match bad {
             None => Ok(()),
-            Some((i, name, e)) => Err(Failure::input(anyhow!(
-                "sample {i} of variant \"{name}\" draws an invalid scenario: {e}; narrow the [montecarlo] ranges"
-            ))),
+            Some(m) => Err(Failure::input(anyhow!(m))),
         }
     }
 

@@ -12,11 +12,13 @@
 //! variants pair by pair. No files here: the command writes them.
 
 pub mod draw;
+pub mod plan;
 pub mod sample;
 pub mod spec;
 pub mod stats;
 
 pub use draw::{Draw, Drawer};
+pub use plan::{checked_draw, columns, spec_for};
 pub use sample::{fly, Flight, SampleResult};
 pub use spec::{MonteCarloFile, PositionError};
 pub use stats::{bin_edges, pair_counts, wilson95, worst_order, PairCounts, Tally};
