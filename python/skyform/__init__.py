@@ -17,6 +17,7 @@ Monte Carlo: :func:`montecarlo` (local threads or a Ray cluster). Environments:
 """
 
 from ._skyform import Batch, Run, Scenario, ScenarioError, Sim, __version__, run
+from .montecarlo import montecarlo
 
 __all__ = [
     "Batch",
@@ -25,5 +26,6 @@ __all__ = [
     "ScenarioError",
     "Sim",
     "__version__",
+    "montecarlo",
     "run",
 ]

@@ -112,3 +112,14 @@ class Batch:
     def state(self) -> np.ndarray: ...
     def desired(self) -> np.ndarray: ...
     def command(self) -> np.ndarray: ...
+
+def montecarlo_plan(scenario: Scenario, samples: Optional[int] = None, seed: Optional[int] = None) -> tuple[int, int, list[tuple[str, list[str]]]]:
+    """Seed, sample count and per variant (name, samples.csv columns); ScenarioError as the CLI refuses."""
+def montecarlo_rows(
+    scenario: Scenario,
+    indices: Sequence[int],
+    samples: Optional[int] = None,
+    seed: Optional[int] = None,
+    threads: Optional[int] = None,
+) -> list[list[dict[str, Any]]]:
+    """The samples.csv rows of the given sample indices, per variant."""

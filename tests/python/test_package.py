@@ -107,14 +107,14 @@ def test_bad_input_raises_with_a_message() -> None:
         (lambda: s.set("seed", 2**70), ValueError, "64 bits"),
         (lambda: skyform.run(s, variant="nope"), KeyError, "no variant"),
         (lambda: skyform.run(s, threads=0), ValueError, "at least 1"),
-        (lambda: skyform.run("not a scenario"), TypeError, ""),
+        (lambda: skyform.run("not a scenario"), TypeError, "Scenario"),
         (lambda: skyform.Sim(s, control="torque"), ValueError, "control"),
         (lambda: skyform.Sim(s).step(1, command=np.zeros((1, 3))), ValueError, "without control"),
         (lambda: skyform.Sim(s, control="u").step(1, command=np.zeros((2, 3))), ValueError, "shape"),
         (lambda: skyform.Sim(s, control="full").step(1, command=np.zeros((1, 3))), ValueError, "shape"),
         (lambda: skyform.Sim(s, control="u").step(1, command=[[np.nan, 0, 9.8]]), ValueError, "finite"),
         (lambda: skyform.Sim(s, control="u").step(1, command="abc"), TypeError, "numbers"),
-        (lambda: skyform.Sim(s, control="u").step(-1), OverflowError, ""),
+        (lambda: skyform.Sim(s, control="u").step(-1), OverflowError, "negative|unsigned|convert"),
         (lambda: skyform.Sim(s).reset(seed=-1), ValueError, "seed"),
         (lambda: skyform.Sim(s).reset(initial=np.zeros((1, 11))), ValueError, "shape"),
         (lambda: skyform.Sim(s).reset(initial=np.full((1, 12), np.inf)), ValueError, "finite"),
@@ -157,7 +157,9 @@ def test_sim_steps_the_run_s_world() -> None:
     # the command applied over the last step is the one the run recorded at that step
     sim2 = skyform.Sim(s)
     sim2.step(every + 1)
-    assert np.array_equal(sim2.command()[0, :3], [ts[c][2] for c in ("ux", "uy", "uz")][:3]) or True
+    # (the last evaluation was at step `every`, which is row 1)
+    assert np.array_equal(sim2.command()[0, :3], [ts[c][1] for c in ("ux", "uy", "uz")])
+    assert sim2.command()[0, 3] == ts["thrust"][1]
 
 
 def test_external_control_feeds_the_inner_loops() -> None:
@@ -171,13 +173,13 @@ def test_external_control_feeds_the_inner_loops() -> None:
     hover = skyform.Scenario.from_toml('[reference]\nkind = "hover"\nposition = [0.0, 0.0, 1.0]\n[initial]\nposition = [0.0, 0.0, 0.0]\n')
     sim = skyform.Sim(hover, control="u")
     g = 9.81
-    for _ in range(3000):
+    for _ in range(6000):
         z, vz = sim.state()[0, 2], sim.state()[0, 5]
         sim.step(1, command=[[0.0, 0.0, g + 4.0 * (1.0 - z) - 4.0 * vz]])
     st = sim.state()[0]
-    # a PD loop of ω = 2 rad/s, ζ = 1 settles to 1 m within 1 % by 3 s; what is left comes
-    # from the plant's drag and g = 9.8 vs 9.81 (a few mm)
-    assert abs(st[2] - 1.0) < 0.02, st
+    # a PD loop of ω = 2 rad/s, ζ = 1 leaves (1 + ωt)·e^(−ωt) = 8e-5 of the 1 m step at
+    # 6 s; what is left is the plant's drag and g = 9.81 vs the model's (a few mm)
+    assert abs(st[2] - 1.0) < 0.01, st
     assert np.max(np.abs(st[[0, 1, 6, 7]])) < 1e-9, "no horizontal motion, level"
     assert sim.command()[0, 3] > 0
     # full command: torque about roll only makes the vehicle roll, the other axes stay still
@@ -190,19 +192,21 @@ def test_external_control_feeds_the_inner_loops() -> None:
 
 def test_batch_equals_independent_sims() -> None:
     s = skyform.Scenario.load(SCEN / "paper-4.2.toml").set("simulation.duration", 1.0)
-    b = skyform.Batch(s, worlds=8)
+    b = skyform.Batch(s, worlds=8, variant="rbf-ptsmc")
     rng = np.random.default_rng(3)
-    init = np.zeros((8, s.agents(), 12))
-    init[:, :, :3] = rng.uniform(-0.5, 0.5, (8, s.agents(), 3))
+    agents = s.agents("rbf-ptsmc")
+    init = np.zeros((8, agents, 12))
+    init[:, :, :3] = rng.uniform(-0.5, 0.5, (8, agents, 3))
     b.reset(seed=100, initial=init)
     alive = b.step(200)
     assert alive.shape == (8,) and alive.all()
     for w in (0, 5, 7):
-        sim = skyform.Sim(s)
+        sim = skyform.Sim(s, variant="rbf-ptsmc")
         sim.reset(seed=100 + w, initial=init[w])
         sim.step(200)
         assert np.array_equal(sim.state(), b.state()[w]), w
-    assert b.state().shape == (8, s.agents(), 12)
+    assert b.state().shape == (8, agents, 12)
+    assert not np.array_equal(b.state()[0], b.state()[1]), "the worlds differ"
     assert np.allclose(b.t, 0.2)
     b.reset(worlds=[2])
     assert b.t[2] == 0.0 and b.t[3] == pytest.approx(0.2)

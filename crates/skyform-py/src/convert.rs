@@ -62,13 +62,13 @@ pub fn floats(v: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, Vec<usize
         .call_method1("ascontiguousarray", (v,))
         .and_then(|a| a.call_method1("astype", ("float64",)))
         .map_err(|e| PyTypeError::new_err(format!("{what}: not an array of numbers ({e})")))?;
-    let a = a.cast_into::<numpy::PyArrayDyn<f64>>().map_err(|_| {
-        PyTypeError::new_err(format!("{what}: not an array of float64 numbers"))
-    })?;
+    let a = a
+        .cast_into::<numpy::PyArrayDyn<f64>>()
+        .map_err(|_| PyTypeError::new_err(format!("{what}: not an array of float64 numbers")))?;
     let shape = a.shape().to_vec();
-    let ro = a.try_readonly().map_err(|e| {
-        PyValueError::new_err(format!("{what}: the array cannot be read ({e})"))
-    })?;
+    let ro = a
+        .try_readonly()
+        .map_err(|e| PyValueError::new_err(format!("{what}: the array cannot be read ({e})")))?;
     let data = ro
         .as_slice()
         .map_err(|e| PyValueError::new_err(format!("{what}: {e}")))?

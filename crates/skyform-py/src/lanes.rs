@@ -14,14 +14,30 @@ use skyform::sim::{Divergence, External, World};
 
 /// Names of the columns of `state()`.
 const STATE_COLUMNS: [&str; 12] = [
-    "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "roll_rate", "pitch_rate",
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "roll",
+    "pitch",
+    "yaw",
+    "roll_rate",
+    "pitch_rate",
     "yaw_rate",
 ];
 /// Names of the columns of `desired()`.
 const DESIRED_COLUMNS: [&str; 6] = ["xd", "yd", "zd", "vxd", "vyd", "vzd"];
 /// Names of the columns of `command()`.
 const COMMAND_COLUMNS: [&str; 7] = [
-    "ux", "uy", "uz", "thrust", "tau_roll", "tau_pitch", "tau_yaw",
+    "ux",
+    "uy",
+    "uz",
+    "thrust",
+    "tau_roll",
+    "tau_pitch",
+    "tau_yaw",
 ];
 
 /// What Python supplies each step.
@@ -235,7 +251,12 @@ impl PySim {
     /// and after them until replaced. Returns ``False`` once the world has diverged
     /// (see ``divergence``); a diverged world does not move until ``reset``.
     #[pyo3(signature = (n = 1, command = None))]
-    fn step(&mut self, py: Python<'_>, n: u64, command: Option<&Bound<'_, PyAny>>) -> PyResult<bool> {
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        n: u64,
+        command: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<bool> {
         if let Some(c) = command {
             let mut c = commands(c, self.control, None, self.agents())?;
             self.lane

@@ -5,6 +5,7 @@
 
 mod convert;
 mod lanes;
+mod montecarlo;
 mod run;
 mod scenario;
 
@@ -26,5 +27,7 @@ fn _skyform(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<lanes::PySim>()?;
     m.add_class::<lanes::PyBatch>()?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo::montecarlo_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo::montecarlo_rows, m)?)?;
     Ok(())
 }

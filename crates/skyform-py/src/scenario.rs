@@ -88,9 +88,9 @@ impl PyScenario {
         Ok(self.variant(name)?.file.clone())
     }
 
-    /// The text and overrides (for shipping a scenario to another process).
-    pub fn text(&self) -> &str {
-        &self.text
+    /// Where the text came from, as messages name it.
+    pub fn source(&self) -> &str {
+        &self.source
     }
 }
 
@@ -157,7 +157,11 @@ impl PyScenario {
     /// Variant names, in file order (``["default"]`` without ``[[variants]]``).
     #[getter]
     fn variants(&self) -> Vec<String> {
-        self.parsed.variants.iter().map(|v| v.name.clone()).collect()
+        self.parsed
+            .variants
+            .iter()
+            .map(|v| v.name.clone())
+            .collect()
     }
 
     /// Valid but probably unintended settings (what the command line prints as warnings).
@@ -183,7 +187,11 @@ impl PyScenario {
 
     /// Every parameter of a variant, defaults included (``summary.json``'s "parameters").
     #[pyo3(signature = (variant = None))]
-    fn parameters<'py>(&self, py: Python<'py>, variant: Option<&str>) -> PyResult<Bound<'py, PyAny>> {
+    fn parameters<'py>(
+        &self,
+        py: Python<'py>,
+        variant: Option<&str>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         json(py, &self.variant(variant)?.file)
     }
 
@@ -212,7 +220,10 @@ impl PyScenario {
         )
     }
 
-    fn __setstate__(&mut self, state: (String, String, String, Vec<(String, String)>)) -> PyResult<()> {
+    fn __setstate__(
+        &mut self,
+        state: (String, String, String, Vec<(String, String)>),
+    ) -> PyResult<()> {
         let (source, stem, text, set) = state;
         let mut overrides = Vec::new();
         for (p, v) in set {
@@ -236,4 +247,3 @@ impl PyScenario {
         Self::parse("<scenario>".into(), "scenario".into(), text, Vec::new())
     }
 }
-
