@@ -8,7 +8,7 @@ import numpy.typing as npt
 
 __version__: str
 
-Control = Optional[Literal["u", "delta_u", "full"]]
+Control = Optional[Literal["u", "delta_u", "full", "gamma"]]
 ArrayLike = npt.ArrayLike
 
 class ScenarioError(ValueError):
@@ -82,6 +82,8 @@ class Sim:
         """agents × 12 (state_columns)."""
     def desired(self) -> np.ndarray:
         """agents × 6 (desired_columns)."""
+    def reference(self) -> np.ndarray:
+        """agents × 6: ξ_r (reference with formation offset) at t."""
     def command(self) -> np.ndarray:
         """agents × 7 (command_columns): the command applied over the last step."""
 
@@ -111,6 +113,7 @@ class Batch:
     def divergences(self) -> list[Optional[dict[str, Any]]]: ...
     def state(self) -> np.ndarray: ...
     def desired(self) -> np.ndarray: ...
+    def reference(self) -> np.ndarray: ...
     def command(self) -> np.ndarray: ...
 
 def montecarlo_plan(scenario: Scenario, samples: Optional[int] = None, seed: Optional[int] = None) -> tuple[int, int, list[tuple[str, list[str]]]]:

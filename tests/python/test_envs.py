@@ -114,7 +114,7 @@ def test_formation_default_is_the_shipped_4_3() -> None:
 def test_formation_sees_obstacles_when_near() -> None:
     # §4.3: the leader flies [0, t, t] towards the sphere at (0, 80, 80) of radius 50; its
     # surface comes within R_ς = 5 m near t ≈ 40 s (‖(0, t, t) − (0, 80, 80)‖ = 55 m)
-    env = formation_v0.parallel_env(episode_seconds=60.0)
+    env = formation_v0.parallel_env(episode_seconds=60.0, action="delta_u")
     obs, _ = env.reset(seed=0)
     zero = {a: np.zeros(3, np.float32) for a in env.agents}
     first = 12 + 3 * 2  # the first obstacle's slot
@@ -126,3 +126,24 @@ def test_formation_sees_obstacles_when_near() -> None:
             seen = env.sim.t
             break
     assert seen is not None and 35.0 < seen < 45.0, seen
+
+
+def test_formation_gamma_action_moves_the_plan() -> None:
+    # action="gamma" (the default): the agent's action replaces the planner's Γ. Γ = +1 ×
+    # max_gamma = 5 m/s² on quad_0's z for 1 s from rest moves its plan 2.5 m up
+    # (Γt²/2, exact under RK4); quad_1, given Γ = 0, keeps its plan where it started
+    env = formation_v0.parallel_env(control_steps=100)
+    obs, _ = env.reset(seed=0)
+    start = env.sim.desired().copy()
+    act = {a: np.zeros(3, np.float32) for a in env.agents}
+    act["quad_0"] = np.array([0.0, 0.0, 1.0], np.float32)
+    for _ in range(10):
+        obs, rew, *_ = env.step(act)
+    d = env.sim.desired()
+    assert d[0, 2] - start[0, 2] == pytest.approx(2.5, abs=1e-9)
+    assert np.array_equal(d[1, :3], start[1, :3])
+    # the reward is the distance from the place in the formation: quad_1's reference has
+    # moved on at (0, 1, 1) m/s for 1 s while its plan stood still, so about √2 m
+    assert rew["quad_1"] == pytest.approx(-np.sqrt(2.0), rel=0.05)
+    with pytest.raises(ValueError, match="planner"):
+        skyform.Sim(skyform.Scenario.from_toml(""), control="gamma")

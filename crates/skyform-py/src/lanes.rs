@@ -51,6 +51,8 @@ enum Control {
     DeltaU,
     /// Thrust and τ (agents × 4).
     Full,
+    /// The planner's Γ (agents × 3).
+    Gamma,
 }
 
 impl Control {
@@ -60,8 +62,9 @@ impl Control {
             Some("u") => Ok(Self::U),
             Some("delta_u") => Ok(Self::DeltaU),
             Some("full") => Ok(Self::Full),
+            Some("gamma") => Ok(Self::Gamma),
             Some(o) => Err(PyValueError::new_err(format!(
-                "control={o:?}: allowed None, \"u\", \"delta_u\" or \"full\""
+                "control={o:?}: allowed None, \"u\", \"delta_u\", \"full\" or \"gamma\""
             ))),
         }
     }
@@ -69,7 +72,7 @@ impl Control {
     fn width(self) -> usize {
         match self {
             Self::Chain => 0,
-            Self::U | Self::DeltaU => 3,
+            Self::U | Self::DeltaU | Self::Gamma => 3,
             Self::Full => 4,
         }
     }
@@ -79,6 +82,7 @@ impl Control {
         match self {
             Self::U => External::SetU(v),
             Self::DeltaU | Self::Chain => External::AddU(v),
+            Self::Gamma => External::Gamma(v),
             Self::Full => External::Full {
                 thrust: c[0],
                 tau: Vec3::new(c[1], c[2], c[3]),
@@ -148,6 +152,15 @@ impl Lane {
         }
     }
 
+    fn reference(&self, out: &mut Vec<f64>) {
+        let t = self.world.time();
+        for a in &self.world.setup().agents {
+            let r = a.reference_at(t);
+            out.extend_from_slice(r.p.as_slice());
+            out.extend_from_slice(r.v.as_slice());
+        }
+    }
+
     fn command(&self, out: &mut Vec<f64>) {
         for s in self.world.samples() {
             out.extend_from_slice(s.u.as_slice());
@@ -185,6 +198,15 @@ fn commands(
         .collect())
 }
 
+fn needs_planner(file: &ScenarioFile, control: Control) -> PyResult<()> {
+    if control == Control::Gamma && file.planner.is_none() {
+        return Err(PyValueError::new_err(
+            "control=\"gamma\" overrides the planner's Γ, but the scenario has no [planner]",
+        ));
+    }
+    Ok(())
+}
+
 fn seed(v: Option<i128>) -> PyResult<Option<u64>> {
     v.map(|s| {
         u64::try_from(s).map_err(|_| {
@@ -203,7 +225,8 @@ fn divergence<'py>(py: Python<'py>, d: &Option<Divergence>) -> PyResult<Option<B
 /// ``Sim(scenario, variant=None, control=None)``; ``control``: ``None`` (the scenario's
 /// own controller), ``"u"`` (Python gives U, agents × 3, m/s²; thrust/attitude extraction,
 /// command filter and attitude loop kept), ``"delta_u"`` (a correction added to the
-/// controller's U, agents × 3) or ``"full"`` (thrust N and τ rad/s², agents × 4).
+/// controller's U, agents × 3), ``"full"`` (thrust N and τ rad/s², agents × 4) or
+/// ``"gamma"`` (the planner's Γ, agents × 3, m/s²; needs a ``[planner]``).
 #[pyclass(name = "Sim", module = "skyform")]
 pub struct PySim {
     file: ScenarioFile,
@@ -217,10 +240,12 @@ impl PySim {
     #[pyo3(signature = (scenario, variant = None, control = None))]
     fn new(scenario: &PyScenario, variant: Option<&str>, control: Option<&str>) -> PyResult<Self> {
         let file = scenario.file(variant)?;
+        let control = Control::parse(control)?;
+        needs_planner(&file, control)?;
         let lane = Lane::new(&file, None, None);
         Ok(Self {
             file,
-            control: Control::parse(control)?,
+            control,
             lane,
         })
     }
@@ -333,6 +358,14 @@ impl PySim {
         array(py, out, &[self.agents(), 6])
     }
 
+    /// ξ_r at ``t`` (each agent's reference with its formation offset): agents × 6, the
+    /// ``desired_columns`` order (position m, velocity m/s).
+    fn reference<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let mut out = Vec::with_capacity(self.agents() * 6);
+        self.lane.reference(&mut out);
+        array(py, out, &[self.agents(), 6])
+    }
+
     /// The command applied over the last step: agents × 7 (``command_columns``: U m/s²,
     /// thrust N, τ rad/s²); zeros before the first step.
     fn command<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -397,11 +430,13 @@ impl PyBatch {
             )));
         }
         let file = scenario.file(variant)?;
+        let control = Control::parse(control)?;
+        needs_planner(&file, control)?;
         let agents = file.agent_offsets().len();
         let lanes = (0..worlds).map(|_| Lane::new(&file, None, None)).collect();
         Ok(Self {
             file,
-            control: Control::parse(control)?,
+            control,
             lanes,
             agents,
         })
@@ -550,6 +585,11 @@ impl PyBatch {
     /// (worlds, agents, 6): see :meth:`Sim.desired`.
     fn desired<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.gather(py, 6, Lane::desired)
+    }
+
+    /// (worlds, agents, 6): see :meth:`Sim.reference`.
+    fn reference<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.gather(py, 6, Lane::reference)
     }
 
     /// (worlds, agents, 7): see :meth:`Sim.command`.

@@ -100,6 +100,14 @@ pub fn montecarlo_rows<'py>(
         )));
     }
     let work = || -> Result<Vec<Vec<SampleResult>>, String> {
+        // the first invalid sample (lowest index), whatever the thread count, as the CLI
+        if let Some(m) = indices.par_iter().find_map_first(|&i| {
+            p.variants
+                .iter()
+                .find_map(|(name, d)| checked_draw(d, name, p.seed, i).err())
+        }) {
+            return Err(m);
+        }
         indices
             .par_iter()
             .map(|&i| {

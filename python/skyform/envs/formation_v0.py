@@ -3,16 +3,19 @@
 Skyform's, not the paper's. Agents are the quadrotors (``quad_0`` the leader). Each env
 step holds the actions for ``control_steps`` simulation steps of dt (default 100 × 1 ms).
 
-- action per agent: Box([-1, 1]³) scaled by ``max_correction`` (m/s²) into a correction δ
-  of that quadrotor's position-loop command, U = U_PTSMC + δ (the APF planner, the RBF
-  estimator and the inner loops are skyform's, unchanged). The issue also asked for
-  actions that override the planner's Γ; that is not offered (docs/python.md).
+- action per agent: Box([-1, 1]³), by default (``action="gamma"``) scaled by
+  ``max_gamma`` (m/s²) into the planner's Γ (eq 16) for that quadrotor: its plan
+  accelerates by the action instead of by the APF's attraction, repulsion and virtual
+  forces, and skyform's PTSMC (with the RBF estimator) tracks that plan. With
+  ``action="delta_u"`` the action is scaled by ``max_correction`` (m/s²) into a correction
+  of the position-loop command instead, U = U_PTSMC + δ, and the APF plans as usual.
 - observation per agent (float32): its own tracking error P − ξ_d, velocity error, attitude
   and rates (12); then, for each other agent in agent order, its relative position if it is
   within the planner's repulsion range R_ς, else zeros (3 each); then, for each obstacle in
   file order, the relative centre and radius if its surface is within R_ς, else zeros (4
   each).
-- reward per agent: −(‖P − ξ_d‖ + ``effort_weight``·‖δ‖).
+- reward per agent: −(‖P − ξ_r‖ + ``effort_weight``·‖a‖): its distance from its place in
+  the formation (the reference with its offset) plus the scaled action's size.
 - terminations: all agents when the simulation diverges; truncations after
   ``episode_seconds``.
 
@@ -102,15 +105,18 @@ class FormationEnv(ParallelEnv):
 
     metadata = {"render_modes": [], "name": "skyform_formation_v0", "is_parallelizable": True}
 
-    def __init__(self, scenario=None, max_correction=2.0, effort_weight=0.01,
-                 control_steps=100, episode_seconds=20.0, render_mode=None):
+    def __init__(self, scenario=None, action="gamma", max_gamma=5.0, max_correction=2.0,
+                 effort_weight=0.01, control_steps=100, episode_seconds=20.0, render_mode=None):
         if render_mode is not None:
             raise ValueError("formation_v0 has no render modes")
         if scenario is None:
             scenario = skyform.Scenario.from_toml(PAPER_4_3, name="paper-4.3")
         elif not isinstance(scenario, skyform.Scenario):
             scenario = skyform.Scenario.load(scenario)
-        for name, v in [("max_correction", max_correction), ("episode_seconds", episode_seconds)]:
+        if action not in ("gamma", "delta_u"):
+            raise ValueError(f"action={action!r}: allowed \"gamma\" or \"delta_u\"")
+        for name, v in [("max_gamma", max_gamma), ("max_correction", max_correction),
+                        ("episode_seconds", episode_seconds)]:
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"{name}={v}: allowed a finite number > 0")
         if not (np.isfinite(effort_weight) and effort_weight >= 0):
@@ -123,7 +129,8 @@ class FormationEnv(ParallelEnv):
         planner = params.get("planner")
         self.range = float(planner["range"]) if planner else 5.0
         self.obstacles = [(np.array(o["center"], float), float(o["radius"])) for o in params["obstacles"]]
-        self.max_correction = float(max_correction)
+        self.action = action
+        self.scale = float(max_gamma if action == "gamma" else max_correction)
         self.effort_weight = float(effort_weight)
         self.control_steps = int(control_steps)
         self.max_steps = max(1, int(round(episode_seconds / (params["simulation"]["dt"] * control_steps))))
@@ -131,7 +138,7 @@ class FormationEnv(ParallelEnv):
         self.agents = []
         self.render_mode = None
         self._dim = 12 + 3 * (self.n - 1) + 4 * len(self.obstacles)
-        self.sim = skyform.Sim(scenario, control="delta_u")
+        self.sim = skyform.Sim(scenario, control=action)
         self._steps = 0
 
     @functools.lru_cache(maxsize=None)
@@ -173,14 +180,14 @@ class FormationEnv(ParallelEnv):
                 a = np.asarray(actions[name], dtype=np.float64).reshape(3)
                 if not np.all(np.isfinite(a)):
                     raise ValueError(f"action of {name}: every value must be finite")
-                delta[i] = np.clip(a, -1.0, 1.0) * self.max_correction
+                delta[i] = np.clip(a, -1.0, 1.0) * self.scale
         alive = self.sim.step(self.control_steps, command=delta)
         self._steps += 1
-        s, d = self.sim.state(), self.sim.desired()
+        s, ref = self.sim.state(), self.sim.reference()
         obs = self._observe()
         rewards, terms, truncs, infos = {}, {}, {}, {}
         for i, name in enumerate(self.agents):
-            e = s[i, :3] - d[i, :3]
+            e = s[i, :3] - ref[i, :3]
             err = np.sqrt(np.sum(e * e))
             err = err if np.isfinite(err) else 1e6
             rewards[name] = float(-(err + self.effort_weight * np.sqrt(np.sum(delta[i] * delta[i]))))

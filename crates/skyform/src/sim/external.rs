@@ -13,6 +13,10 @@ pub enum External {
     AddU(Vec3),
     /// U (m/s²) replaced; the inner loops are kept.
     SetU(Vec3),
+    /// The planner's Γ (eq 16; m/s²) replaced: the plan accelerates by it over the step
+    /// (ξ̈_d = Γ, eq 15) instead of by the APF's attraction, repulsion and virtual
+    /// forces. Without a planner it does nothing.
+    Gamma(Vec3),
     /// Thrust T (N) and attitude command τ (rad/s²) replace the chain's; the plant's
     /// actuation limits (rotor allocation) still apply.
     Full {
@@ -88,6 +92,40 @@ mod tests {
         });
         let dv = b.kinematics(0).velocity.z - a.kinematics(0).velocity.z;
         assert!((dv - 1e-3).abs() < 1e-5, "dv = {dv}");
+    }
+
+    #[test]
+    fn gamma_replaces_the_planner_s_acceleration() {
+        // a two-agent formation with a planner: the plan of agent 1 given Γ = (0, 0, 2)
+        // from rest at ξ_r(0) moves by Γ·t²/2 = 1e-2 m in z after 100 steps of 1 ms
+        // (RK4 is exact for a constant acceleration); agent 0 keeps the APF's plan
+        let text = "[reference]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n\
+            [formation]\noffsets = [[10.0, 0.0, 0.0]]\n[planner]\nrange = 5.0\n";
+        let mut w = world(text);
+        let mut plain = world(text);
+        let g = Vec3::new(0.0, 0.0, 2.0);
+        w.set_external(vec![External::AddU(Vec3::zeros()), External::Gamma(g)])
+            .expect("two agents");
+        for _ in 0..100 {
+            w.evaluate().expect("no divergence");
+            w.advance();
+            plain.evaluate().expect("no divergence");
+            plain.advance();
+        }
+        let (p, v) = w.desired(1);
+        assert!((p.z - 1e-2).abs() < 1e-12, "z = {}", p.z);
+        assert!((v.z - 0.2).abs() < 1e-12, "vz = {}", v.z);
+        assert_eq!(w.desired(0), plain.desired(0));
+        // without a planner Γ does nothing
+        let mut a = world(HELIX);
+        let mut b = world(HELIX);
+        a.set_external(vec![External::Gamma(g)]).expect("one agent");
+        fly(&mut b, 50, |_| None);
+        for _ in 0..50 {
+            a.evaluate().expect("no divergence");
+            a.advance();
+        }
+        assert_eq!(a.kinematics(0), b.kinematics(0));
     }
 
     #[test]

@@ -20,6 +20,8 @@ struct Held {
     attitude_cmd: Vec3,
     inter_push: Vec3,
     mode: VfMode,
+    /// Γ given from outside ([`External::Gamma`]), replacing the planner's.
+    gamma: Option<Vec3>,
 }
 
 impl Default for Held {
@@ -29,6 +31,7 @@ impl Default for Held {
             attitude_cmd: Vec3::zeros(),
             inter_push: Vec3::zeros(),
             mode: VfMode::default(),
+            gamma: None,
         }
     }
 }
@@ -368,7 +371,10 @@ fn evaluate_agent(
             let v = v3(x, l.plan + 3);
             grid.for_each_neighbour(planned, i, |j| inter_push += apf.pair_push(&p, &planned[j]));
             mode = apf.mode(&p, &v, &reference, &inter_push, &apf.obstacle_push(&p));
-            let a = apf.acceleration(&p, &v, &reference, &inter_push, mode);
+            let a = match external {
+                Some(External::Gamma(g)) => *g,
+                _ => apf.acceleration(&p, &v, &reference, &inter_push, mode),
+            };
             RefPoint { p, v, a }
         }
     };
@@ -460,6 +466,10 @@ fn evaluate_agent(
         attitude_cmd: cmd.attitude,
         inter_push,
         mode,
+        gamma: match external {
+            Some(External::Gamma(g)) if setup.planner.is_some() => Some(*g),
+            _ => None,
+        },
     };
     *out = Sample {
         agent: i,
@@ -518,13 +528,15 @@ fn advance_agent(
                 Some(apf) => {
                     let p = v3(x, l.plan);
                     let v = v3(x, l.plan + 3);
-                    let a = apf.acceleration(
-                        &p,
-                        &v,
-                        &agent.reference_at(ts),
-                        &held.inter_push,
-                        held.mode,
-                    );
+                    let a = held.gamma.unwrap_or_else(|| {
+                        apf.acceleration(
+                            &p,
+                            &v,
+                            &agent.reference_at(ts),
+                            &held.inter_push,
+                            held.mode,
+                        )
+                    });
                     put(dx, l.plan, &v);
                     put(dx, l.plan + 3, &a);
                 }
