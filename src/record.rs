@@ -8,7 +8,7 @@ use parquet::data_type::{BoolType, DoubleType, Int32Type};
 use parquet::file::properties::WriterProperties;
 use parquet::file::writer::SerializedFileWriter;
 use skyform::scenario::output::{OutputFile, OutputFormat, COLUMNS, FLAG_COLUMNS};
-use skyform::sim::{Observer, Sample, SimError, StepView};
+use skyform::sim::{Observer, SimError, StepView};
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::Path;

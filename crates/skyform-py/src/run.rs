@@ -8,18 +8,20 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use skyform::metrics::{MetricsObserver, RunSummary};
+use skyform::scenario::output::{COLUMNS, FLAG_COLUMNS};
 use skyform::scenario::ScenarioFile;
-use skyform::sim::columns::{FLAG_COLUMNS, VALUE_COLUMNS};
 use skyform::sim::{run as execute, Observer, SimError, StepView, World};
 
-/// The rows `timeseries.csv` would hold, column by column.
+/// The rows `timeseries.csv` would hold (the `[output]` agents and columns), column by
+/// column.
 #[derive(Default)]
 struct Columns {
     every: u64,
+    agents: Option<Vec<u64>>,
+    cols: Vec<usize>,
     t: Vec<f64>,
     agent: Vec<i64>,
     values: Vec<Vec<f64>>,
-    flags: Vec<Vec<bool>>,
 }
 
 impl Observer for Columns {
@@ -28,13 +30,16 @@ impl Observer for Columns {
             return Ok(());
         }
         for s in step.samples {
+            if let Some(list) = &self.agents {
+                if !list.contains(&(s.agent as u64)) {
+                    continue;
+                }
+            }
             self.t.push(step.t);
             self.agent.push(s.agent as i64);
-            for (col, v) in self.values.iter_mut().zip(s.values()) {
-                col.push(v);
-            }
-            for (col, b) in self.flags.iter_mut().zip(s.flags()) {
-                col.push(b);
+            let v = s.values();
+            for (col, k) in self.values.iter_mut().zip(&self.cols) {
+                col.push(v[*k]);
             }
         }
         Ok(())
@@ -47,10 +52,12 @@ fn simulate(file: &ScenarioFile) -> Result<(RunSummary, Columns), SimError> {
     let mut world = World::new(file.world_setup());
     let obstacles = file.planner.map(|_| file.obstacles.clone());
     let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles);
+    let picked = file.output.column_indices();
     let mut cols = Columns {
         every: file.simulation.output_every,
-        values: vec![Vec::new(); VALUE_COLUMNS.len()],
-        flags: vec![Vec::new(); FLAG_COLUMNS.len()],
+        agents: file.output.agents.clone(),
+        values: vec![Vec::new(); picked.len()],
+        cols: picked,
         ..Columns::default()
     };
     execute(&mut world, file.steps(), &mut [&mut metrics, &mut cols])?;
@@ -82,7 +89,8 @@ impl PyRun {
         self.summary.clone_ref(py)
     }
 
-    /// The columns of ``timeseries.csv`` as numpy arrays (``t``, ``agent``, ...).
+    /// The columns of ``timeseries.csv`` as numpy arrays (``t``, ``agent``, ...; the
+    /// ``[output]`` agents and columns, whatever its ``format``).
     #[getter]
     fn timeseries(&self, py: Python<'_>) -> Py<PyDict> {
         self.timeseries.clone_ref(py)
@@ -144,11 +152,14 @@ pub fn run(
     let ts = PyDict::new(py);
     ts.set_item("t", PyArray1::from_vec(py, cols.t))?;
     ts.set_item("agent", PyArray1::from_vec(py, cols.agent))?;
-    for (name, col) in VALUE_COLUMNS.iter().zip(cols.values) {
-        ts.set_item(name, PyArray1::from_vec(py, col))?;
-    }
-    for (name, col) in FLAG_COLUMNS.iter().zip(cols.flags) {
-        ts.set_item(name, PyArray1::from_vec(py, col))?;
+    let nfloat = COLUMNS.len() - FLAG_COLUMNS;
+    for (k, col) in cols.cols.iter().zip(cols.values) {
+        if *k >= nfloat {
+            let flags: Vec<bool> = col.iter().map(|v| *v != 0.0).collect();
+            ts.set_item(COLUMNS[*k], PyArray1::from_vec(py, flags))?;
+        } else {
+            ts.set_item(COLUMNS[*k], PyArray1::from_vec(py, col))?;
+        }
     }
     Ok(PyRun {
         status: summary.status.to_string(),
