@@ -5,7 +5,7 @@ mod sweep;
 
 pub use console::{sig3, table};
 use serde::Serialize;
-use skyform::metrics::{Activation, AgentMetrics, RunSummary};
+use skyform::metrics::{AgentMetrics, RunSummary};
 pub use sweep::{sweep_columns, sweep_csv, sweep_table, Measures, SweepColumn, SweepRow};
 
 /// One variant in `comparison.json` (numbers of agent 0, the leader).
@@ -72,32 +72,7 @@ pub struct FormationRow {
     pub final_plan_offset: f64,
 }
 
-/// Virtual-force activations with every on/off flicker shorter than `gap` (s) merged:
-/// two activations of one agent and kind, the second starting at most `gap` after the
-/// first ended, become one. Sorted by start, agent, kind (deterministic).
-pub fn merge_activations(list: &[Activation], gap: f64) -> Vec<Activation> {
-    let mut sorted = list.to_vec();
-    sorted.sort_by(|a, b| {
-        (a.agent, a.kind)
-            .cmp(&(b.agent, b.kind))
-            .then(a.start.total_cmp(&b.start))
-    });
-    let mut out: Vec<Activation> = Vec::with_capacity(sorted.len());
-    for a in sorted {
-        match out.last_mut() {
-            Some(p) if p.agent == a.agent && p.kind == a.kind && a.start - p.end <= gap => {
-                p.end = p.end.max(a.end);
-            }
-            _ => out.push(a),
-        }
-    }
-    out.sort_by(|a, b| {
-        a.start
-            .total_cmp(&b.start)
-            .then((a.agent, a.kind).cmp(&(b.agent, b.kind)))
-    });
-    out
-}
+pub use skyform::metrics::merge_activations;
 
 /// max that propagates NaN (`f64::max` drops it).
 pub fn nan_max(a: f64, b: f64) -> f64 {

@@ -7,7 +7,7 @@ use numpy::PyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use skyform::metrics::{MetricsObserver, RunSummary};
+use skyform::metrics::{merge_activations, MetricsObserver, RunSummary};
 use skyform::scenario::output::{COLUMNS, FLAG_COLUMNS};
 use skyform::scenario::ScenarioFile;
 use skyform::sim::{run as execute, Observer, SimError, StepView, World};
@@ -61,9 +61,11 @@ fn simulate(file: &ScenarioFile) -> Result<(RunSummary, Columns), SimError> {
         ..Columns::default()
     };
     execute(&mut world, file.steps(), &mut [&mut metrics, &mut cols])?;
-    let summary = metrics
+    let mut summary = metrics
         .into_summary()
         .ok_or_else(|| SimError::Observer("the run ended without a summary".into()))?;
+    // as `skyform run` writes summary.json: flickering activations merged
+    summary.vf_activations = merge_activations(&summary.vf_activations, file.output.vf_merge_gap);
     Ok((summary, cols))
 }
 
