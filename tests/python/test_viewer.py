@@ -33,7 +33,7 @@ FLAGS = [
     "--enable-unsafe-swiftshader",
     "--use-angle=swiftshader",
 ]
-BUDGET_BYTES = 20_000_000  # src/replay.rs BUDGET_BYTES, documented in docs/viewer.md
+BUDGET_BYTES = 20_000_000  # src/replay/mod.rs BUDGET_BYTES, documented in docs/viewer.md
 # The swarm page must show its first frames within this time (documented in docs/viewer.md;
 # measured ≈3 s on the 2-core CI machine with SwiftShader, so 60 s only catches a hang).
 SWARM_OPEN_SECONDS = 60

@@ -1,4 +1,4 @@
-// The run data skyform inlines into replay.html (format 1, written by src/replay.rs):
+// The run data skyform inlines into replay.html (format 1, written by src/replay/mod.rs):
 // JSON with the kept frame times and base64 little-endian float32 arrays, frame-major:
 // value (frame k, agent i, axis a) at (k * agents + i) * 3 + a.
 

@@ -1,12 +1,16 @@
 //! The run data of a replay page: reads a run folder (`timeseries.csv`, `summary.json`),
 //! checks it, and decimates it in time to fit [`BUDGET_BYTES`] (docs/viewer.md).
 
-use anyhow::{anyhow, bail, Context, Result};
+mod frames;
+mod summary;
+
+use anyhow::{bail, Result};
 use base64::Engine;
-use serde::{Deserialize, Serialize};
+use frames::{ends_with_newline, read_csv};
+use serde::Serialize;
 use skyform::planner::apf::Obstacle;
-use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
+use summary::{read_summary, Activation};
 
 /// The largest replay page skyform writes (bytes of HTML).
 pub const BUDGET_BYTES: usize = 20_000_000;
@@ -19,50 +23,6 @@ const BYTES_PER_TIME: usize = 26;
 const BYTES_PER_ACTIVATION: usize = 16 * 4 / 3 + 1;
 /// At most a quarter of the budget goes to activations.
 const MAX_ACTIVATIONS: usize = BUDGET_BYTES / 4 / BYTES_PER_ACTIVATION;
-
-/// The columns the page needs, in the order they are stored per agent.
-const COLUMNS: [&str; 12] = [
-    "x", "y", "z", "roll", "pitch", "yaw", "xd", "yd", "zd", "xr", "yr", "zr",
-];
-
-#[derive(Deserialize)]
-struct Summary {
-    scenario: String,
-    variant: String,
-    status: String,
-    divergence: Option<serde_json::Value>,
-    t_end: f64,
-    steps: u64,
-    dt: f64,
-    agents: Vec<serde::de::IgnoredAny>,
-    vf_activations: Vec<Activation>,
-    parameters: Parameters,
-}
-
-#[derive(Deserialize)]
-struct Activation {
-    agent: usize,
-    kind: String,
-    start: f64,
-    end: f64,
-}
-
-#[derive(Deserialize)]
-struct Parameters {
-    simulation: Simulation,
-    obstacles: Vec<Obstacle>,
-    planner: Option<Planner>,
-}
-
-#[derive(Deserialize)]
-struct Simulation {
-    output_every: u64,
-}
-
-#[derive(Deserialize)]
-struct Planner {
-    range: f64,
-}
 
 /// The JSON inlined into the page (format 1, read by viewer/src/data.js).
 #[derive(Serialize)]
@@ -99,94 +59,6 @@ pub struct RunData {
     pub frames_recorded: usize,
     /// Frames kept.
     pub frames_kept: usize,
-}
-
-fn in_range(ok: bool, field: &str, value: impl std::fmt::Display, allowed: &str) -> Result<()> {
-    if ok {
-        Ok(())
-    } else {
-        bail!("summary.json: `{field}` = {value} is out of range; allowed {allowed}")
-    }
-}
-
-fn read_summary(path: &Path) -> Result<Summary> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    let s: Summary = serde_path_to_error::deserialize(de).map_err(|e| {
-        anyhow!(
-            "{} is not a skyform summary: at `{}`: {}",
-            path.display(),
-            e.path(),
-            e.inner()
-        )
-    })?;
-    in_range(s.dt.is_finite() && s.dt > 0.0, "dt", s.dt, "> 0")?;
-    in_range(
-        s.t_end.is_finite() && s.t_end >= 0.0,
-        "t_end",
-        s.t_end,
-        ">= 0",
-    )?;
-    in_range(s.steps >= 1, "steps", s.steps, ">= 1")?;
-    in_range(!s.agents.is_empty(), "agents", "[]", "at least one agent")?;
-    let oe = s.parameters.simulation.output_every;
-    in_range(oe >= 1, "parameters.simulation.output_every", oe, ">= 1")?;
-    for (k, o) in s.parameters.obstacles.iter().enumerate() {
-        in_range(
-            o.center.iter().all(|c| c.is_finite()),
-            &format!("parameters.obstacles[{k}].center"),
-            format!("{:?}", o.center),
-            "finite numbers",
-        )?;
-        in_range(
-            o.radius.is_finite() && o.radius > 0.0,
-            &format!("parameters.obstacles[{k}].radius"),
-            o.radius,
-            "> 0",
-        )?;
-    }
-    if let Some(p) = &s.parameters.planner {
-        in_range(
-            p.range.is_finite() && p.range > 0.0,
-            "parameters.planner.range",
-            p.range,
-            "> 0",
-        )?;
-    }
-    let n = s.agents.len();
-    for (k, a) in s.vf_activations.iter().enumerate() {
-        let f = |x: &str| format!("vf_activations[{k}].{x}");
-        in_range(a.agent < n, &f("agent"), a.agent, &format!("0..{n}"))?;
-        in_range(
-            a.kind == "obstacle" || a.kind == "inter-agent",
-            &f("kind"),
-            format!("{:?}", a.kind),
-            "\"obstacle\" or \"inter-agent\"",
-        )?;
-        in_range(a.start.is_finite(), &f("start"), a.start, "a finite time")?;
-        in_range(
-            a.end.is_finite() && a.end >= a.start,
-            &f("end"),
-            a.end,
-            &format!(">= start ({})", a.start),
-        )?;
-    }
-    Ok(s)
-}
-
-/// Whether the file ends with a newline (a file cut off mid-line does not).
-fn ends_with_newline(path: &Path) -> Result<bool> {
-    let mut f =
-        std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let len = f.metadata()?.len();
-    if len == 0 {
-        return Ok(false);
-    }
-    f.seek(SeekFrom::Start(len - 1))?;
-    let mut b = [0u8; 1];
-    f.read_exact(&mut b)?;
-    Ok(b[0] == b'\n')
 }
 
 /// Reads the run in `dir`; `fixed_bytes` is the size of the page without the data.
@@ -366,138 +238,6 @@ fn variant_dirs(dir: &Path) -> Vec<String> {
         .collect();
     v.sort();
     v
-}
-
-struct Frames {
-    t: Vec<f64>,
-    /// P, A, ξ_d, ξ_r: frame-major, 3 per agent.
-    values: [Vec<f32>; 4],
-    recorded: usize,
-    cut_at_non_finite: bool,
-}
-
-/// Streams `timeseries.csv`, keeping every `stride`-th frame and the last one.
-fn read_csv(path: &Path, n: usize, stride: usize, diverged: bool) -> Result<Frames> {
-    let name = path.display();
-    let mut rdr = csv::ReaderBuilder::new()
-        .from_path(path)
-        .with_context(|| format!("cannot read {name}"))?;
-    let header = rdr
-        .headers()
-        .with_context(|| format!("{name}: cannot read the header"))?
-        .clone();
-    let col = |c: &str| {
-        header
-            .iter()
-            .position(|h| h == c)
-            .ok_or_else(|| anyhow!("{name}: no column `{c}` (see docs/outputs.md)"))
-    };
-    let it = col("t")?;
-    let ia = col("agent")?;
-    let idx: Vec<usize> = COLUMNS.iter().map(|c| col(c)).collect::<Result<_>>()?;
-
-    let mut out = Frames {
-        t: Vec::new(),
-        values: Default::default(),
-        recorded: 0,
-        cut_at_non_finite: false,
-    };
-    let mut scratch = vec![0f32; n * 12];
-    let mut frame_t = f64::NAN;
-    let mut next_agent = 0usize;
-    let mut rec = csv::StringRecord::new();
-    let mut line = 1u64;
-    let keep = |out: &mut Frames, scratch: &[f32], t: f64| {
-        out.t.push(t);
-        for (q, v) in out.values.iter_mut().enumerate() {
-            for a in scratch.chunks_exact(12) {
-                v.extend_from_slice(&a[q * 3..q * 3 + 3]);
-            }
-        }
-    };
-    loop {
-        match rdr.read_record(&mut rec) {
-            Ok(true) => {}
-            Ok(false) => break,
-            Err(e) => bail!("{name}: {e}"),
-        }
-        line += 1;
-        let num = |i: usize| -> Result<f64> {
-            let s = &rec[i];
-            s.trim()
-                .parse::<f64>()
-                .map_err(|_| anyhow!("{name}:{line}: `{}` = `{s}` is not a number", &header[i]))
-        };
-        let t = num(it)?;
-        let agent = num(ia)?;
-        if !t.is_finite() {
-            bail!("{name}:{line}: `t` = {t} is not finite");
-        }
-        if agent != agent.trunc() || agent < 0.0 || agent >= n as f64 {
-            bail!(
-                "{name}:{line}: `agent` = {agent} is out of range; allowed 0..{n} (summary.json has {n} agents)"
-            );
-        }
-        let agent = agent as usize;
-        if agent == 0 && next_agent == n {
-            // the previous frame is complete
-            if (out.recorded - 1).is_multiple_of(stride) {
-                keep(&mut out, &scratch, frame_t);
-            }
-            if t <= frame_t {
-                bail!("{name}:{line}: `t` = {t} does not increase (previous frame t = {frame_t})");
-            }
-            next_agent = 0;
-        }
-        if agent != next_agent {
-            bail!(
-                "{name}:{line}: expected agent {next_agent} at t = {frame_t}, found agent {agent}"
-            );
-        }
-        if agent == 0 {
-            frame_t = t;
-            out.recorded += 1;
-        } else if t != frame_t {
-            bail!("{name}:{line}: agent {agent} has t = {t}, agent 0 of this frame t = {frame_t}");
-        }
-        let mut finite = true;
-        for (c, &i) in idx.iter().enumerate() {
-            let v = num(i)?;
-            let f = v as f32;
-            if !f.is_finite() {
-                if !diverged {
-                    bail!(
-                        "{name}:{line}: `{}` = {v} is not finite (float32) in a completed run",
-                        COLUMNS[c]
-                    );
-                }
-                finite = false;
-            }
-            scratch[agent * 12 + c] = f;
-        }
-        if !finite {
-            // a diverged run: show it up to the last finite frame
-            out.recorded -= 1;
-            out.cut_at_non_finite = true;
-            next_agent = n;
-            frame_t = out.t.last().copied().unwrap_or(f64::NAN);
-            break;
-        }
-        next_agent += 1;
-    }
-    if out.recorded == 0 {
-        bail!("{name} has no data rows");
-    }
-    if !out.cut_at_non_finite {
-        if next_agent != n {
-            bail!("{name} is truncated: its last frame (t = {frame_t} s) has {next_agent} of {n} agents");
-        }
-        // the last frame is always kept
-        keep(&mut out, &scratch, frame_t);
-    } else if out.t.is_empty() {
-        bail!("{name}: the first frame already has non-finite values");
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
