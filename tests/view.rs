@@ -256,6 +256,32 @@ fn malformed_or_truncated_run_folders_exit_2_and_write_nothing() {
     );
     let page = std::fs::read_to_string(diverged.join("replay.html")).unwrap();
     assert!(page.contains("not finite; shown up to t = 4.9 s."));
+    // --replay refuses, before running, a time series the page cannot read
+    for (set, msg) in [
+        ("output.format=parquet", "sets output.format = \"parquet\""),
+        (
+            "output.columns=[\"x\",\"y\",\"z\"]",
+            "sets output.columns without roll, pitch, yaw, xd",
+        ),
+    ] {
+        let never = dir.path().join("never");
+        let sc = scenario_path("paper-4.3-detour.toml");
+        let o = skyform(
+            &[
+                "run",
+                sc.to_str().unwrap(),
+                "--set",
+                set,
+                "--out",
+                never.to_str().unwrap(),
+                "--replay",
+            ],
+            dir.path(),
+        );
+        assert_eq!(o.status.code(), Some(2), "{set}: {}", text(&o));
+        assert!(text(&o).contains(msg), "{set}: {}", text(&o));
+        assert!(!never.exists());
+    }
     // a folder of variants names them
     let parent = dir.path().join("variants");
     std::fs::create_dir_all(parent.join("a")).unwrap();

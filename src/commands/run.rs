@@ -28,6 +28,11 @@ pub fn run(
     } else {
         scenario.name.clone()
     };
+    if replay {
+        for v in &scenario.variants {
+            super::view::check_replayable(v)?;
+        }
+    }
     let mut results = Vec::new();
     for v in &scenario.variants {
         let vdir = if scenario.has_variants {

@@ -136,6 +136,38 @@ pub fn fly_and_replay(dir: &Path, scenario: &str, v: &Variant) -> Result<(), Fai
     write(dir, None).map(|_| ())
 }
 
+/// Refuses `--replay` before a run whose time series the page cannot read: not CSV, or
+/// without every agent or a column it draws (`[output]`, docs/viewer.md).
+pub fn check_replayable(v: &Variant) -> Result<(), Failure> {
+    let o = &v.file.output;
+    let why = if o.format != skyform::scenario::output::OutputFormat::Csv {
+        Some("sets output.format = \"parquet\"; the replay reads timeseries.csv".to_string())
+    } else if o.agents.is_some() {
+        Some("sets output.agents; the replay needs every agent".to_string())
+    } else {
+        o.columns.as_ref().and_then(|cols| {
+            let missing: Vec<&str> = replay::COLUMNS
+                .iter()
+                .filter(|c| !cols.iter().any(|x| x == *c))
+                .copied()
+                .collect();
+            (!missing.is_empty()).then(|| {
+                format!(
+                    "sets output.columns without {}, which the replay draws",
+                    missing.join(", ")
+                )
+            })
+        })
+    };
+    match why {
+        Some(w) => Err(Failure::input(anyhow!(
+            "--replay: variant `{}` {w}; drop --replay or that [output] setting",
+            v.name
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// `skyform view RUN_DIR [--out FILE]`.
 pub fn view(run_dir: &Path, out: Option<PathBuf>) -> Result<u8, Failure> {
     let w = write(run_dir, out.as_deref())?;

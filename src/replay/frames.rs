@@ -6,7 +6,7 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// The columns the page needs, in the order they are stored per agent.
-const COLUMNS: [&str; 12] = [
+pub(crate) const COLUMNS: [&str; 12] = [
     "x", "y", "z", "roll", "pitch", "yaw", "xd", "yd", "zd", "xr", "yr", "zr",
 ];
 

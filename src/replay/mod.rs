@@ -6,6 +6,7 @@ mod summary;
 
 use anyhow::{bail, Result};
 use base64::Engine;
+pub(crate) use frames::COLUMNS;
 use frames::{ends_with_newline, read_csv};
 use serde::Serialize;
 use skyform::planner::apf::Obstacle;
@@ -77,6 +78,8 @@ fn read_within(dir: &Path, fixed_bytes: usize, budget: usize) -> Result<RunData>
         let variants = variant_dirs(dir);
         let missing = if csv_path.is_file() {
             "summary.json"
+        } else if dir.join("timeseries.parquet").is_file() {
+            "timeseries.csv (this run wrote timeseries.parquet, [output] format; the replay reads CSV)"
         } else {
             "timeseries.csv"
         };
