@@ -63,7 +63,7 @@ pub enum Command {
     },
     /// Redraw figures from the files of output folders (runs, variants, sweeps, paper).
     Plot {
-        /// Output folders of `skyform run`, `sweep` or `paper`.
+        /// Output folders of `skyform run`, `sweep`, `montecarlo` or `paper`.
         #[arg(required = true, value_name = "DIR")]
         dirs: Vec<PathBuf>,
         /// Where to write [default: DIR/plots for each DIR].

@@ -593,3 +593,27 @@ fn without_a_table_the_initial_error_is_drawn_log_uniform_in_0_01_to_10_m() {
     assert!(!out.join("comparison.json").exists());
     assert!(out.join("success_vs_e0.svg").exists());
 }
+
+#[test]
+fn plot_redraws_the_certificate_figure_from_the_folder() {
+    let (dir, sc) = setup(SCENARIO);
+    let d = dir.path();
+    let out = d.join("o");
+    run_ok(&["montecarlo", &sc, "--out", out.to_str().unwrap()], d);
+    let redrawn = d.join("p");
+    run_ok(
+        &[
+            "plot",
+            out.to_str().unwrap(),
+            "--out",
+            redrawn.to_str().unwrap(),
+        ],
+        d,
+    );
+    // drawn again from the variants' montecarlo.json alone: the same picture
+    for f in ["success_vs_e0.svg", "success_vs_e0.png"] {
+        let a = std::fs::read(out.join(f)).expect("written by montecarlo");
+        let b = std::fs::read(redrawn.join(f)).expect("written by plot");
+        assert!(a == b, "{f} differs when redrawn by skyform plot");
+    }
+}

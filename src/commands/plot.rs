@@ -1,7 +1,8 @@
 //! `skyform plot DIR…`: redraws figures from the files of any output folder — a run
 //! (per-agent time series, 3-D paths with the obstacles), a run with variants (each
 //! variant, and their position errors overlaid), a sweep (each metric against the swept
-//! value, from sweep.csv), or a `skyform paper` folder (its figures 4–13).
+//! value, from sweep.csv), a `skyform montecarlo` folder (the within-bound rate against e0,
+//! from each variant's montecarlo.json), or a `skyform paper` folder (its figures 4–13).
 
 use super::paper::figures::{self, line, panel, paths_3d, spheres, Run};
 use crate::output::AtomicDir;
@@ -47,6 +48,7 @@ pub fn plot(dirs: &[PathBuf], out: Option<PathBuf>, force: bool) -> Result<u8, F
 
 enum Kind {
     Paper,
+    MonteCarlo,
     Sweep,
     Variants,
     Run,
@@ -55,6 +57,8 @@ enum Kind {
 fn kind(d: &Path) -> Option<Kind> {
     if d.join("claims.json").exists() && d.join("runs").is_dir() {
         Some(Kind::Paper)
+    } else if d.join("run.json").exists() && d.join("scenario.toml").exists() {
+        Some(Kind::MonteCarlo)
     } else if d.join("sweep.csv").exists() {
         Some(Kind::Sweep)
     } else if d.join("comparison.json").exists() {
@@ -69,11 +73,44 @@ fn kind(d: &Path) -> Option<Kind> {
 fn draw(d: &Path, out: &Path) -> Result<()> {
     match kind(d) {
         Some(Kind::Paper) => figures::figures(d, out),
+        Some(Kind::MonteCarlo) => montecarlo(d, out),
         Some(Kind::Sweep) => sweep(d, out),
         Some(Kind::Variants) => variants(d, out),
         Some(Kind::Run) => run(&Run::from_dir(d, ".")?, out, ""),
         None => bail!("not an output folder"),
     }
+}
+
+/// A Monte Carlo folder: the within-bound rate against e0, per variant, from each
+/// variant's `montecarlo.json` (the folder itself without variants).
+fn montecarlo(d: &Path, out: &Path) -> Result<()> {
+    let read = |p: &Path| -> Result<serde_json::Value> {
+        let text =
+            std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{} is not JSON", p.display()))
+    };
+    let run = read(&d.join("run.json"))?;
+    let scenario = run["scenario"].as_str().unwrap_or_default().to_string();
+    let names: Vec<String> = run["variants"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|v| v.as_str().map(str::to_string))
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut tallies = Vec::new();
+    if d.join("montecarlo.json").exists() || names.is_empty() {
+        let t = serde_json::from_value(read(&d.join("montecarlo.json"))?)?;
+        tallies.push((scenario.clone(), t));
+    } else {
+        for n in names {
+            let t = serde_json::from_value(read(&d.join(&n).join("montecarlo.json"))?)
+                .with_context(|| format!("{n}/montecarlo.json"))?;
+            tallies.push((n, t));
+        }
+    }
+    super::montecarlo::figure::success_vs_e0(out, &scenario, &tallies)
 }
 
 /// The variant folders of a run with variants, in comparison.json order.

@@ -4,7 +4,7 @@
 //! judging, statistics) is `skyform::montecarlo`; this module owns files and progress.
 
 pub(crate) mod certificate;
-mod figure;
+pub(crate) mod figure;
 mod files;
 
 use super::{default_out, parse, parse_assignment, parse_value, set_progress, set_threads, stem};

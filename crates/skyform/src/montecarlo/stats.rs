@@ -3,7 +3,7 @@
 
 use super::sample::SampleResult;
 use super::spec::PositionError;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 
 /// z of a two-sided 95 % normal interval, Φ⁻¹(0.975).
@@ -65,7 +65,7 @@ fn bin_of(edges: &[f64], e0: f64) -> usize {
 }
 
 /// One e0 bin of `montecarlo.json`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Bin {
     /// Lower edge (m).
     pub e0_min: f64,
@@ -82,7 +82,7 @@ pub struct Bin {
 }
 
 /// The certificate of one variant: what `montecarlo.json` holds.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Tally {
     /// Samples flown.
     pub samples: u64,
