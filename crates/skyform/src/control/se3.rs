@@ -16,6 +16,7 @@
 
 use super::{AttitudeControl, AttitudeTarget, PositionControl, Surface};
 use crate::math::Vec3;
+use crate::plant::rigid::{euler_to_body, euler_to_body_rate};
 use crate::plant::{Kinematics, NominalModel};
 use crate::reference::RefPoint;
 use nalgebra::{Matrix3, UnitQuaternion};
@@ -98,31 +99,6 @@ impl Default for Se3Attitude {
 /// vee of a skew matrix as RotorPy writes it: [−S₁₂, S₀₂, −S₀₁] (:119-121).
 fn vee(s: &Matrix3<f64>) -> Vec3 {
     Vec3::new(-s[(1, 2)], s[(0, 2)], -s[(0, 1)])
-}
-
-/// W(A): body rates from ZYX Euler rates.
-fn euler_to_body(a: &Vec3) -> Matrix3<f64> {
-    let (sp, cp) = a.x.sin_cos();
-    let (st, ct) = a.y.sin_cos();
-    Matrix3::new(1.0, 0.0, -st, 0.0, cp, sp * ct, 0.0, -sp, cp * ct)
-}
-
-/// Ẇ(A, Ȧ).
-fn euler_to_body_rate(a: &Vec3, ad: &Vec3) -> Matrix3<f64> {
-    let (sp, cp) = a.x.sin_cos();
-    let (st, ct) = a.y.sin_cos();
-    let (pd, td) = (ad.x, ad.y);
-    Matrix3::new(
-        0.0,
-        0.0,
-        -ct * td,
-        0.0,
-        -sp * pd,
-        cp * ct * pd - sp * st * td,
-        0.0,
-        -cp * pd,
-        -sp * ct * pd - cp * st * td,
-    )
 }
 
 /// What the SE(3) attitude law commands.

@@ -99,14 +99,14 @@ pub(super) fn put(dx: &mut [f64], i: usize, v: &Vec3) {
 }
 
 /// W(A): body rates from Euler rates, ω = W Ȧ (ZYX, A = [φ, θ, ψ]).
-pub(super) fn euler_to_body(a: &Vec3) -> Matrix3<f64> {
+pub(crate) fn euler_to_body(a: &Vec3) -> Matrix3<f64> {
     let (sp, cp) = a.x.sin_cos();
     let (st, ct) = a.y.sin_cos();
     Matrix3::new(1.0, 0.0, -st, 0.0, cp, sp * ct, 0.0, -sp, cp * ct)
 }
 
 /// Ẇ(A, Ȧ).
-pub(super) fn euler_to_body_rate(a: &Vec3, ad: &Vec3) -> Matrix3<f64> {
+pub(crate) fn euler_to_body_rate(a: &Vec3, ad: &Vec3) -> Matrix3<f64> {
     let (sp, cp) = a.x.sin_cos();
     let (st, ct) = a.y.sin_cos();
     let (pd, td) = (ad.x, ad.y);
