@@ -352,8 +352,10 @@ mod tests {
 
     #[test]
     fn torque_free_tumbling_keeps_energy_and_a_unit_quaternion() {
-        let mut p = VehicleParams::default();
-        p.inertia = [0.01, 0.02, 0.03];
+        let p = VehicleParams {
+            inertia: [0.01, 0.02, 0.03],
+            ..Default::default()
+        };
         let b = RigidQuadrotor::new(p);
         let mut x = [0.0; 17];
         b.init(&Kinematics::at_rest(Vec3::zeros()), &mut x);
@@ -383,8 +385,10 @@ mod tests {
     fn open_loop_it_flies_like_the_paper_model_under_a_held_command() {
         use crate::plant::PaperQuadrotor;
         use crate::sim::rk4::{rk4_step, Rk4Scratch};
-        let mut p = VehicleParams::default();
-        p.inertia = [0.0123, 0.0123, 0.0224];
+        let p = VehicleParams {
+            inertia: [0.0123, 0.0123, 0.0224],
+            ..Default::default()
+        };
         let (paper, rigid) = (PaperQuadrotor::new(p), RigidQuadrotor::new(p));
         let start = Kinematics::at_rest(Vec3::zeros());
         let (mut xp, mut xr) = ([0.0; 12], [0.0; 17]);

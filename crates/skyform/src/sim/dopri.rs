@@ -220,7 +220,7 @@ mod tests {
             dy[0] = y[1];
             dy[1] = -y[0];
         });
-        assert!(n >= 1 && n <= MAX_ATTEMPTS, "{n}");
+        assert!((1..=MAX_ATTEMPTS).contains(&n), "{n}");
         assert!((x[0] - 1e-3f64.cos()).abs() < 1e-9, "{}", x[0]);
     }
 }

@@ -76,6 +76,7 @@ mod tests {
                 dy[1] = -y[0];
             });
         }
-        assert!((y[0] - (6.283f64).cos()).abs() < 1e-10);
+        let t_end = 6283.0 * dt; // just short of 2π
+        assert!((y[0] - f64::cos(t_end)).abs() < 1e-10);
     }
 }
