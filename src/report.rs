@@ -1,9 +1,11 @@
 //! Formatting: printed tables, `comparison.json` rows and sweep tables.
 
 mod console;
+mod number;
 mod sweep;
 
-pub use console::{sig3, table};
+pub use console::table;
+pub use number::{sig3, significant};
 use serde::Serialize;
 use skyform::metrics::{AgentMetrics, RunSummary};
 pub use sweep::{sweep_columns, sweep_csv, sweep_table, Measures, SweepColumn, SweepRow};

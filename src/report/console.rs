@@ -3,45 +3,10 @@
 //! swarms the totals (worst agent and its id, closest approaches, stuck agents, agents
 //! that used the virtual force).
 
-use super::{nan_max, nan_min};
+use super::{nan_max, nan_min, sig3};
 use skyform::metrics::{AgentMetrics, RunSummary};
 use skyform::sim::Divergence;
 use std::fmt::Write as _;
-
-/// `v` with three significant digits, no "-0", NaN and infinities spelled out.
-pub fn sig3(v: f64) -> String {
-    if v.is_nan() {
-        return "NaN".into();
-    }
-    if v.is_infinite() {
-        return if v > 0.0 { "inf" } else { "-inf" }.into();
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let a = v.abs();
-    let s = if (1e-3..1e5).contains(&a) {
-        let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
-        let s = format!("{v:.decimals$}");
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
-    } else {
-        let s = format!("{v:.2e}");
-        match s.split_once('e') {
-            Some((m, x)) if m.contains('.') => {
-                format!("{}e{x}", m.trim_end_matches('0').trim_end_matches('.'))
-            }
-            _ => s,
-        }
-    };
-    match s.strip_prefix('-') {
-        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
-        _ => s,
-    }
-}
 
 /// "diverged at t = 0.073 s (agent 0: tilt … (deg) = 91.2)": the whole cell of a
 /// diverged run.
@@ -325,28 +290,4 @@ pub fn totals(name: &str, r: &RunSummary) -> String {
         );
     }
     s
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn three_significant_digits_and_no_negative_zero() {
-        assert_eq!(sig3(1.51234), "1.51");
-        assert_eq!(sig3(13.26), "13.3");
-        assert_eq!(sig3(529.4), "529");
-        assert_eq!(sig3(28045.4), "28045");
-        assert_eq!(sig3(0.0065321), "0.00653");
-        assert_eq!(sig3(5.5), "5.5");
-        assert_eq!(sig3(0.073), "0.073");
-        assert_eq!(sig3(2.0), "2");
-        assert_eq!(sig3(2.7e-11), "2.7e-11");
-        assert_eq!(sig3(1.234e-7), "1.23e-7");
-        assert_eq!(sig3(1e-20), "1e-20");
-        assert_eq!(sig3(-0.0), "0");
-        assert_eq!(sig3(-0.0004), "-4e-4");
-        assert_eq!(sig3(f64::NAN), "NaN");
-        assert_eq!(sig3(f64::INFINITY), "inf");
-    }
 }

@@ -2,7 +2,8 @@
 //! measures (the z-disturbance study only with an estimator or a disturbance, the
 //! formation numbers only with a planner), worst over all agents.
 
-use super::console::{diverged, sig3};
+use super::console::diverged;
+use super::sig3;
 use super::{nan_max, nan_min, Comparison};
 use serde::Serialize;
 use skyform::metrics::{AgentMetrics, RunSummary};

@@ -104,36 +104,13 @@ pub struct Claim {
     pub sensitivity: Vec<Flip>,
 }
 
-/// A number with four significant digits (scientific outside [1e-3, 1e5)); never "-0".
+/// A number with four significant digits (scientific outside [1e-3, 1e5)); NaN, the time
+/// of an event that never came, prints as "never".
 pub(crate) fn fmt(v: f64) -> String {
     if v.is_nan() {
-        return "never".into();
-    }
-    if v.is_infinite() {
-        return if v > 0.0 { "inf" } else { "-inf" }.into();
-    }
-    let a = v.abs();
-    // trailing zeros of the fraction say nothing: 13.30 → 13.3, 2.000 → 2
-    let trim = |t: String| {
-        if t.contains('.') {
-            t.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            t
-        }
-    };
-    let s = if a == 0.0 {
-        "0".to_string()
-    } else if (1e-3..1e5).contains(&a) {
-        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
-        trim(format!("{v:.decimals$}"))
+        "never".into()
     } else {
-        let t = format!("{v:.2e}");
-        let (m, e) = t.split_once('e').unwrap_or((&t, "0"));
-        format!("{}e{e}", trim(m.to_string()))
-    };
-    match s.strip_prefix('-') {
-        Some(rest) if rest.parse::<f64>() == Ok(0.0) => rest.to_string(),
-        _ => s,
+        crate::report::significant(v, 4)
     }
 }
 
