@@ -8,7 +8,7 @@ import numpy.typing as npt
 
 __version__: str
 
-Control = Optional[Literal["u", "delta_u", "full", "gamma"]]
+Control = Optional[Literal["u", "delta_u", "full", "gamma", "rotors"]]
 ArrayLike = npt.ArrayLike
 
 class ScenarioError(ValueError):

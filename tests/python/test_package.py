@@ -23,10 +23,26 @@ ROOT = Path(__file__).resolve().parents[2]
 BIN = ROOT / "target" / "release" / "skyform"
 SCEN = ROOT / "scenarios"
 
-# The one shipped scenario shortened here: swarm-1000 flies 1 000 agents for 30 s
-# (3·10⁷ agent-steps, about a minute per side on the CI machine); 1 s still crosses its
-# first output rows and every metric. All others run at their full duration.
-SHORTENED = {"swarm-1000.toml": 1.0}
+# Every scenario in scenarios/ is checked (the folder is read, so new ones join by
+# themselves). To keep the cost bounded, a scenario whose longest variant needs more than
+# BUDGET agent-steps is run by both sides with `--set simulation.duration=D`, D chosen so
+# that it fits (at about 1 M agent-steps/s per side, a few seconds); today that shortens
+# swarm-1000 (1 000 agents × 30 000 steps) to 2 s, which still crosses its first output
+# rows, the obstacle field's approach and every metric. All others run at full duration.
+BUDGET = 2_000_000
+
+
+def shortened(scenario: "skyform.Scenario") -> dict[str, str]:
+    """The --set overrides that bound the cost of `scenario` (empty when it fits)."""
+    worst, dt = 0.0, None
+    for v in scenario.variants:
+        sim = scenario.parameters(v)["simulation"]
+        steps = sim["duration"] / sim["dt"]
+        if scenario.agents(v) * steps > worst:
+            worst, dt, agents = scenario.agents(v) * steps, sim["dt"], scenario.agents(v)
+    if worst <= BUDGET:
+        return {}
+    return {"simulation.duration": repr(round(BUDGET / agents * dt, 6))}
 
 
 def cli_run(scenario: Path, out: Path, sets: dict[str, str]) -> None:
@@ -48,11 +64,9 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize("name", sorted(p.name for p in SCEN.glob("*.toml")))
 def test_run_equals_the_command_line(name: str, tmp_path: Path) -> None:
     path = SCEN / name
-    sets = {}
-    if name in SHORTENED:
-        sets["simulation.duration"] = str(SHORTENED[name])
-    cli_run(path, tmp_path / "out", sets)
     scenario = skyform.Scenario.load(path)
+    sets = shortened(scenario)
+    cli_run(path, tmp_path / "out", sets)
     for k, v in sets.items():
         scenario.set(k, float(v))
     multi = len(scenario.variants) > 1 or (tmp_path / "out" / "default").exists()
@@ -188,6 +202,62 @@ def test_external_control_feeds_the_inner_loops() -> None:
     full.step(100, command=[[m * 9.8, 1.0, 0.0, 0.0]])
     st = full.state()[0]
     assert st[6] > 1e-3 and abs(st[7]) < 1e-12 and abs(st[8]) < 1e-12, st
+
+
+CRAZYFLIE = '[vehicle]\npreset = "crazyflie"\n[reference]\nkind = "hover"\nposition = [0.0, 0.0, 0.0]\n'
+
+
+def test_rotor_speeds_drive_the_rotor_model() -> None:
+    # control="rotors" on the crazyflie preset (rotor-speed model, RotorPy's numbers):
+    # four rotors at the hover speed ω_h = √(m g / 4 k_η) hold it at rest; 10 % more on
+    # rotors 1 and 3 (one diagonal, one spin direction) and 10 % less on 2 and 4 keeps T = Σ k_η ω² within 1 % of m g but yaws it, and neither rolls
+    # nor pitches it beyond round-off (the pairs sit symmetrically on the X)
+    s = skyform.Scenario.from_toml(CRAZYFLIE)
+    v = s.parameters()["vehicle"]
+    k, m, g = v["rotors"]["thrust_coefficient"], v["mass"], v["gravity"]
+    wh = np.sqrt(m * g / (4 * k))
+    sim = skyform.Sim(s, control="rotors")
+    sim.step(1000, command=np.full((1, 4), wh))
+    st = sim.state()[0]
+    assert np.max(np.abs(st)) < 1e-9, st
+    assert sim.command()[0, 3] == pytest.approx(m * g, rel=1e-12)
+    yaw = skyform.Sim(s, control="rotors")
+    yaw.step(200, command=[[1.1 * wh, 0.9 * wh, 1.1 * wh, 0.9 * wh]])
+    st = yaw.state()[0]
+    assert abs(st[8]) > 1e-3, "yawed"
+    assert max(abs(st[6]), abs(st[7])) < 1e-9, "no roll or pitch"
+    assert abs(st[2]) < 1e-2, "thrust ≈ m g: altitude nearly held (0.01 m over 0.2 s)"
+    # Batch with rotor commands equals Sims with the same commands
+    b = skyform.Batch(s, worlds=3, control="rotors")
+    cmd = np.array([[[wh, wh, wh, wh]], [[1.1 * wh, 0.9 * wh, 1.1 * wh, 0.9 * wh]], [[1.05 * wh] * 4]])
+    b.step(200, command=cmd)
+    assert np.array_equal(b.state()[1], yaw.state())
+    assert b.state()[2, 0, 2] > 0.01, "5 % more speed (10 % more thrust) climbs"
+
+
+def test_rotor_commands_are_checked() -> None:
+    s = skyform.Scenario.from_toml(CRAZYFLIE)
+    top = s.parameters()["vehicle"]["rotors"]["max_speed"]
+    sim = skyform.Sim(s, control="rotors")
+    before = sim.state().copy()
+    cases = [
+        (lambda: sim.step(1, command=np.zeros((1, 3))), ValueError, "shape"),
+        (lambda: sim.step(1, command=np.zeros((2, 4))), ValueError, "shape"),
+        (lambda: sim.step(1, command=[[np.nan, 1.0, 1.0, 1.0]]), ValueError, "finite"),
+        (lambda: sim.step(1, command=[[1.0, np.inf, 1.0, 1.0]]), ValueError, "finite"),
+        (lambda: sim.step(1, command=[[-1.0, 1.0, 1.0, 1.0]]), ValueError, "rotor speeds must lie"),
+        (lambda: sim.step(1, command=[[top * 1.01, 1.0, 1.0, 1.0]]), ValueError, "max_speed"),
+        (lambda: sim.step(1, command=[["a", "b", "c", "d"]]), TypeError, "numbers"),
+        (lambda: sim.step(1, command={"a": 1}), TypeError, "numbers"),
+        (lambda: skyform.Sim(skyform.Scenario.from_toml(""), control="rotors"), ValueError, "rotor-speed"),
+        (lambda: skyform.Batch(skyform.Scenario.load(SCEN / "rigid-4.1.toml"), 2, "rigid-ideal", "rotors"),
+         ValueError, "rotor-speed"),
+        (lambda: skyform.Batch(s, worlds=2, control="rotors").step(command=np.zeros((2, 1, 3))), ValueError, "shape"),
+    ]
+    for call, exc, msg in cases:
+        with pytest.raises(exc, match=msg):
+            call()
+    assert sim.t == 0.0 and np.array_equal(sim.state(), before), "a refused command changes nothing"
 
 
 def test_batch_equals_independent_sims() -> None:

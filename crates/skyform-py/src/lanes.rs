@@ -8,7 +8,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use skyform::math::Vec3;
-use skyform::plant::Kinematics;
+use skyform::plant::{Kinematics, PlantModel};
 use skyform::scenario::ScenarioFile;
 use skyform::sim::{Divergence, External, World};
 
@@ -53,6 +53,8 @@ enum Control {
     Full,
     /// The planner's Γ (agents × 3).
     Gamma,
+    /// Rotor speed commands (agents × 4, rad/s) on the rotor-speed model.
+    Rotors,
 }
 
 impl Control {
@@ -63,8 +65,10 @@ impl Control {
             Some("delta_u") => Ok(Self::DeltaU),
             Some("full") => Ok(Self::Full),
             Some("gamma") => Ok(Self::Gamma),
+            Some("rotors") => Ok(Self::Rotors),
             Some(o) => Err(PyValueError::new_err(format!(
-                "control={o:?}: allowed None, \"u\", \"delta_u\", \"full\" or \"gamma\""
+                "control={o:?}: allowed None, \"u\", \"delta_u\", \"full\", \"gamma\" or \
+                 \"rotors\""
             ))),
         }
     }
@@ -73,7 +77,7 @@ impl Control {
         match self {
             Self::Chain => 0,
             Self::U | Self::DeltaU | Self::Gamma => 3,
-            Self::Full => 4,
+            Self::Full | Self::Rotors => 4,
         }
     }
 
@@ -87,6 +91,7 @@ impl Control {
                 thrust: c[0],
                 tau: Vec3::new(c[1], c[2], c[3]),
             },
+            Self::Rotors => External::Rotors([c[0], c[1], c[2], c[3]]),
         }
     }
 }
@@ -170,17 +175,19 @@ impl Lane {
     }
 }
 
-/// Checks a command array of `lanes` × agents × width (Sim: no leading axis).
+/// Checks a command array of `lanes` × agents × width (Sim: no leading axis); rotor
+/// speeds must lie in the vehicle's [ω_min, ω_max].
 fn commands(
     v: &Bound<'_, PyAny>,
     control: Control,
     lanes: Option<usize>,
     agents: usize,
+    file: &ScenarioFile,
 ) -> PyResult<Vec<Vec<External>>> {
     if control == Control::Chain {
         return Err(PyValueError::new_err(
             "command given, but this simulation was made without control=; pass \
-             control=\"u\", \"delta_u\" or \"full\"",
+             control=\"u\", \"delta_u\", \"full\", \"gamma\" or \"rotors\"",
         ));
     }
     let w = control.width();
@@ -192,17 +199,37 @@ fn commands(
             if lanes.is_some() { "worlds × " } else { "" }
         )));
     }
+    if control == Control::Rotors {
+        let r = &file.vehicle.rotors;
+        let (lo, hi) = (r.min_speed, r.max_speed);
+        if let Some(k) = data.iter().position(|x| !(lo..=hi).contains(x)) {
+            return Err(PyValueError::new_err(format!(
+                "command: element {k} (flat index) is {} rad/s; rotor speeds must lie in \
+                 [{lo}, {hi}] (vehicle.rotors.min_speed, max_speed)",
+                data[k]
+            )));
+        }
+    }
     Ok(data
         .chunks_exact(agents * w)
         .map(|lane| lane.chunks_exact(w).map(|c| control.command(c)).collect())
         .collect())
 }
 
-fn needs_planner(file: &ScenarioFile, control: Control) -> PyResult<()> {
+/// Refuses a control the scenario cannot take (Γ without a planner, rotor speeds on a
+/// plant without them).
+fn check_control(file: &ScenarioFile, control: Control) -> PyResult<()> {
     if control == Control::Gamma && file.planner.is_none() {
         return Err(PyValueError::new_err(
             "control=\"gamma\" overrides the planner's Γ, but the scenario has no [planner]",
         ));
+    }
+    if control == Control::Rotors && file.vehicle.model != PlantModel::RotorSpeed {
+        return Err(PyValueError::new_err(format!(
+            "control=\"rotors\" commands rotor speeds, but vehicle.model is {:?}; allowed \
+             only with vehicle.model = \"rotor-speed\" (e.g. a vehicle.preset)",
+            file.vehicle.model
+        )));
     }
     Ok(())
 }
@@ -225,8 +252,13 @@ fn divergence<'py>(py: Python<'py>, d: &Option<Divergence>) -> PyResult<Option<B
 /// ``Sim(scenario, variant=None, control=None)``; ``control``: ``None`` (the scenario's
 /// own controller), ``"u"`` (Python gives U, agents × 3, m/s²; thrust/attitude extraction,
 /// command filter and attitude loop kept), ``"delta_u"`` (a correction added to the
-/// controller's U, agents × 3), ``"full"`` (thrust N and τ rad/s², agents × 4) or
-/// ``"gamma"`` (the planner's Γ, agents × 3, m/s²; needs a ``[planner]``).
+/// controller's U, agents × 3), ``"full"`` (thrust N and τ rad/s², agents × 4),
+/// ``"gamma"`` (the planner's Γ, agents × 3, m/s²; needs a ``[planner]``) or ``"rotors"``
+/// (rotor speed commands ω_c,1..4 in rad/s, agents × 4, within
+/// ``vehicle.rotors.min_speed``/``max_speed``; needs ``vehicle.model = "rotor-speed"``,
+/// e.g. a ``vehicle.preset``; the motor lag still acts). A bad command (shape, type,
+/// non-finite value, rotor speed out of range) raises ``ValueError``/``TypeError`` with a
+/// message and changes nothing.
 #[pyclass(name = "Sim", module = "skyform")]
 pub struct PySim {
     file: ScenarioFile,
@@ -241,7 +273,7 @@ impl PySim {
     fn new(scenario: &PyScenario, variant: Option<&str>, control: Option<&str>) -> PyResult<Self> {
         let file = scenario.file(variant)?;
         let control = Control::parse(control)?;
-        needs_planner(&file, control)?;
+        check_control(&file, control)?;
         let lane = Lane::new(&file, None, None);
         Ok(Self {
             file,
@@ -283,7 +315,7 @@ impl PySim {
         command: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<bool> {
         if let Some(c) = command {
-            let mut c = commands(c, self.control, None, self.agents())?;
+            let mut c = commands(c, self.control, None, self.agents(), &self.file)?;
             self.lane
                 .world
                 .set_external(c.remove(0))
@@ -367,7 +399,8 @@ impl PySim {
     }
 
     /// The command applied over the last step: agents × 7 (``command_columns``: U m/s²,
-    /// thrust N, τ rad/s²); zeros before the first step.
+    /// thrust N, τ rad/s²); zeros before the first step. Under ``control="rotors"``
+    /// thrust is Σ k_η ω_c² and τ is J⁻¹ M_B (body axes) of the commanded speeds.
     fn command<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let mut out = Vec::with_capacity(self.agents() * 7);
         self.lane.command(&mut out);
@@ -431,7 +464,7 @@ impl PyBatch {
         }
         let file = scenario.file(variant)?;
         let control = Control::parse(control)?;
-        needs_planner(&file, control)?;
+        check_control(&file, control)?;
         let agents = file.agent_offsets().len();
         let lanes = (0..worlds).map(|_| Lane::new(&file, None, None)).collect();
         Ok(Self {
@@ -508,7 +541,13 @@ impl PyBatch {
         command: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         if let Some(c) = command {
-            let c = commands(c, self.control, Some(self.lanes.len()), self.agents)?;
+            let c = commands(
+                c,
+                self.control,
+                Some(self.lanes.len()),
+                self.agents,
+                &self.file,
+            )?;
             for (l, c) in self.lanes.iter_mut().zip(c) {
                 l.world
                     .set_external(c)

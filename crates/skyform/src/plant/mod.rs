@@ -234,6 +234,13 @@ pub trait Plant: Send + Sync {
         let _ = x;
         *u
     }
+    /// What the plant holds over the coming step for rotor speed commands `w` (rad/s)
+    /// given from outside ([`crate::sim::External::Rotors`]), clipped to its limits;
+    /// `None` for a plant without rotor speeds.
+    fn hold_speeds(&self, w: &[f64; 4]) -> Option<Actuation> {
+        let _ = w;
+        None
+    }
     /// Time derivative of the state under actuation `u` and external acceleration `f_ext`
     /// (the unknown disturbance F, m/s²), written into `dx`.
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]);

@@ -132,6 +132,21 @@ impl Plant for RotorSpeedQuadrotor {
         }
     }
 
+    fn hold_speeds(&self, w: &[f64; 4]) -> Option<Actuation> {
+        let r = &self.params.rotors;
+        let rotors = w.map(|w| w.clamp(r.min_speed, r.max_speed));
+        let f = rotors.map(|w| r.thrust_coefficient * w * w);
+        // reported as T = Σ k_η ω_c² and τ = J⁻¹ M_B of the commanded speeds (body axes)
+        let (thrust, m_b) = self.mixer.mix(&f);
+        Some(Actuation {
+            thrust,
+            tau: m_b.component_div(&Vec3::from(self.params.inertia)),
+            rotors,
+            rotor_demand: f.iter().fold(0.0, |m, f| m.max(f.abs())),
+            rotor_clamped: rotors != *w,
+        })
+    }
+
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]) {
         let p = &self.params;
         let r = &p.rotors;

@@ -25,6 +25,11 @@ pub enum External {
         /// Attitude command τ (rad/s²).
         tau: Vec3,
     },
+    /// Rotor speed commands ω_c,1..4 (rad/s) of a rotor-speed plant
+    /// ([`crate::plant::RotorSpeedQuadrotor`]) replace the allocation's: the motor lag
+    /// acts on them as on the chain's. Clipped to the plant's [ω_min, ω_max]; a plant
+    /// without rotor speeds reports a divergence (the caller checks first).
+    Rotors([f64; 4]),
 }
 
 #[cfg(test)]
@@ -126,6 +131,81 @@ mod tests {
             a.advance();
         }
         assert_eq!(a.kinematics(0), b.kinematics(0));
+    }
+
+    const CRAZYFLIE: &str =
+        "[simulation]\nduration = 1.0\n[initial]\nposition = [0.1, -0.1, 0.0]\n\
+        [vehicle]\npreset = \"crazyflie\"\n";
+
+    /// The rotor speeds the chain's allocation commands for `s` at agent 0's state.
+    fn chain_speeds(w: &World, s: &crate::sim::Sample) -> [f64; 4] {
+        let plant = &w.setup().plant;
+        let mut x = vec![0.0; plant.dim()];
+        plant.init(&w.kinematics(0), &mut x);
+        plant
+            .hold(&x, &crate::plant::Actuation::new(s.thrust, s.tau))
+            .rotors
+    }
+
+    #[test]
+    fn the_chain_s_own_rotor_speeds_fed_back_fly_its_trajectory() {
+        // the allocation's speeds recomputed from the kinematics (the quaternion rebuilt
+        // from roll/pitch/yaw) and given as External::Rotors must fly the chain's
+        // trajectory; measured: bit for bit (the rebuilt state gives the same speeds)
+        let mut plain = world(CRAZYFLIE);
+        fly(&mut plain, 300, |_| None);
+        let mut w = world(CRAZYFLIE);
+        for _ in 0..300 {
+            w.set_external(Vec::new()).expect("back to the chain");
+            w.evaluate().expect("no divergence");
+            let speeds = chain_speeds(&w, &w.samples()[0]);
+            w.set_external(vec![External::Rotors(speeds)])
+                .expect("one agent");
+            w.evaluate().expect("no divergence");
+            w.advance();
+        }
+        assert_eq!(w.kinematics(0), plain.kinematics(0));
+        assert!(w.samples()[0].thrust > 0.0);
+    }
+
+    #[test]
+    fn rotor_speeds_act_through_the_rotor_model_and_are_clipped() {
+        // hover speeds ω_h = √(m g / 4 k_η) on all four rotors hold the crazyflie at rest
+        // (T = m g, no torque; the rotors start at ω_h so the lag has nothing to do)
+        let hover = "[vehicle]\npreset = \"crazyflie\"\n[reference]\nkind = \"hover\"\n\
+            position = [0.0, 0.0, 0.0]\n";
+        let mut w = world(hover);
+        let vehicle = Scenario::from_toml(hover).expect("valid").variants[0]
+            .file
+            .vehicle;
+        let (_, wh) = crate::plant::RotorSpeedQuadrotor::new(vehicle).hover();
+        w.set_external(vec![External::Rotors([wh; 4])])
+            .expect("one agent");
+        for _ in 0..1000 {
+            w.evaluate().expect("no divergence");
+            w.advance();
+        }
+        let k = w.kinematics(0);
+        assert!(
+            k.position.norm() < 1e-9 && k.attitude.norm() < 1e-9,
+            "{k:?}"
+        );
+        let m = vehicle.mass;
+        assert!((w.samples()[0].thrust - m * 9.81).abs() < 1e-9);
+        // beyond ω_max the command is clipped to ω_max and reported as clamped
+        let top = vehicle.rotors.max_speed;
+        w.set_external(vec![External::Rotors([2.0 * top; 4])])
+            .expect("one agent");
+        w.evaluate().expect("no divergence");
+        let s = &w.samples()[0];
+        let kn = vehicle.rotors.thrust_coefficient;
+        assert!(s.rotor_clamped && (s.thrust - 4.0 * kn * top * top).abs() < 1e-12);
+        // a plant without rotor speeds: a divergence naming them, never a panic
+        let mut p = world(HELIX);
+        p.set_external(vec![External::Rotors([wh; 4])])
+            .expect("one agent");
+        let d = p.evaluate().expect_err("the paper model has no rotors");
+        assert!(d.quantity.contains("rotor speeds"), "{}", d.quantity);
     }
 
     #[test]

@@ -459,10 +459,18 @@ fn evaluate_agent(
         return diverged("tilt max(abs(roll), abs(pitch)) (deg)", tilt.to_degrees());
     }
 
-    *held = Held {
-        act: setup
+    let act = match external {
+        Some(External::Rotors(w)) => match setup.plant.hold_speeds(w) {
+            Some(a) => a,
+            None => return diverged("rotor speeds (the plant has none)", 0.0),
+        },
+        _ => setup
             .plant
             .hold(&x[..l.filter], &Actuation::new(thrust, tau)),
+    };
+    let (thrust, tau) = (act.thrust, act.tau);
+    *held = Held {
+        act,
         attitude_cmd: cmd.attitude,
         inter_push,
         mode,
