@@ -119,6 +119,20 @@ impl PyRun {
 /// ``variant``: the variant's name (``None``: the only one). ``threads``: worker threads
 /// for this run (``None``: all cores); results do not depend on it. A diverged run is a
 /// result (``Run.status == "diverged"``, ``Run.summary["divergence"]``), not an error.
+///
+/// The :class:`Run` holds ``status`` (``"completed"`` or ``"diverged"``), ``summary`` (the
+/// dict ``summary.json`` holds), ``timeseries`` (the columns of ``timeseries.csv`` as
+/// numpy arrays, following ``[output]``) and ``to_pandas()``. Nothing is written to disk.
+///
+/// Example::
+///
+///     s = skyform.Scenario.load("scenarios/paper-4.1-ptsmc.toml").set("simulation.duration", 5)
+///     r = skyform.run(s)
+///     r.summary["agents"][0], r.timeseries["ez"]
+///
+/// Raises ``TypeError`` when ``scenario`` is not a :class:`Scenario`, ``KeyError`` for an
+/// unknown variant, ``ValueError`` when none is named but there are several, or for
+/// ``threads=0``; scenario errors were raised as :class:`ScenarioError` when it was made.
 #[pyfunction]
 #[pyo3(signature = (scenario, variant = None, threads = None))]
 pub fn run(
