@@ -4,6 +4,7 @@
 mod cli;
 mod common;
 mod crosscheck;
+mod encounters;
 mod everyday;
 mod flight;
 mod montecarlo;

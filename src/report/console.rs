@@ -258,6 +258,25 @@ pub fn totals(name: &str, r: &RunSummary) -> String {
                 "s"
             )
         );
+        let captured = r.captured();
+        let _ = writeln!(
+            s,
+            "  deadlock / capture              {} / {captured} agent{}; longest capture stretch {}",
+            r.deadlocked(),
+            if captured == 1 { "" } else { "s" },
+            at(
+                worst_by(&r.agents, |a| form(a).map(|f| f.capture_duration), true),
+                "s"
+            )
+        );
+        let _ = writeln!(
+            s,
+            "  encounters                      {} ({} below the safety distance {})",
+            r.encounters.len(),
+            r.encounters.iter().filter(|e| e.violation).count(),
+            r.safety_distance
+                .map_or("-".into(), |d| format!("{} m", sig3(d)))
+        );
         let vf = r
             .agents
             .iter()

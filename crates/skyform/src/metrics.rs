@@ -3,6 +3,10 @@
 //! step by step (every dt, not only at output times) and [`RunSummary`] is what
 //! `summary.json` contains.
 
+pub mod encounter;
+
+pub use encounter::{Encounter, ENCOUNTER_GAP};
+
 use crate::math::Vec3;
 use crate::planner::{NeighbourGrid, Obstacle, SphereIndex};
 use crate::sim::{Divergence, Observer, Outcome, Sample, SimError, StepView};
@@ -29,6 +33,26 @@ pub struct MetricsConfig {
     pub stall_lag: f64,
     /// Inter-agent distances are tracked below this range (m). Default 5 (the paper's R_ς).
     pub pair_range: f64,
+    /// [skyform] A plan farther than this from its reference (m), in any direction, while
+    /// neither stalled nor near an obstacle, is away; default 10.
+    pub capture_distance: f64,
+    /// [skyform] …and captured when one such stretch lasts longer than this (s); default 20.
+    pub capture_time: f64,
+    /// [skyform] Propeller radius (m) of the airframe, for the safety distance; default
+    /// 0.127 (a 10-inch propeller, the class of the paper's 1.1 kg, 0.21 m-arm vehicle).
+    pub propeller_radius: f64,
+    /// [skyform] Closest allowed flown distance between two agents' centres (m): two
+    /// airframes touch below it. Default 2 (vehicle.arm + propeller_radius), filled in
+    /// when the scenario is read.
+    pub safety_distance: Option<f64>,
+}
+
+impl MetricsConfig {
+    /// The safety distance: the given one, else 2 (arm + propeller radius).
+    pub fn safety_distance_for(&self, arm: f64) -> f64 {
+        self.safety_distance
+            .unwrap_or(2.0 * (arm + self.propeller_radius))
+    }
 }
 
 impl Default for MetricsConfig {
@@ -41,6 +65,10 @@ impl Default for MetricsConfig {
             stall_fraction: 0.1,
             stall_lag: 1.0,
             pair_range: 5.0,
+            capture_distance: 10.0,
+            capture_time: 20.0,
+            propeller_radius: 0.127,
+            safety_distance: None,
         }
     }
 }
@@ -139,6 +167,20 @@ pub struct FormationMetrics {
     pub stuck: bool,
     /// Number of steps with a virtual force active.
     pub vf_steps: u64,
+    /// [skyform] Longest stretch (s) the plan was farther than `metrics.capture_distance`
+    /// from its reference while neither stalled nor near an obstacle.
+    pub capture_duration: f64,
+    /// [skyform] `capture_duration` exceeded `metrics.capture_time`.
+    pub captured: bool,
+    /// [skyform] `min_agent_distance` is below the safety distance.
+    pub separation_violation: bool,
+    /// [skyform] Along-track lag of the plan behind its reference at the end, over the
+    /// reference speed (s; 0 for a reference at rest).
+    pub final_delay: f64,
+    /// [skyform] Length of the flown path (m).
+    pub path_length: f64,
+    /// [skyform] Length of the reference path over the same time (m).
+    pub reference_length: f64,
 }
 
 /// All metrics of one agent.
@@ -212,6 +254,11 @@ pub struct RunSummary {
     pub agents: Vec<AgentMetrics>,
     /// Every virtual-force activation.
     pub vf_activations: Vec<Activation>,
+    /// [skyform] The safety distance the separations are judged against (m; `null`
+    /// without a planner).
+    pub safety_distance: Option<f64>,
+    /// [skyform] Every inter-agent encounter (`null`-free, empty without a planner).
+    pub encounters: Vec<Encounter>,
 }
 
 impl AgentMetrics {
@@ -225,6 +272,37 @@ impl AgentMetrics {
 }
 
 impl RunSummary {
+    /// Agents whose longest stall exceeded `metrics.stuck_time` (deadlocked).
+    pub fn deadlocked(&self) -> usize {
+        self.count(|f| f.stuck)
+    }
+    /// Agents captured (see [`FormationMetrics::captured`]).
+    pub fn captured(&self) -> usize {
+        self.count(|f| f.captured)
+    }
+    /// Agents closer to another than the safety distance.
+    pub fn separation_violations(&self) -> usize {
+        self.count(|f| f.separation_violation)
+    }
+    /// Why the run fails as an avoidance result (a deadlock or a capture), if it does;
+    /// `None` without a planner or when neither happened.
+    pub fn avoidance_failure(&self) -> Option<String> {
+        let (d, c) = (self.deadlocked(), self.captured());
+        match (d, c) {
+            (0, 0) => None,
+            (d, 0) => Some(format!("deadlock ({d} agents stuck)")),
+            (0, c) => Some(format!("capture ({c} agents captured)")),
+            (d, c) => Some(format!(
+                "deadlock ({d} agents stuck) and capture ({c} agents captured)"
+            )),
+        }
+    }
+    fn count(&self, f: impl Fn(&FormationMetrics) -> bool) -> usize {
+        self.agents
+            .iter()
+            .filter(|a| a.formation.as_ref().is_some_and(&f))
+            .count()
+    }
     /// The worst settling time over the agents' position axes (`None` if any is unsettled).
     pub fn position_settling(&self) -> Option<f64> {
         worst(self.agents.iter().flat_map(|a| a.position.iter()))
@@ -272,6 +350,13 @@ struct AgentAcc {
     vf_steps: u64,
     vf_open: [Option<f64>; 2],
     activations: Vec<Activation>,
+    capture: encounter::CaptureClock,
+    track: encounter::Track,
+    /// this step's neighbours j > i within pair_range and their distances
+    near: Vec<(u32, f64)>,
+    path: f64,
+    ref_path: f64,
+    last_p: Option<(Vec3, Vec3)>,
 }
 
 /// Above this many obstacles the per-obstacle minima are tracked only while an agent is
@@ -294,6 +379,9 @@ pub struct MetricsObserver {
     grid: NeighbourGrid,
     positions: Vec<Vec3>,
     summary: Option<RunSummary>,
+    safety: f64,
+    encounters: encounter::EncounterTracker,
+    tracks: Vec<encounter::Track>,
 }
 
 impl MetricsObserver {
@@ -323,6 +411,9 @@ impl MetricsObserver {
             grid: NeighbourGrid::new(),
             positions: Vec::new(),
             summary: None,
+            safety: cfg.safety_distance_for(crate::plant::VehicleParams::default().arm),
+            encounters: Default::default(),
+            tracks: Vec::new(),
         }
     }
 
@@ -372,6 +463,16 @@ impl MetricsObserver {
                 longest_stall: a.longest_stall,
                 stuck: a.longest_stall > self.cfg.stuck_time,
                 vf_steps: a.vf_steps,
+                capture_duration: a.capture.longest(),
+                captured: a.capture.longest() > self.cfg.capture_time,
+                separation_violation: a.min_agent.is_some_and(|d| d < self.safety),
+                final_delay: if a.track.speed > 0.0 {
+                    a.track.lag / a.track.speed
+                } else {
+                    0.0
+                },
+                path_length: a.path,
+                reference_length: a.ref_path,
             }),
         }
     }
@@ -438,6 +539,16 @@ impl Observer for MetricsObserver {
                 .enumerate()
                 .for_each(work);
         }
+        if self.obstacles.is_some() {
+            self.tracks.clear();
+            self.tracks.extend(self.agents.iter().map(|a| a.track));
+            for (i, a) in self.agents.iter().enumerate() {
+                for &(j, d) in &a.near {
+                    self.encounters.see(t, i, j as usize, d, &self.tracks);
+                }
+            }
+            self.encounters.close_stale(t, &self.tracks, self.safety);
+        }
         Ok(())
     }
 
@@ -477,6 +588,8 @@ impl Observer for MetricsObserver {
             bounds: self.bounds,
             agents,
             vf_activations: std::mem::take(&mut self.activations),
+            safety_distance: self.obstacles.as_ref().map(|_| self.safety),
+            encounters: std::mem::take(&mut self.encounters).finish(&self.tracks, self.safety),
         });
         Ok(())
     }
@@ -506,19 +619,26 @@ const PARALLEL_MIN_AGENTS: usize = 64;
 fn formation_step(acc: &mut AgentAcc, i: usize, s: &Sample, f: &Formation<'_>, ctx: &StepCtx) {
     let p = f.positions[i];
     let mut min_d = acc.min_agent;
+    acc.near.clear();
+    let near = &mut acc.near;
     f.grid.for_each_neighbour(f.positions, i, |j| {
         let d = (f.positions[j] - p).norm();
         min_d = Some(min_d.map_or(d, |m: f64| m.min(d)));
+        if j > i {
+            near.push((j as u32, d));
+        }
     });
     acc.min_agent = min_d;
+    let mut near_obstacle = false;
     let mut visit = |k: usize| {
         let o = &f.obstacles[k];
         let c = Vec3::from(o.center);
         let d = (p - c).norm();
         acc.min_center[k] = acc.min_center[k].min(d);
         acc.min_surface[k] = acc.min_surface[k].min(d - o.radius);
-        acc.min_planned_surface[k] =
-            acc.min_planned_surface[k].min((s.desired.p - c).norm() - o.radius);
+        let planned = (s.desired.p - c).norm() - o.radius;
+        acc.min_planned_surface[k] = acc.min_planned_surface[k].min(planned);
+        near_obstacle |= planned < ctx.cfg.pair_range;
     };
     match f.index {
         // many obstacles: only those whose sphere is within `pair_range` of the flown or
@@ -567,6 +687,21 @@ fn formation_step(acc: &mut AgentAcc, i: usize, s: &Sample, f: &Formation<'_>, c
     } else {
         acc.stall = 0.0;
     }
+    let away = offset > ctx.cfg.capture_distance && !stalled && !near_obstacle;
+    acc.capture.step(away, ctx.dt);
+    acc.track = encounter::Track {
+        lag: if speed > 0.0 {
+            (s.reference.p - s.desired.p).dot(&s.reference.v) / speed
+        } else {
+            0.0
+        },
+        speed,
+    };
+    if let Some((lp, lr)) = acc.last_p {
+        acc.path += (p - lp).norm();
+        acc.ref_path += (s.reference.p - lr).norm();
+    }
+    acc.last_p = Some((p, s.reference.p));
     for (slot, (on, kind)) in [(s.vf.inter, "inter-agent"), (s.vf.obstacle, "obstacle")]
         .into_iter()
         .enumerate()

@@ -19,6 +19,6 @@ pub mod stats;
 
 pub use draw::{Draw, Drawer};
 pub use plan::{checked_draw, columns, spec_for};
-pub use sample::{fly, Flight, SampleResult};
+pub use sample::{fly, Avoidance, Flight, SampleResult};
 pub use spec::{MonteCarloFile, PositionError};
 pub use stats::{bin_edges, pair_counts, wilson95, worst_order, PairCounts, Tally};

@@ -1,7 +1,7 @@
 //! Flying one sample: the run with a settling observer only (the same per-axis settling
 //! times as `summary.json`), and its row.
 
-use crate::metrics::ErrorAcc;
+use crate::metrics::{ErrorAcc, MetricsObserver, RunSummary};
 use crate::scenario::ScenarioFile;
 use crate::sim::{run, Divergence, Observer, Outcome, SimError, StepView, World};
 
@@ -47,12 +47,70 @@ pub struct Flight {
     pub settling_time: Option<f64>,
     /// The position bound it is judged against (s): T_c1 + T_c2 for PTSMC, the FTSMC's own.
     pub bound: f64,
+    /// With a planner: how the agents avoided each other (else `None`).
+    pub avoidance: Option<Avoidance>,
+}
+
+/// The inter-agent avoidance numbers of one sample (skyform's, beyond the paper).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Avoidance {
+    /// Agents deadlocked (`stuck`).
+    pub deadlocked: usize,
+    /// Agents captured.
+    pub captured: usize,
+    /// Agents closer to another than the safety distance.
+    pub violations: usize,
+    /// Closest flown distance between two agents within `metrics.pair_range` (m).
+    pub min_separation: Option<f64>,
+    /// Mean over the agents of the final along-track delay (s).
+    pub mean_delay: f64,
+    /// Flown path length over reference path length, summed over the agents, minus 1.
+    pub path_overhead: f64,
+}
+
+impl Avoidance {
+    /// The numbers of a run's summary (`None` without a planner).
+    pub fn of(s: &RunSummary) -> Option<Self> {
+        let f: Vec<_> = s
+            .agents
+            .iter()
+            .filter_map(|a| a.formation.as_ref())
+            .collect();
+        if f.is_empty() {
+            return None;
+        }
+        let (path, reference) = f.iter().fold((0.0, 0.0), |(p, r), f| {
+            (p + f.path_length, r + f.reference_length)
+        });
+        Some(Self {
+            deadlocked: s.deadlocked(),
+            captured: s.captured(),
+            violations: s.separation_violations(),
+            min_separation: f
+                .iter()
+                .filter_map(|f| f.min_agent_distance)
+                .reduce(f64::min),
+            mean_delay: f.iter().map(|f| f.final_delay).sum::<f64>() / f.len() as f64,
+            path_overhead: if reference > 0.0 {
+                path / reference - 1.0
+            } else {
+                0.0
+            },
+        })
+    }
+
+    /// No deadlock and no capture (a sample with either fails).
+    pub fn ok(&self) -> bool {
+        self.deadlocked == 0 && self.captured == 0
+    }
 }
 
 impl Flight {
     /// Completed and settled no later than the bound.
     pub fn within_bound(&self) -> bool {
-        self.divergence.is_none() && self.settling_time.is_some_and(|s| s <= self.bound)
+        self.divergence.is_none()
+            && self.settling_time.is_some_and(|s| s <= self.bound)
+            && self.avoidance.is_none_or(|a| a.ok())
     }
 }
 
@@ -65,11 +123,22 @@ pub fn fly(file: &ScenarioFile, extra: &mut [&mut dyn Observer]) -> Result<Fligh
         axes: Vec::new(),
     };
     let mut world = World::new(file.world_setup());
+    let mut metrics = file
+        .planner
+        .is_some()
+        .then(|| MetricsObserver::new(file.metrics, file.bounds(), Some(file.obstacles.clone())));
     let mut observers: Vec<&mut dyn Observer> = vec![&mut settling];
+    if let Some(m) = metrics.as_mut() {
+        observers.push(m);
+    }
     for o in extra.iter_mut() {
         observers.push(&mut **o);
     }
     let outcome = run(&mut world, file.steps(), &mut observers)?;
+    let avoidance = metrics
+        .and_then(MetricsObserver::into_summary)
+        .as_ref()
+        .and_then(Avoidance::of);
     let divergence = match outcome {
         Outcome::Completed { .. } => None,
         Outcome::Diverged(d) => Some(d),
@@ -82,6 +151,7 @@ pub fn fly(file: &ScenarioFile, extra: &mut [&mut dyn Observer]) -> Result<Fligh
         },
         divergence,
         bound,
+        avoidance,
     })
 }
 

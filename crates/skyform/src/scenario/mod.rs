@@ -387,6 +387,10 @@ impl Scenario {
                 blame(&mut fe);
                 errors.push(fe);
             }
+            let mut file = file;
+            // the safety distance of the vehicle flown, when not given (metrics.safety_distance)
+            let arm = file.vehicle.arm;
+            file.metrics.safety_distance = Some(file.metrics.safety_distance_for(arm));
             for w in hints::radian_looking(&file) {
                 let w = match k {
                     Some(_) => format!("{w} (variant \"{name}\")"),

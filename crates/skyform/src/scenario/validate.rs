@@ -460,6 +460,12 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     );
     c.non_negative("metrics.stall_lag", m.stall_lag, "m");
     c.positive("metrics.pair_range", m.pair_range, "m");
+    c.positive("metrics.capture_distance", m.capture_distance, "m");
+    c.positive("metrics.capture_time", m.capture_time, "s");
+    c.non_negative("metrics.propeller_radius", m.propeller_radius, "m");
+    if let Some(d) = m.safety_distance {
+        c.positive("metrics.safety_distance", d, "m");
+    }
     if let Some(mc) = &f.montecarlo {
         for (path, message) in mc.check(f) {
             c.push(&path, message);
