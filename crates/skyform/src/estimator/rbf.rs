@@ -80,15 +80,15 @@ impl RbfParams {
 /// A ready network: centres laid out node-major, leakage constants resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RbfNetwork {
-    inputs: Vec<RbfInput>,
+    pub(crate) inputs: Vec<RbfInput>,
     /// centres[j * inputs + i]
-    centers: Vec<f64>,
+    pub(crate) centers: Vec<f64>,
     nodes: usize,
-    inv_two_b2: f64,
-    gamma: f64,
-    c_w: f64,
-    leak: f64,
-    power: f64,
+    pub(crate) inv_two_b2: f64,
+    pub(crate) gamma: f64,
+    pub(crate) c_w: f64,
+    pub(crate) leak: f64,
+    pub(crate) power: f64,
 }
 
 impl RbfNetwork {

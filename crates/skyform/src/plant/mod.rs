@@ -246,6 +246,10 @@ pub trait Plant: Send + Sync {
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]);
     /// What a controller is allowed to know about this plant.
     fn nominal(&self) -> NominalModel;
+    /// This plant as the paper's model, if it is one (the batched kernel steps only it).
+    fn as_paper(&self) -> Option<&PaperQuadrotor> {
+        None
+    }
 }
 
 /// Direction of the thrust in the inertial frame, R(A)·e₃ for ZYX Euler angles (eq 12).

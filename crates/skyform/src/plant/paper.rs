@@ -72,6 +72,10 @@ impl Plant for PaperQuadrotor {
     fn nominal(&self) -> NominalModel {
         self.known
     }
+
+    fn as_paper(&self) -> Option<&PaperQuadrotor> {
+        Some(self)
+    }
 }
 
 #[cfg(test)]

@@ -21,7 +21,9 @@ use crate::planner::{Apf, ApfParams, Obstacle};
 use crate::plant::{Kinematics, VehicleParams};
 use crate::reference::Reference;
 use crate::sim::dopri::Tolerance;
-use crate::sim::{AgentSetup, ControllerSetup, Integrator, IntegratorKind, Limits, WorldSetup};
+use crate::sim::{
+    AgentSetup, ControllerSetup, Integrator, IntegratorKind, Kernel, Limits, WorldSetup,
+};
 use serde::{Deserialize, Serialize};
 
 pub use validate::FieldError;
@@ -44,6 +46,9 @@ pub struct SimulationFile {
     pub tolerance: Tolerance,
     /// Divergence bounds.
     pub limits: Limits,
+    /// `"batched"` (eight agents per SIMD block) or `"scalar"` (agent by agent, the
+    /// reference); unsupported configurations run scalar either way.
+    pub kernel: Kernel,
 }
 
 impl Default for SimulationFile {
@@ -56,6 +61,7 @@ impl Default for SimulationFile {
             integrator: IntegratorKind::Rk4,
             tolerance: Tolerance::default(),
             limits: Limits::default(),
+            kernel: Kernel::default(),
         }
     }
 }
@@ -590,6 +596,7 @@ impl ScenarioFile {
             agents,
             limits: self.simulation.limits,
             parallel: self.simulation.parallel,
+            kernel: self.simulation.kernel,
         }
     }
 }

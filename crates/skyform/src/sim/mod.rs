@@ -8,6 +8,7 @@
 //! the start of the step ([`World::evaluate`]); then plant, filter, planner and RBF
 //! weights advance together over the step ([`World::advance`]).
 
+pub mod batched;
 pub mod columns;
 pub mod dopri;
 pub mod executor;
@@ -145,6 +146,18 @@ impl Integrator {
     }
 }
 
+/// Which code steps the agents (`simulation.kernel`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Kernel {
+    /// Agent by agent: the reference implementation.
+    #[default]
+    Scalar,
+    /// Blocks of eight agents in SIMD lanes ([`batched`]); configurations it does not
+    /// support run on the scalar kernel ([`World::kernel`] says which ran and why).
+    Batched,
+}
+
 /// Everything a world is built from.
 #[derive(Clone)]
 pub struct WorldSetup {
@@ -164,6 +177,8 @@ pub struct WorldSetup {
     pub limits: Limits,
     /// Advance agents in parallel (results are identical either way).
     pub parallel: bool,
+    /// The kernel asked for.
+    pub kernel: Kernel,
 }
 
 /// Why a run stopped early.

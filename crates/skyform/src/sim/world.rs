@@ -2,7 +2,8 @@
 //! the two phases of a step — [`World::evaluate`] (the control chain, from the state at
 //! the start of the step) and [`World::advance`] (one RK4 step under zero-order hold).
 
-use super::{Divergence, External, Sample, Scratch, WorldSetup};
+use super::batched::{self, Batched, Isa, L};
+use super::{Divergence, External, Kernel, Sample, Scratch, WorldSetup};
 use crate::control::{
     extract, AttitudeControl, AttitudeLaw, AttitudeTarget, FilterStart, PositionControl,
 };
@@ -14,14 +15,15 @@ use crate::plant::{Actuation, Kinematics};
 use crate::reference::RefPoint;
 use rayon::prelude::*;
 
+/// The commands one agent holds over a step (zero-order hold).
 #[derive(Debug, Clone, Copy)]
-struct Held {
-    act: Actuation,
-    attitude_cmd: Vec3,
-    inter_push: Vec3,
-    mode: VfMode,
+pub(super) struct Held {
+    pub(super) act: Actuation,
+    pub(super) attitude_cmd: Vec3,
+    pub(super) inter_push: Vec3,
+    pub(super) mode: VfMode,
     /// Γ given from outside ([`External::Gamma`]), replacing the planner's.
-    gamma: Option<Vec3>,
+    pub(super) gamma: Option<Vec3>,
 }
 
 impl Default for Held {
@@ -38,14 +40,14 @@ impl Default for Held {
 
 /// Offsets of the parts of one agent's state vector.
 #[derive(Debug, Clone, Copy)]
-struct Layout {
-    filter: usize,
-    plan: usize,
-    weights: usize,
-    dim: usize,
+pub(super) struct Layout {
+    pub(super) filter: usize,
+    pub(super) plan: usize,
+    pub(super) weights: usize,
+    pub(super) dim: usize,
 }
 
-fn v3(x: &[f64], i: usize) -> Vec3 {
+pub(super) fn v3(x: &[f64], i: usize) -> Vec3 {
     Vec3::new(x[i], x[i + 1], x[i + 2])
 }
 
@@ -69,12 +71,23 @@ pub struct World {
     grid: NeighbourGrid,
     /// Commands supplied from outside the control chain, one per agent (or none).
     external: Vec<External>,
+    /// The batched kernel, or why the scalar one runs.
+    batched: Result<Batched, &'static str>,
 }
 
 /// One agent's slice of the world during [`World::evaluate`].
 type AgentSlot<'a> = (
     usize,
     ((&'a [f64], &'a mut Held), (&'a mut [f64], &'a mut Sample)),
+);
+
+/// One block's slices of the world during a batched [`World::evaluate`].
+type BlockSlot<'a> = (
+    usize,
+    (
+        (&'a [f64], &'a mut [Held]),
+        (&'a mut [f64], &'a mut [Sample]),
+    ),
 );
 
 /// Agents below this count are stepped on one thread (parallel overhead dominates).
@@ -119,9 +132,35 @@ impl World {
             planned: vec![Vec3::zeros(); n],
             grid: NeighbourGrid::new(),
             external: Vec::new(),
+            batched: match setup.kernel {
+                Kernel::Scalar => Err("simulation.kernel = \"scalar\""),
+                Kernel::Batched => Batched::new(&setup),
+            },
             state,
             setup,
         }
+    }
+
+    /// The kernel that steps this world, and why it is not the batched one if it is not
+    /// (`simulation.kernel = "scalar"`, or a configuration the batched kernel lacks).
+    /// Steps with commands from outside ([`World::set_external`]) evaluate on the scalar
+    /// kernel either way.
+    pub fn kernel(&self) -> (Kernel, Option<&'static str>) {
+        match &self.batched {
+            Ok(_) => (Kernel::Batched, None),
+            Err(why) => (Kernel::Scalar, Some(why)),
+        }
+    }
+
+    /// The instruction set of the batched kernel (`None` on the scalar kernel).
+    pub fn isa(&self) -> Option<Isa> {
+        self.batched.as_ref().ok().map(Batched::isa)
+    }
+
+    /// Runs the batched kernel on `isa` from now on (tests, benchmarks): false when this
+    /// CPU lacks it or the scalar kernel runs. Results are the same bits on every `isa`.
+    pub fn set_isa(&mut self, isa: Isa) -> bool {
+        self.batched.as_mut().is_ok_and(|b| b.set_isa(isa))
     }
 
     /// The setup the world was built from.
@@ -222,6 +261,52 @@ impl World {
         let grid = &self.grid;
         let nodes = self.nodes;
         let external = &self.external;
+        let stride = nodes.max(1);
+        let parallel = setup.parallel && n >= PARALLEL_MIN_AGENTS;
+        if let (Ok(kernel), true) = (&self.batched, external.is_empty()) {
+            let cx = batched::Ctx {
+                kernel,
+                setup,
+                layout: l,
+                nodes,
+                t,
+            };
+            let work = |(b, ((xs, held), (drive, samples))): BlockSlot<'_>| {
+                let block = batched::EvalBlock {
+                    first: b * L,
+                    xs,
+                    held,
+                    drive,
+                    samples,
+                };
+                batched::evaluate(&cx, (planned, grid), block)
+            };
+            let result = if parallel {
+                self.state
+                    .par_chunks(L * l.dim)
+                    .zip(self.held.par_chunks_mut(L))
+                    .zip(
+                        self.drive
+                            .par_chunks_mut(L * stride)
+                            .zip(self.samples.par_chunks_mut(L)),
+                    )
+                    .enumerate()
+                    .filter_map(work)
+                    .min_by_key(|d| d.agent)
+            } else {
+                self.state
+                    .chunks(L * l.dim)
+                    .zip(self.held.chunks_mut(L))
+                    .zip(
+                        self.drive
+                            .chunks_mut(L * stride)
+                            .zip(self.samples.chunks_mut(L)),
+                    )
+                    .enumerate()
+                    .find_map(work)
+            };
+            return result.map_or(Ok(()), Err);
+        }
         let work = |(i, ((x, held), (drive, sample))): AgentSlot<'_>| {
             evaluate_agent(
                 setup,
@@ -236,8 +321,7 @@ impl World {
                 external.get(i),
             )
         };
-        let stride = nodes.max(1);
-        let result: Option<Divergence> = if setup.parallel && n >= PARALLEL_MIN_AGENTS {
+        let result: Option<Divergence> = if parallel {
             self.state
                 .par_chunks(l.dim)
                 .zip(self.held.par_iter_mut())
@@ -274,6 +358,32 @@ impl World {
         let n = self.agents();
         let drive = &self.drive;
         let held = &self.held;
+        if let Ok(kernel) = &self.batched {
+            let cx = batched::Ctx {
+                kernel,
+                setup,
+                layout: l,
+                nodes,
+                t,
+            };
+            let work = |(b, xs): (usize, &mut [f64])| {
+                let first = b * L;
+                let nb = xs.len() / l.dim;
+                let h = &held[first..first + nb];
+                let d = &drive[first * stride..(first + nb) * stride];
+                batched::advance(&cx, first, xs, h, d);
+            };
+            if setup.parallel && n >= PARALLEL_MIN_AGENTS {
+                self.state
+                    .par_chunks_mut(L * l.dim)
+                    .enumerate()
+                    .for_each(work);
+            } else {
+                self.state.chunks_mut(L * l.dim).enumerate().for_each(work);
+            }
+            self.step += 1;
+            return;
+        }
         let work = |scratch: &mut Scratch, (i, x): (usize, &mut [f64])| {
             let d = &drive[i * stride..i * stride + nodes];
             advance_agent(setup, l, i, t, x, &held[i], d, scratch);
@@ -321,8 +431,81 @@ fn blank_sample() -> Sample {
     }
 }
 
-fn non_finite(v: &Vec3) -> Option<f64> {
+pub(super) fn non_finite(v: &Vec3) -> Option<f64> {
     v.iter().copied().find(|x| !x.is_finite())
+}
+
+/// The first non-finite part of the kinematics, named as a divergence reports it.
+pub(super) fn check_kinematics(kin: &Kinematics) -> Option<(&'static str, f64)> {
+    [
+        ("position", kin.position),
+        ("velocity", kin.velocity),
+        ("attitude", kin.attitude),
+        ("attitude rate", kin.attitude_rate),
+    ]
+    .into_iter()
+    .find_map(|(name, v)| non_finite(&v).map(|bad| (name, bad)))
+}
+
+/// The first non-finite part of the planned state ξ_d.
+pub(super) fn check_desired(desired: &RefPoint) -> Option<(&'static str, f64)> {
+    [
+        ("planned position", desired.p),
+        ("planned acceleration", desired.a),
+    ]
+    .into_iter()
+    .find_map(|(name, v)| non_finite(&v).map(|bad| (name, bad)))
+}
+
+/// The first divergence bound the agent is beyond (tracking error, speed, tilt).
+pub(super) fn check_limits(
+    limits: &super::Limits,
+    e: &Vec3,
+    kin: &Kinematics,
+) -> Option<(&'static str, f64)> {
+    let err = e.norm();
+    if err > limits.max_error {
+        return Some(("tracking error norm(P - xi_d) (m)", err));
+    }
+    let speed = kin.velocity.norm();
+    if speed > limits.max_speed {
+        return Some(("speed norm(v) (m/s)", speed));
+    }
+    let tilt = kin.attitude.x.abs().max(kin.attitude.y.abs());
+    if tilt > limits.max_tilt_deg.to_radians() {
+        return Some(("tilt max(abs(roll), abs(pitch)) (deg)", tilt.to_degrees()));
+    }
+    None
+}
+
+/// The planner's part of one agent's evaluation (eq 15–22): ξ_d, the inter-agent push
+/// and the virtual-force mode (ξ_d = ξ_r without a planner).
+pub(super) fn plan_agent(
+    setup: &WorldSetup,
+    l: Layout,
+    (planned, grid): (&[Vec3], &NeighbourGrid),
+    i: usize,
+    x: &[f64],
+    reference: &RefPoint,
+    external: Option<&External>,
+) -> (RefPoint, Vec3, VfMode) {
+    let mut inter_push = Vec3::zeros();
+    let mut mode = VfMode::default();
+    let desired = match &setup.planner {
+        None => *reference,
+        Some(apf) => {
+            let p = v3(x, l.plan);
+            let v = v3(x, l.plan + 3);
+            grid.for_each_neighbour(planned, i, |j| inter_push += apf.pair_push(&p, &planned[j]));
+            mode = apf.mode(&p, &v, reference, &inter_push, &apf.obstacle_push(&p));
+            let a = match external {
+                Some(External::Gamma(g)) => *g,
+                _ => apf.acceleration(&p, &v, reference, &inter_push, mode),
+            };
+            RefPoint { p, v, a }
+        }
+    };
+    (desired, inter_push, mode)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -349,42 +532,14 @@ fn evaluate_agent(
     let c = &setup.controller;
     let agent = &setup.agents[i];
     let kin = setup.plant.kinematics(&x[..l.filter]);
-    for (name, v) in [
-        ("position", kin.position),
-        ("velocity", kin.velocity),
-        ("attitude", kin.attitude),
-        ("attitude rate", kin.attitude_rate),
-    ] {
-        if let Some(bad) = non_finite(&v) {
-            return diverged(name, bad);
-        }
+    if let Some((name, bad)) = check_kinematics(&kin) {
+        return diverged(name, bad);
     }
     let reference = agent.reference_at(t);
-
-    // planner (eq 15–22)
-    let mut inter_push = Vec3::zeros();
-    let mut mode = VfMode::default();
-    let desired = match &setup.planner {
-        None => reference,
-        Some(apf) => {
-            let p = v3(x, l.plan);
-            let v = v3(x, l.plan + 3);
-            grid.for_each_neighbour(planned, i, |j| inter_push += apf.pair_push(&p, &planned[j]));
-            mode = apf.mode(&p, &v, &reference, &inter_push, &apf.obstacle_push(&p));
-            let a = match external {
-                Some(External::Gamma(g)) => *g,
-                _ => apf.acceleration(&p, &v, &reference, &inter_push, mode),
-            };
-            RefPoint { p, v, a }
-        }
-    };
-    for (name, v) in [
-        ("planned position", desired.p),
-        ("planned acceleration", desired.a),
-    ] {
-        if let Some(bad) = non_finite(&v) {
-            return diverged(name, bad);
-        }
+    let (desired, inter_push, mode) =
+        plan_agent(setup, l, (planned, grid), i, x, &reference, external);
+    if let Some((name, bad)) = check_desired(&desired) {
+        return diverged(name, bad);
     }
 
     // position loop + estimator (eq 24–35)
@@ -446,17 +601,8 @@ fn evaluate_agent(
         return diverged("attitude command tau", bad);
     }
 
-    let err = surface.e.norm();
-    if err > setup.limits.max_error {
-        return diverged("tracking error norm(P - xi_d) (m)", err);
-    }
-    let speed = kin.velocity.norm();
-    if speed > setup.limits.max_speed {
-        return diverged("speed norm(v) (m/s)", speed);
-    }
-    let tilt = kin.attitude.x.abs().max(kin.attitude.y.abs());
-    if tilt > setup.limits.max_tilt_deg.to_radians() {
-        return diverged("tilt max(abs(roll), abs(pitch)) (deg)", tilt.to_degrees());
+    if let Some((name, bad)) = check_limits(&setup.limits, &surface.e, &kin) {
+        return diverged(name, bad);
     }
 
     let act = match external {

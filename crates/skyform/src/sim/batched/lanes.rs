@@ -1,0 +1,327 @@
+//! Eight f64 lanes, one agent each, with lane-wise arithmetic only.
+//!
+//! Every operation is the IEEE-754 operation of each lane on its own (add, sub, mul, div,
+//! sqrt are correctly rounded; no fused multiply-add, no horizontal sum), so a result does
+//! not depend on how many lanes the hardware processes at once: the AVX-512, AVX2 and
+//! portable builds of the same code give the same bits.
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// Lanes per block.
+pub const L: usize = 8;
+
+/// Eight f64 lanes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+pub struct F(pub [f64; L]);
+
+/// Eight u64 lanes (bit patterns).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(C, align(64))]
+pub struct U(pub [u64; L]);
+
+/// Eight lane conditions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct M(pub [bool; L]);
+
+macro_rules! lanes {
+    ($t:ident, |$i:ident| $e:expr) => {{
+        let mut o = [Default::default(); L];
+        for $i in 0..L {
+            o[$i] = $e;
+        }
+        $t(o)
+    }};
+}
+
+impl F {
+    /// All lanes `x`.
+    #[inline(always)]
+    pub fn splat(x: f64) -> Self {
+        F([x; L])
+    }
+    /// All lanes 0.
+    #[inline(always)]
+    pub fn zero() -> Self {
+        F([0.0; L])
+    }
+    /// |x|.
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        lanes!(F, |i| self.0[i].abs())
+    }
+    /// √x (correctly rounded).
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        lanes!(F, |i| self.0[i].sqrt())
+    }
+    /// `f64::max` per lane.
+    #[inline(always)]
+    pub fn max(self, o: Self) -> Self {
+        lanes!(F, |i| self.0[i].max(o.0[i]))
+    }
+    /// `f64::min` per lane.
+    #[inline(always)]
+    pub fn min(self, o: Self) -> Self {
+        lanes!(F, |i| self.0[i].min(o.0[i]))
+    }
+    /// The bit patterns.
+    #[inline(always)]
+    pub fn bits(self) -> U {
+        lanes!(U, |i| self.0[i].to_bits())
+    }
+    /// Lanes where `self < o`.
+    #[inline(always)]
+    pub fn lt(self, o: Self) -> M {
+        lanes!(M, |i| self.0[i] < o.0[i])
+    }
+    /// Lanes where `self > o`.
+    #[inline(always)]
+    pub fn gt(self, o: Self) -> M {
+        lanes!(M, |i| self.0[i] > o.0[i])
+    }
+    /// Lanes where `self == o`.
+    #[inline(always)]
+    pub fn eq(self, o: Self) -> M {
+        lanes!(M, |i| self.0[i] == o.0[i])
+    }
+    /// Lanes that are NaN.
+    #[inline(always)]
+    pub fn is_nan(self) -> M {
+        lanes!(M, |i| self.0[i].is_nan())
+    }
+    /// `sign(x)` with sign(0) = 0 (`math::sign`).
+    #[inline(always)]
+    pub fn sign(self) -> Self {
+        lanes!(F, |i| crate::math::sign(self.0[i]))
+    }
+    /// `sat(x/δ)` (`math::sat`).
+    #[inline(always)]
+    pub fn sat(self, delta: f64) -> Self {
+        lanes!(F, |i| crate::math::sat(self.0[i], delta))
+    }
+}
+
+impl U {
+    /// All lanes `x`.
+    #[inline(always)]
+    pub fn splat(x: u64) -> Self {
+        U([x; L])
+    }
+    /// Reinterprets as f64.
+    #[inline(always)]
+    pub fn float(self) -> F {
+        lanes!(F, |i| f64::from_bits(self.0[i]))
+    }
+    /// Wrapping add.
+    #[inline(always)]
+    pub fn wadd(self, o: Self) -> Self {
+        lanes!(U, |i| self.0[i].wrapping_add(o.0[i]))
+    }
+    /// Wrapping sub.
+    #[inline(always)]
+    pub fn wsub(self, o: Self) -> Self {
+        lanes!(U, |i| self.0[i].wrapping_sub(o.0[i]))
+    }
+    /// Bitwise and.
+    #[inline(always)]
+    pub fn and(self, o: Self) -> Self {
+        lanes!(U, |i| self.0[i] & o.0[i])
+    }
+    /// Bitwise or.
+    #[inline(always)]
+    pub fn or(self, o: Self) -> Self {
+        lanes!(U, |i| self.0[i] | o.0[i])
+    }
+    /// Logical shift left.
+    #[inline(always)]
+    pub fn lshift(self, n: u32) -> Self {
+        lanes!(U, |i| self.0[i] << n)
+    }
+    /// Logical shift right.
+    #[inline(always)]
+    pub fn rshift(self, n: u32) -> Self {
+        lanes!(U, |i| self.0[i] >> n)
+    }
+    /// Arithmetic shift right (as i64).
+    #[inline(always)]
+    pub fn ashift(self, n: u32) -> Self {
+        lanes!(U, |i| ((self.0[i] as i64) >> n) as u64)
+    }
+    /// Lanes where `self > o` (unsigned).
+    #[inline(always)]
+    pub fn gt(self, o: Self) -> M {
+        lanes!(M, |i| self.0[i] > o.0[i])
+    }
+}
+
+impl M {
+    /// `a` where true, `b` elsewhere.
+    #[inline(always)]
+    pub fn select(self, a: F, b: F) -> F {
+        lanes!(F, |i| if self.0[i] { a.0[i] } else { b.0[i] })
+    }
+    /// `a` where true, `b` elsewhere (bit patterns).
+    #[inline(always)]
+    pub fn select_u(self, a: U, b: U) -> U {
+        lanes!(U, |i| if self.0[i] { a.0[i] } else { b.0[i] })
+    }
+    /// Lane-wise or.
+    #[inline(always)]
+    pub fn or(self, o: Self) -> Self {
+        lanes!(M, |i| self.0[i] | o.0[i])
+    }
+    /// Lane-wise and.
+    #[inline(always)]
+    pub fn and(self, o: Self) -> Self {
+        lanes!(M, |i| self.0[i] & o.0[i])
+    }
+    /// Lane-wise not.
+    #[inline(always)]
+    pub fn invert(self) -> Self {
+        lanes!(M, |i| !self.0[i])
+    }
+    /// True in any lane.
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().any(|&b| b)
+    }
+}
+
+macro_rules! binop {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for F {
+            type Output = F;
+            #[inline(always)]
+            fn $f(self, o: F) -> F {
+                lanes!(F, |i| self.0[i] $op o.0[i])
+            }
+        }
+        impl $tr<f64> for F {
+            type Output = F;
+            #[inline(always)]
+            fn $f(self, o: f64) -> F {
+                lanes!(F, |i| self.0[i] $op o)
+            }
+        }
+        impl $tr<F> for f64 {
+            type Output = F;
+            #[inline(always)]
+            fn $f(self, o: F) -> F {
+                lanes!(F, |i| self $op o.0[i])
+            }
+        }
+    };
+}
+
+binop!(Add, add, +);
+binop!(Sub, sub, -);
+binop!(Mul, mul, *);
+binop!(Div, div, /);
+
+impl Neg for F {
+    type Output = F;
+    #[inline(always)]
+    fn neg(self) -> F {
+        lanes!(F, |i| -self.0[i])
+    }
+}
+
+/// Three lanes-vectors: a [`crate::math::Vec3`] per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct V3 {
+    /// x components.
+    pub x: F,
+    /// y components.
+    pub y: F,
+    /// z components.
+    pub z: F,
+}
+
+impl V3 {
+    /// From components.
+    #[inline(always)]
+    pub fn new(x: F, y: F, z: F) -> Self {
+        Self { x, y, z }
+    }
+    /// All lanes the vector `v`.
+    #[inline(always)]
+    pub fn splat(v: &crate::math::Vec3) -> Self {
+        Self::new(F::splat(v.x), F::splat(v.y), F::splat(v.z))
+    }
+    /// Zero.
+    #[inline(always)]
+    pub fn zero() -> Self {
+        Self::new(F::zero(), F::zero(), F::zero())
+    }
+    /// Reads `x[i..i+3]` of a structure-of-arrays state.
+    #[inline(always)]
+    pub fn at(x: &[F], i: usize) -> Self {
+        Self::new(x[i], x[i + 1], x[i + 2])
+    }
+    /// Writes into `x[i..i+3]`.
+    #[inline(always)]
+    pub fn put(&self, x: &mut [F], i: usize) {
+        x[i] = self.x;
+        x[i + 1] = self.y;
+        x[i + 2] = self.z;
+    }
+    /// Lane `k` as a `Vec3`.
+    #[inline(always)]
+    pub fn lane(&self, k: usize) -> crate::math::Vec3 {
+        crate::math::Vec3::new(self.x.0[k], self.y.0[k], self.z.0[k])
+    }
+    /// Sets lane `k` to `v`.
+    #[inline(always)]
+    pub fn set_lane(&mut self, k: usize, v: &crate::math::Vec3) {
+        self.x.0[k] = v.x;
+        self.y.0[k] = v.y;
+        self.z.0[k] = v.z;
+    }
+    /// Component-wise sum, as nalgebra's `a + b`.
+    #[inline(always)]
+    pub fn plus(&self, o: &Self) -> Self {
+        Self::new(self.x + o.x, self.y + o.y, self.z + o.z)
+    }
+    /// Component-wise difference.
+    #[inline(always)]
+    pub fn minus(&self, o: &Self) -> Self {
+        Self::new(self.x - o.x, self.y - o.y, self.z - o.z)
+    }
+    /// Times a per-lane scalar.
+    #[inline(always)]
+    pub fn scale(&self, s: F) -> Self {
+        Self::new(self.x * s, self.y * s, self.z * s)
+    }
+    /// Times a scalar.
+    #[inline(always)]
+    pub fn scale1(&self, s: f64) -> Self {
+        Self::new(self.x * s, self.y * s, self.z * s)
+    }
+    /// Component-wise product.
+    #[inline(always)]
+    pub fn cmul(&self, o: &Self) -> Self {
+        Self::new(self.x * o.x, self.y * o.y, self.z * o.z)
+    }
+    /// Negation.
+    #[inline(always)]
+    pub fn negate(&self) -> Self {
+        Self::new(-self.x, -self.y, -self.z)
+    }
+    /// Dot product, summed as nalgebra does for 3-vectors: (x·x′ + y·y′) + z·z′.
+    #[inline(always)]
+    pub fn dot(&self, o: &Self) -> F {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    /// `math::norm`: the Euclidean norm scaled by the largest |component| (never
+    /// underflows), with the same operations in the same order.
+    #[inline(always)]
+    pub fn norm(&self) -> F {
+        let m = self.x.abs().max(self.y.abs()).max(self.z.abs());
+        let (x, y, z) = (self.x / m, self.y / m, self.z / m);
+        let n = (x * x + y * y + z * z).sqrt() * m;
+        // m == 0 or non-finite: math::norm returns m itself
+        let plain = m.eq(F::zero()).or(lanes!(M, |i| !m.0[i].is_finite()));
+        plain.select(m, n)
+    }
+}

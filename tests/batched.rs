@@ -1,0 +1,143 @@
+//! The batched kernel against the scalar reference: the paper's runs agree to ≤ 1e-9 m
+//! in position at every step, the instruction sets give identical bits, and thread
+//! counts do not change a bit.
+
+use crate::common::scenario;
+use skyform::math::Vec3;
+use skyform::scenario::ScenarioFile;
+use skyform::sim::batched::Isa;
+use skyform::sim::{run, Kernel, Observer, Outcome, SimError, StepView, World};
+
+/// Every agent's position at every step.
+#[derive(Default)]
+struct Track(Vec<Vec<Vec3>>);
+
+impl Observer for Track {
+    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
+        self.0
+            .push(step.samples.iter().map(|s| s.kin.position).collect());
+        Ok(())
+    }
+}
+
+/// Flies `file` for at most `seconds` on `kernel` (on `isa` when given).
+fn fly(
+    file: &ScenarioFile,
+    kernel: Kernel,
+    parallel: bool,
+    isa: Option<Isa>,
+    seconds: f64,
+) -> (Outcome, Track) {
+    let mut f = file.clone();
+    f.simulation.kernel = kernel;
+    f.simulation.parallel = parallel;
+    let mut world = World::new(f.world_setup());
+    assert_eq!(world.kernel().0, kernel, "{:?}", world.kernel());
+    if let Some(isa) = isa {
+        assert!(world.set_isa(isa), "{isa:?} unavailable");
+    }
+    let steps = f.steps().min((seconds / f.simulation.dt).round() as u64);
+    let mut track = Track::default();
+    let outcome = run(&mut world, steps, &mut [&mut track]).expect("runs");
+    (outcome, track)
+}
+
+/// Largest |Δ position| (m) over all steps and agents.
+fn gap(a: &Track, b: &Track) -> f64 {
+    assert_eq!(a.0.len(), b.0.len(), "same number of steps");
+    a.0.iter()
+        .zip(&b.0)
+        .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).amax()))
+        .fold(0.0, f64::max)
+}
+
+/// Scalar and batched runs of every variant of `name`: outcomes equal (time, agent and
+/// quantity of a divergence; its value within the tolerance) and positions ≤ 1e-9 m apart.
+fn agrees(name: &str, seconds: f64) {
+    for v in &scenario(name).variants {
+        let (o1, t1) = fly(&v.file, Kernel::Scalar, true, None, seconds);
+        let (o2, t2) = fly(&v.file, Kernel::Batched, true, None, seconds);
+        let g = gap(&t1, &t2);
+        match (&o1, &o2) {
+            (Outcome::Diverged(a), Outcome::Diverged(b)) => {
+                assert_eq!(
+                    (a.t, a.agent, &a.quantity),
+                    (b.t, b.agent, &b.quantity),
+                    "{name}/{}",
+                    v.name
+                );
+            }
+            _ => assert_eq!(o1, o2, "{name}/{}", v.name),
+        }
+        eprintln!(
+            "{name}/{}: {} steps, max |Δp| = {g:.3e} m",
+            v.name,
+            t1.0.len()
+        );
+        // 1e-9 m: the bound; the kernels differ only in ≤ 1-ulp transcendentals
+        assert!(g <= 1e-9, "{name}/{}: positions differ by {g:e} m", v.name);
+    }
+}
+
+#[test]
+fn batched_reproduces_scalar_on_41() {
+    agrees("paper-4.1-ptsmc.toml", 20.0);
+    agrees("paper-4.1-ptsmc-faithful.toml", 20.0);
+}
+
+#[test]
+fn batched_reproduces_scalar_on_42() {
+    agrees("paper-4.2.toml", 20.0);
+}
+
+#[test]
+fn batched_reproduces_scalar_on_43() {
+    agrees("paper-4.3.toml", 60.0);
+}
+
+#[test]
+fn batched_reproduces_scalar_on_the_swarm_over_5_s() {
+    agrees("swarm-1000.toml", 5.0);
+}
+
+/// Bit-for-bit equality of two tracks.
+fn same_bits(a: &Track, b: &Track) -> bool {
+    a.0.len() == b.0.len()
+        && a.0.iter().zip(&b.0).all(|(x, y)| {
+            x.iter()
+                .zip(y)
+                .all(|(p, q)| p.iter().zip(q).all(|(u, v)| u.to_bits() == v.to_bits()))
+        })
+}
+
+#[test]
+fn batched_bits_do_not_depend_on_instruction_set_or_threads() {
+    // §4.3 (planner, RBF, disturbances, 3 agents) and 100 swarm agents (13 blocks, the
+    // last one short; 2 threads above 64 agents) for 3 s
+    let mut swarm = scenario("swarm-1000.toml").variants[0].file.clone();
+    swarm.formation.lattice.as_mut().expect("a lattice").count = [10, 1, 10];
+    for file in [scenario("paper-4.3.toml").variants[0].file.clone(), swarm] {
+        let (o, reference) = fly(&file, Kernel::Batched, false, Some(Isa::Portable), 3.0);
+        assert!(matches!(o, Outcome::Completed { .. }));
+        let mut compared = vec!["portable"];
+        for isa in [Isa::Avx2, Isa::Avx512] {
+            if isa.available() {
+                let (_, t) = fly(&file, Kernel::Batched, false, Some(isa), 3.0);
+                assert!(same_bits(&reference, &t), "{isa:?} differs from portable");
+                compared.push(isa.name());
+            }
+        }
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a pool");
+            let (_, t) = pool.install(|| fly(&file, Kernel::Batched, true, None, 3.0));
+            assert!(
+                same_bits(&reference, &t),
+                "{threads} threads differ from serial"
+            );
+        }
+        eprintln!("identical on {compared:?}, serial and 1, 2, 3 threads");
+    }
+}
