@@ -335,7 +335,11 @@ fn fly(scenario: &str, variant: &str, t_after: f64) -> (Option<f64>, f64, f64, f
         .iter()
         .find(|v| v.name == variant)
         .expect("variant");
-    let f = &v.file;
+    fly_file(&v.file, t_after)
+}
+
+/// [`fly`] for a scenario file.
+fn fly_file(f: &skyform::scenario::ScenarioFile, t_after: f64) -> (Option<f64>, f64, f64, f64) {
     let r = &f.vehicle.rotors;
     let mut world = skyform::sim::World::new(f.world_setup());
     let (mut emax, mut demand, mut clipped, mut after) = (0.0f64, 0.0f64, 0u64, 0u64);
@@ -386,4 +390,125 @@ fn flight_scenarios_se3_flies_every_preset_and_the_paper_law_does_not() {
             assert!(div.is_some_and(|t| t < 1.0), "{name} paper: {div:?}");
         }
     }
+}
+
+/// skyform's design (ours, docs/flight.md) on each preset with its motor lag, rotor limits
+/// and the files' Dryden wind: completes, max per-axis |e| after T_c1 + T_c2 = 5 s within
+/// the issue's 2 cm, and no rotor command clipped after the first second.
+#[test]
+fn skyform_design_flies_every_preset_within_2_cm() {
+    // measured (RK4 at 1 ms, 20 s): max |e| after 5 s
+    for (name, measured) in [
+        ("crazyflie", 0.00328),
+        ("hummingbird", 0.00586),
+        ("px4-quadx", 0.000284),
+    ] {
+        let (div, e, frac, share) = fly(&format!("flight-{name}.toml"), "skyform", 5.0);
+        eprintln!(
+            "{name} skyform: diverged {div:?}, max |e| after 5 s {e:.6} m, peak demand \
+             {frac:.3} ω_max, clipped {:.2} % of steps after 1 s",
+            100.0 * share
+        );
+        assert!(div.is_none(), "{name} diverged at {div:?}");
+        // the target is 2 cm; the pin is the measured number ± 20 % (the run is
+        // deterministic: a change of design or plant moves it by more)
+        assert!(e <= 0.02, "{name}: {e} m > 2 cm");
+        assert!(
+            (e - measured).abs() <= 0.2 * measured,
+            "{name}: {e} m vs {measured} m"
+        );
+        assert!(
+            frac < 1.0 && share == 0.0,
+            "{name}: demand {frac}, clipped {share}"
+        );
+    }
+}
+
+/// The skyform design's ingredients one at a time (docs/flight.md's table): the design with
+/// one ingredient switched off, on each preset in the files' wind.
+fn ingredient(name: &str, off: &str) -> (Option<f64>, f64, f64, f64) {
+    use skyform::control::{AttitudeLaw, PositionLaw, PtsmcAttitude};
+    let s = crate::common::scenario(&format!("flight-{name}.toml"));
+    let mut f = s
+        .variants
+        .iter()
+        .find(|v| v.name == "skyform")
+        .expect("variant")
+        .file
+        .clone();
+    let (PositionLaw::Skyform(p), AttitudeLaw::Skyform(a)) =
+        (&mut f.controller.position, &mut f.controller.attitude)
+    else {
+        panic!("the skyform variant flies the skyform laws");
+    };
+    match off {
+        "none" => {}
+        "linear zones" => {
+            (p.linear_e, p.linear_s, a.linear_e, a.linear_s) = (0.0, 0.0, 0.0, 0.0);
+        }
+        "limit" => p.limit = false,
+        "governor" => f.controller.governor = None,
+        "prioritised allocation" => f.vehicle.rotors.allocation = Default::default(),
+        "SO(3) attitude" => f.controller.attitude = AttitudeLaw::Ptsmc(PtsmcAttitude::default()),
+        _ => unreachable!(),
+    }
+    fly_file(&f, 5.0)
+}
+
+#[test]
+fn skyform_ingredients_each_measured() {
+    let offs = [
+        "none",
+        "linear zones",
+        "limit",
+        "governor",
+        "prioritised allocation",
+        "SO(3) attitude",
+    ];
+    let mut got = std::collections::HashMap::new();
+    for name in ["crazyflie", "hummingbird", "px4-quadx"] {
+        for off in offs {
+            let r = ingredient(name, off);
+            let (div, e, frac, share) = r;
+            eprintln!(
+                "| {name} | {off} | {} | {e:.4} | {frac:.2} | {:.1} % |",
+                div.map_or("completes".into(), |t| format!("diverges {t:.2} s")),
+                100.0 * share
+            );
+            got.insert((name, off), r);
+        }
+    }
+    // the measured effects docs/flight.md reports (each would fail if the ingredient did
+    // nothing): the Euler PTSMC with the command filter instead of the SO(3) loop loses
+    // the crazyflie (1.36 s) and the px4-quadx (5.47 m after the bound); without the
+    // governor the px4-quadx ends 1.18 m off; without the linear zones 7.5 cm and 40 %
+    // clipped steps
+    assert!(got[&("crazyflie", "SO(3) attitude")].0.is_some());
+    assert!(got[&("px4-quadx", "SO(3) attitude")].1 > 1.0);
+    assert!(got[&("px4-quadx", "governor")].1 > 0.5);
+    let lz = got[&("px4-quadx", "linear zones")];
+    assert!(lz.1 > 0.02 && lz.3 > 0.1, "{lz:?}");
+    for name in ["crazyflie", "hummingbird", "px4-quadx"] {
+        assert!(got[&(name, "none")].1 <= 0.02);
+    }
+}
+
+#[test]
+fn bad_skyform_design_input_exits_2_naming_field_and_range() {
+    bad(
+        "[controller.position]\nkind = \"skyform\"\nthrust_share = 1.5\n",
+        &["controller.position.thrust_share", "1.5", "(0, 1]"],
+    );
+    bad(
+        "[controller.position]\nkind = \"skyform\"\nmax_tilt_deg = 90.0\n",
+        &["controller.position.max_tilt_deg", "(0, 90)"],
+    );
+    bad(
+        "[controller.attitude]\nkind = \"skyform\"\nlinear_s = -1.0\n",
+        &["controller.attitude.linear_s", "-1"],
+    );
+    bad(
+        "[controller.governor]\ntime = 0.0\n",
+        &["controller.governor.time", "(0, inf)"],
+    );
 }

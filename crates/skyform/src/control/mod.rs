@@ -9,8 +9,10 @@ pub mod allocation;
 pub mod command;
 pub mod filter;
 pub mod ftsmc;
+pub mod governor;
 pub mod ptsmc;
 pub mod se3;
+pub mod skyform;
 
 use crate::math::Vec3;
 use crate::plant::{Kinematics, NominalModel};
@@ -20,8 +22,10 @@ use serde::{Deserialize, Serialize};
 pub use command::{extract, Command, CommandGuard};
 pub use filter::{CommandFilter, FilterStart};
 pub use ftsmc::{FtsmcAttitude, FtsmcPosition};
-pub use ptsmc::{PtsmcAttitude, PtsmcPosition};
+pub use governor::Governor;
+pub use ptsmc::{PredefinedTime, PtsmcAttitude, PtsmcPosition};
 pub use se3::{Se3Attitude, Se3Position};
+pub use skyform::{SkyformAttitude, SkyformPosition};
 
 /// Errors and sliding variable of one loop at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,7 +76,7 @@ pub trait AttitudeControl {
     fn settling_bound(&self) -> f64;
 }
 
-/// Position law selected in a scenario: `kind = "ptsmc" | "ftsmc" | "se3"`.
+/// Position law selected in a scenario: `kind = "ptsmc" | "ftsmc" | "se3" | "skyform"`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum PositionLaw {
@@ -82,6 +86,9 @@ pub enum PositionLaw {
     Ftsmc(FtsmcPosition),
     /// Beyond the paper: the SE(3) controller's PD position loop (FLIGHT.md §2).
     Se3(Se3Position),
+    /// Beyond the paper: skyform's predefined-time design for real airframes
+    /// (docs/flight.md).
+    Skyform(SkyformPosition),
 }
 
 impl Default for PositionLaw {
@@ -90,7 +97,7 @@ impl Default for PositionLaw {
     }
 }
 
-/// Attitude law selected in a scenario: `kind = "ptsmc" | "ftsmc" | "se3"`.
+/// Attitude law selected in a scenario: `kind = "ptsmc" | "ftsmc" | "se3" | "skyform"`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum AttitudeLaw {
@@ -101,6 +108,9 @@ pub enum AttitudeLaw {
     /// Beyond the paper: the geometric SE(3) attitude loop (FLIGHT.md §2), which takes
     /// its target from the thrust acceleration U itself (the command filter is unused).
     Se3(Se3Attitude),
+    /// Beyond the paper: skyform's PTSMC on SO(3) in body rates (docs/flight.md), which
+    /// like SE(3) takes its target from U (the command filter is unused).
+    Skyform(SkyformAttitude),
 }
 
 impl Default for AttitudeLaw {
@@ -115,6 +125,7 @@ impl PositionLaw {
             PositionLaw::Ptsmc(c) => c,
             PositionLaw::Ftsmc(c) => c,
             PositionLaw::Se3(c) => c,
+            PositionLaw::Skyform(c) => c,
         }
     }
 }
@@ -144,6 +155,7 @@ impl AttitudeLaw {
             AttitudeLaw::Ptsmc(c) => c,
             AttitudeLaw::Ftsmc(c) => c,
             AttitudeLaw::Se3(c) => c,
+            AttitudeLaw::Skyform(c) => c,
         }
     }
 }

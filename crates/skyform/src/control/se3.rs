@@ -114,32 +114,67 @@ pub struct Se3Command {
     pub r_d: Matrix3<f64>,
 }
 
-impl Se3Attitude {
-    /// The command for thrust acceleration `u` (= F_des/m), desired yaw ψ_d and mass m;
-    /// `None` if F_des = 0 or F_des ∥ c1d (R_d undefined; RotorPy has no guard).
-    pub fn command(&self, k: &Kinematics, u: &Vec3, yaw_d: f64, mass: f64) -> Option<Se3Command> {
+/// The geometric attitude error of FLIGHT.md §2 in one state: R, R_d, e_R and ω.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Geometric {
+    /// Body → inertial rotation R.
+    pub r: Matrix3<f64>,
+    /// Desired rotation R_d = [b1d b2d b3d].
+    pub r_d: Matrix3<f64>,
+    /// e_R = ½ vee(R_dᵀR − RᵀR_d).
+    pub e_r: Vec3,
+    /// Body rates ω = W(A) Ȧ.
+    pub omega: Vec3,
+    /// Collective thrust u1 = F_des·(R e3) (N).
+    pub thrust: f64,
+}
+
+impl Geometric {
+    /// R_d from b3d = F_des/‖F_des‖ (F_des = m u) and c1d = [cos ψ_d, sin ψ_d, 0]
+    /// (:137-146); `None` if F_des = 0 or F_des ∥ c1d.
+    pub fn new(k: &Kinematics, u: &Vec3, yaw_d: f64, mass: f64) -> Option<Self> {
         let a = k.attitude;
-        let r = UnitQuaternion::from_euler_angles(a.x, a.y, a.z).to_rotation_matrix();
-        let r = *r.matrix();
-        let w = euler_to_body(&a);
-        let omega = w * k.attitude_rate;
+        let r = *UnitQuaternion::from_euler_angles(a.x, a.y, a.z)
+            .to_rotation_matrix()
+            .matrix();
         let f_des = u * mass;
-        let thrust = f_des.dot(&r.column(2));
         let b3d = f_des.try_normalize(0.0)?;
         let c1d = Vec3::new(yaw_d.cos(), yaw_d.sin(), 0.0);
         let b2d = b3d.cross(&c1d).try_normalize(0.0)?;
         let b1d = b2d.cross(&b3d);
         let r_d = Matrix3::from_columns(&[b1d, b2d, b3d]);
-        let e_r = 0.5 * vee(&(r_d.transpose() * r - r.transpose() * r_d));
-        let e_w = omega; // ψ̇_d = 0
-        let wdot_d = -self.kp_att * e_r - self.kd_att * e_w;
-        let tau = w.try_inverse()?
-            * (wdot_d - euler_to_body_rate(&a, &k.attitude_rate) * k.attitude_rate);
-        Some(Se3Command {
-            thrust,
-            tau,
-            e_r,
+        Some(Self {
+            r,
             r_d,
+            e_r: 0.5 * vee(&(r_d.transpose() * r - r.transpose() * r_d)),
+            omega: euler_to_body(&a) * k.attitude_rate,
+            thrust: f_des.dot(&r.column(2)),
+        })
+    }
+
+    /// The Euler-angle acceleration τ = W⁻¹(ω̇_d − Ẇ Ȧ) whose body torque through the
+    /// plant's nominal J is J ω̇_d + ω × Jω; `None` at 90° pitch.
+    pub fn euler_acceleration(k: &Kinematics, wdot_d: &Vec3) -> Option<Vec3> {
+        let a = k.attitude;
+        Some(
+            euler_to_body(&a).try_inverse()?
+                * (wdot_d - euler_to_body_rate(&a, &k.attitude_rate) * k.attitude_rate),
+        )
+    }
+}
+
+impl Se3Attitude {
+    /// The command for thrust acceleration `u` (= F_des/m), desired yaw ψ_d and mass m;
+    /// `None` if F_des = 0 or F_des ∥ c1d (R_d undefined; RotorPy has no guard).
+    pub fn command(&self, k: &Kinematics, u: &Vec3, yaw_d: f64, mass: f64) -> Option<Se3Command> {
+        let g = Geometric::new(k, u, yaw_d, mass)?;
+        let e_w = g.omega; // ψ̇_d = 0
+        let wdot_d = -self.kp_att * g.e_r - self.kd_att * e_w;
+        Some(Se3Command {
+            thrust: g.thrust,
+            tau: Geometric::euler_acceleration(k, &wdot_d)?,
+            e_r: g.e_r,
+            r_d: g.r_d,
         })
     }
 }

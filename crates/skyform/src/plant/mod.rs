@@ -197,6 +197,28 @@ impl VehicleParams {
             mass: self.mass,
             gravity: self.gravity,
             drag_per_mass: self.drag_per_mass(),
+            thrust_range: self.thrust_range(),
+        }
+    }
+
+    /// Total thrust range [4 f_min, 4 f_max] (N) the rotors can give: k_η ω² at the speed
+    /// limits for the rotor-speed model, the rotor thrust limits for the rigid body,
+    /// unbounded for the paper's model.
+    pub fn thrust_range(&self) -> (f64, f64) {
+        let r = &self.rotors;
+        match self.model {
+            PlantModel::Paper => (f64::NEG_INFINITY, f64::INFINITY),
+            PlantModel::RigidBody => (
+                r.min_thrust.map_or(f64::NEG_INFINITY, |f| 4.0 * f),
+                r.max_thrust.map_or(f64::INFINITY, |f| 4.0 * f),
+            ),
+            PlantModel::RotorSpeed => {
+                let k = r.thrust_coefficient;
+                (
+                    4.0 * k * r.min_speed * r.min_speed,
+                    4.0 * k * r.max_speed * r.max_speed,
+                )
+            }
         }
     }
 }
@@ -210,6 +232,8 @@ pub struct NominalModel {
     pub gravity: f64,
     /// K = k/m (1/s).
     pub drag_per_mass: Vec3,
+    /// Total thrust range (N) of the rotors ([`VehicleParams::thrust_range`]).
+    pub thrust_range: (f64, f64),
 }
 
 impl NominalModel {

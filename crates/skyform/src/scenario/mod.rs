@@ -108,6 +108,9 @@ pub struct ControllerFile {
     pub estimator: Option<EstimatorFile>,
     /// Desired yaw ψ_d (degrees). Paper: 0.
     pub yaw_deg: f64,
+    /// Beyond the paper: a reference governor that starts the plan at the vehicle's state
+    /// (`[controller.governor]`, docs/flight.md). Default none.
+    pub governor: Option<crate::control::Governor>,
 }
 
 /// A lattice of followers (`[formation.lattice]`), for swarms.
@@ -532,7 +535,9 @@ impl ScenarioFile {
         let estimator = c.estimator.as_ref().map(|EstimatorFile::Rbf(p)| {
             let gains = match &c.position {
                 PositionLaw::Ptsmc(g) => *g,
-                PositionLaw::Ftsmc(_) | PositionLaw::Se3(_) => PtsmcPosition::default(),
+                PositionLaw::Ftsmc(_) | PositionLaw::Se3(_) | PositionLaw::Skyform(_) => {
+                    PtsmcPosition::default()
+                }
             };
             RbfNetwork::new(p, &gains)
         });
@@ -543,6 +548,7 @@ impl ScenarioFile {
             filter: c.filter,
             estimator,
             yaw_d: c.yaw_deg.to_radians(),
+            governor: c.governor,
         };
         let init = &self.initial;
         let disturbance: Vec<DisturbanceTerm> = self

@@ -475,23 +475,98 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     c.errors
 }
 
+/// The predefined-time gains shared by PTSMC and the skyform design: two T_c (s), four
+/// α/β (> 0), two η ∈ (0, 1), each named (name, value) under `pre`.
+fn check_predefined(
+    c: &mut Checker,
+    pre: &str,
+    tc: [(&str, f64); 2],
+    ab: [(&str, f64); 4],
+    eta: [(&str, f64); 2],
+) {
+    for (n, v) in tc {
+        c.positive(&format!("{pre}.{n}"), v, "s");
+    }
+    for (n, v) in ab {
+        c.positive(&format!("{pre}.{n}"), v, "");
+    }
+    for (n, v) in eta {
+        c.eta(&format!("{pre}.{n}"), v);
+    }
+}
+
+/// The skyform design's position law (docs/flight.md).
+fn check_skyform_position(c: &mut Checker, p: &crate::control::SkyformPosition) {
+    let pre = "controller.position";
+    check_predefined(
+        c,
+        pre,
+        [("tc1", p.tc1), ("tc2", p.tc2)],
+        [
+            ("alpha1", p.alpha1),
+            ("beta1", p.beta1),
+            ("alpha2", p.alpha2),
+            ("beta2", p.beta2),
+        ],
+        [("eta1", p.eta1), ("eta2", p.eta2)],
+    );
+    c.non_negative(&format!("{pre}.linear_e"), p.linear_e, "m");
+    c.non_negative(&format!("{pre}.linear_s"), p.linear_s, "m/s");
+    c.non_negative(&format!("{pre}.epsilon"), p.epsilon, "m/s^2");
+    c.positive(&format!("{pre}.boundary_layer"), p.boundary_layer, "m/s");
+    c.range(
+        &format!("{pre}.max_tilt_deg"),
+        p.max_tilt_deg,
+        B::Open(0.0),
+        B::Open(90.0),
+        "deg",
+    );
+    c.range(
+        &format!("{pre}.thrust_share"),
+        p.thrust_share,
+        B::Open(0.0),
+        B::Closed(1.0),
+        "",
+    );
+    c.positive(&format!("{pre}.min_accel"), p.min_accel, "m/s^2");
+}
+
+/// The skyform design's attitude law (docs/flight.md).
+fn check_skyform_attitude(c: &mut Checker, p: &crate::control::SkyformAttitude) {
+    let pre = "controller.attitude";
+    check_predefined(
+        c,
+        pre,
+        [("tc3", p.tc3), ("tc4", p.tc4)],
+        [
+            ("alpha3", p.alpha3),
+            ("beta3", p.beta3),
+            ("alpha4", p.alpha4),
+            ("beta4", p.beta4),
+        ],
+        [("eta3", p.eta3), ("eta4", p.eta4)],
+    );
+    c.non_negative(&format!("{pre}.linear_e"), p.linear_e, "rad");
+    c.non_negative(&format!("{pre}.linear_s"), p.linear_s, "rad/s");
+}
+
 fn check_controller(c: &mut Checker, f: &ScenarioFile) {
     let k = &f.controller;
     match &k.position {
         PositionLaw::Ptsmc(p) => {
             let pre = "controller.position";
-            c.positive(&format!("{pre}.tc1"), p.tc1, "s");
-            c.positive(&format!("{pre}.tc2"), p.tc2, "s");
-            for (n, v) in [
-                ("alpha1", p.alpha1),
-                ("beta1", p.beta1),
-                ("alpha2", p.alpha2),
-                ("beta2", p.beta2),
-            ] {
-                c.positive(&format!("{pre}.{n}"), v, "");
-            }
-            c.eta(&format!("{pre}.eta1"), p.eta1);
-            c.eta(&format!("{pre}.eta2"), p.eta2);
+            check_predefined(
+                c,
+                pre,
+                [("tc1", p.tc1), ("tc2", p.tc2)],
+                [
+                    ("alpha1", p.alpha1),
+                    ("beta1", p.beta1),
+                    ("alpha2", p.alpha2),
+                    ("beta2", p.beta2),
+                ],
+                [("eta1", p.eta1), ("eta2", p.eta2)],
+            );
             c.non_negative(&format!("{pre}.epsilon_n"), p.epsilon_n, "m/s^2");
             if let Some(d) = p.boundary_layer {
                 c.positive(&format!("{pre}.boundary_layer"), d, "m/s");
@@ -505,6 +580,7 @@ fn check_controller(c: &mut Checker, f: &ScenarioFile) {
             );
         }
         PositionLaw::Ftsmc(p) => check_ftsmc(c, "controller.position", &p.gains()),
+        PositionLaw::Skyform(p) => check_skyform_position(c, p),
         PositionLaw::Se3(p) => {
             for k in 0..3 {
                 c.positive(&format!("controller.position.kp[{k}]"), p.kp[k], "1/s^2");
@@ -515,18 +591,18 @@ fn check_controller(c: &mut Checker, f: &ScenarioFile) {
     match &k.attitude {
         AttitudeLaw::Ptsmc(p) => {
             let pre = "controller.attitude";
-            c.positive(&format!("{pre}.tc3"), p.tc3, "s");
-            c.positive(&format!("{pre}.tc4"), p.tc4, "s");
-            for (n, v) in [
-                ("alpha3", p.alpha3),
-                ("beta3", p.beta3),
-                ("alpha4", p.alpha4),
-                ("beta4", p.beta4),
-            ] {
-                c.positive(&format!("{pre}.{n}"), v, "");
-            }
-            c.eta(&format!("{pre}.eta3"), p.eta3);
-            c.eta(&format!("{pre}.eta4"), p.eta4);
+            check_predefined(
+                c,
+                pre,
+                [("tc3", p.tc3), ("tc4", p.tc4)],
+                [
+                    ("alpha3", p.alpha3),
+                    ("beta3", p.beta3),
+                    ("alpha4", p.alpha4),
+                    ("beta4", p.beta4),
+                ],
+                [("eta3", p.eta3), ("eta4", p.eta4)],
+            );
             c.range(
                 &format!("{pre}.eps_sing"),
                 p.eps_sing,
@@ -536,10 +612,14 @@ fn check_controller(c: &mut Checker, f: &ScenarioFile) {
             );
         }
         AttitudeLaw::Ftsmc(p) => check_ftsmc(c, "controller.attitude", &p.gains()),
+        AttitudeLaw::Skyform(p) => check_skyform_attitude(c, p),
         AttitudeLaw::Se3(p) => {
             c.positive("controller.attitude.kp_att", p.kp_att, "1/s^2");
             c.positive("controller.attitude.kd_att", p.kd_att, "1/s");
         }
+    }
+    if let Some(g) = &k.governor {
+        c.positive("controller.governor.time", g.time, "s");
     }
     c.positive("controller.guard.uz_min", k.guard.uz_min, "m/s^2");
     if let Some(t) = k.guard.max_tilt_deg {

@@ -45,6 +45,8 @@ pub struct ControllerSetup {
     pub estimator: Option<RbfNetwork>,
     /// Desired yaw ψ_d (rad). Paper: 0.
     pub yaw_d: f64,
+    /// Beyond the paper: the reference governor that starts the plan at the vehicle.
+    pub governor: Option<crate::control::Governor>,
 }
 
 /// One agent: its reference (with formation offset), initial state and disturbance.

@@ -119,7 +119,14 @@ impl World {
         for (a, x) in setup.agents.iter().zip(state.chunks_mut(layout.dim)) {
             setup.plant.init(&a.initial, &mut x[..dp]);
             put(x, layout.filter, &a.initial.attitude);
-            put(x, layout.plan, &a.reference_at(0.0).p);
+            match setup.controller.governor {
+                // the governor starts the plan at the vehicle (control::governor)
+                Some(_) => {
+                    put(x, layout.plan, &a.initial.position);
+                    put(x, layout.plan + 3, &a.initial.velocity);
+                }
+                None => put(x, layout.plan, &a.reference_at(0.0).p),
+            }
         }
         Self {
             layout,
@@ -538,6 +545,11 @@ fn evaluate_agent(
     let reference = agent.reference_at(t);
     let (desired, inter_push, mode) =
         plan_agent(setup, l, (planned, grid), i, x, &reference, external);
+    // the reference governor without a planner (control::governor)
+    let desired = match (&setup.planner, &c.governor) {
+        (None, Some(g)) => g.shape(t, &agent.initial, &agent.reference_at(0.0), &desired),
+        _ => desired,
+    };
     if let Some((name, bad)) = check_desired(&desired) {
         return diverged(name, bad);
     }
@@ -584,6 +596,10 @@ fn evaluate_agent(
         AttitudeLaw::Se3(g) => match g.command(&kin, &u, c.yaw_d, model.mass) {
             Some(g) => (g.thrust, g.tau, g.e_r),
             None => return diverged("SE(3) desired attitude (F_des = 0 or along c1d)", 0.0),
+        },
+        AttitudeLaw::Skyform(g) => match g.command(&kin, &u, c.yaw_d, model.mass) {
+            Some(g) => (g.thrust, g.tau, g.e_r),
+            None => return diverged("SO(3) desired attitude (F_des = 0 or along c1d)", 0.0),
         },
         law => {
             let s = law.surface(&kin, &target);

@@ -106,6 +106,9 @@ impl Batched {
         let AttitudeLaw::Ptsmc(attitude) = c.attitude else {
             return Err("the batched kernel has the PTSMC attitude law only");
         };
+        if c.governor.is_some() {
+            return Err("the batched kernel has no reference governor");
+        }
         Ok(Self {
             position: Manifold::position(&position_gains),
             position_gains,
