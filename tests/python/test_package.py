@@ -304,4 +304,7 @@ def test_pickle_threads_pandas_and_docs() -> None:
     for obj in (skyform.run, skyform.Sim, skyform.Batch, skyform.Scenario.set, skyform.Scenario.load):
         assert obj.__doc__ and len(obj.__doc__) > 40, obj
     assert (Path(skyform.__file__).parent / "_skyform.pyi").exists()
+    # the stable-ABI build (abi3, CPython >= 3.9): one wheel for every CPython since 3.9
+    assert Path(skyform._skyform.__file__).name.endswith(".abi3.so"), skyform._skyform.__file__
+    assert "Run" in skyform.run.__doc__ and "Raises" in skyform.run.__doc__
     assert (Path(skyform.__file__).parent / "py.typed").exists()
