@@ -16,11 +16,12 @@ Monte Carlo: :func:`montecarlo` (local threads or a Ray cluster). Environments:
 ``skyform.envs.formation_v0``). See docs/python.md.
 """
 
-from ._skyform import Batch, Run, Scenario, ScenarioError, Sim, __version__, run
+from ._skyform import Batch, CommandError, Run, Scenario, ScenarioError, Sim, __version__, run
 from .montecarlo import montecarlo
 
 __all__ = [
     "Batch",
+    "CommandError",
     "Run",
     "Scenario",
     "ScenarioError",

@@ -14,6 +14,10 @@ ArrayLike = npt.ArrayLike
 class ScenarioError(ValueError):
     """A scenario that cannot be read or is invalid; the message is the command line's."""
 
+class CommandError(ValueError):
+    """An external-control command refused before anything moved (wrong shape, a non-finite
+    value, a rotor speed out of range, a command without control=); the world is unchanged."""
+
 class Scenario:
     """A validated scenario: TOML text plus ``--set`` style overrides."""
 

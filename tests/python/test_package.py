@@ -255,8 +255,11 @@ def test_rotor_commands_are_checked() -> None:
         (lambda: skyform.Batch(s, worlds=2, control="rotors").step(command=np.zeros((2, 1, 3))), ValueError, "shape"),
     ]
     for call, exc, msg in cases:
-        with pytest.raises(exc, match=msg):
+        with pytest.raises(exc, match=msg) as e:
             call()
+        if exc is ValueError and "rotor-speed" not in msg:
+            # a refused command is the package's own ValueError subclass
+            assert isinstance(e.value, skyform.CommandError), e.value
     assert sim.t == 0.0 and np.array_equal(sim.state(), before), "a refused command changes nothing"
 
 

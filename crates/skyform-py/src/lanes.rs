@@ -4,6 +4,7 @@
 
 use crate::convert::{array, floats, json};
 use crate::scenario::PyScenario;
+use crate::CommandError;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -185,16 +186,23 @@ fn commands(
     file: &ScenarioFile,
 ) -> PyResult<Vec<Vec<External>>> {
     if control == Control::Chain {
-        return Err(PyValueError::new_err(
+        return Err(CommandError::new_err(
             "command given, but this simulation was made without control=; pass \
              control=\"u\", \"delta_u\", \"full\", \"gamma\" or \"rotors\"",
         ));
     }
     let w = control.width();
-    let (data, shape) = floats(v, "command")?;
+    let py = v.py();
+    let (data, shape) = floats(v, "command").map_err(|e| {
+        if e.is_instance_of::<PyValueError>(py) {
+            CommandError::new_err(e.value(py).to_string())
+        } else {
+            e
+        }
+    })?;
     let want: Vec<usize> = lanes.into_iter().chain([agents, w]).collect();
     if shape != want {
-        return Err(PyValueError::new_err(format!(
+        return Err(CommandError::new_err(format!(
             "command has shape {shape:?}; expected {want:?} ({}agents × {w})",
             if lanes.is_some() { "worlds × " } else { "" }
         )));
@@ -203,7 +211,7 @@ fn commands(
         let r = &file.vehicle.rotors;
         let (lo, hi) = (r.min_speed, r.max_speed);
         if let Some(k) = data.iter().position(|x| !(lo..=hi).contains(x)) {
-            return Err(PyValueError::new_err(format!(
+            return Err(CommandError::new_err(format!(
                 "command: element {k} (flat index) is {} rad/s; rotor speeds must lie in \
                  [{lo}, {hi}] (vehicle.rotors.min_speed, max_speed)",
                 data[k]
@@ -256,9 +264,10 @@ fn divergence<'py>(py: Python<'py>, d: &Option<Divergence>) -> PyResult<Option<B
 /// ``"gamma"`` (the planner's Γ, agents × 3, m/s²; needs a ``[planner]``) or ``"rotors"``
 /// (rotor speed commands ω_c,1..4 in rad/s, agents × 4, within
 /// ``vehicle.rotors.min_speed``/``max_speed``; needs ``vehicle.model = "rotor-speed"``,
-/// e.g. a ``vehicle.preset``; the motor lag still acts). A bad command (shape, type,
-/// non-finite value, rotor speed out of range) raises ``ValueError``/``TypeError`` with a
-/// message and changes nothing.
+/// e.g. a ``vehicle.preset``; the motor lag still acts). A bad command (shape,
+/// non-finite value, rotor speed out of range) raises :class:`CommandError` (a
+/// ``ValueError``), one that is not an array of numbers ``TypeError``, with a message;
+/// nothing changes.
 #[pyclass(name = "Sim", module = "skyform")]
 pub struct PySim {
     file: ScenarioFile,

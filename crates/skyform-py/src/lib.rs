@@ -18,9 +18,18 @@ pyo3::create_exception!(
     "A scenario that cannot be read or is invalid; the message is the command line's."
 );
 
+pyo3::create_exception!(
+    _skyform,
+    CommandError,
+    pyo3::exceptions::PyValueError,
+    "An external-control command refused before anything moved (wrong shape, a non-finite \
+     value, a rotor speed out of range, a command without control=); the world is unchanged."
+);
+
 #[pymodule]
 fn _skyform(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
+    m.add("CommandError", m.py().get_type::<CommandError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<run::PyRun>()?;
