@@ -73,6 +73,8 @@ pub struct World {
     external: Vec<External>,
     /// The batched kernel, or why the scalar one runs.
     batched: Result<Batched, &'static str>,
+    /// Its stage buffers for serial stepping.
+    buffers: batched::Buffers,
 }
 
 /// One agent's slice of the world during [`World::evaluate`].
@@ -139,6 +141,7 @@ impl World {
             planned: vec![Vec3::zeros(); n],
             grid: NeighbourGrid::new(),
             external: Vec::new(),
+            buffers: batched::Buffers::new(layout.dim),
             batched: match setup.kernel {
                 Kernel::Scalar => Err("simulation.kernel = \"scalar\""),
                 Kernel::Batched => Batched::new(&setup),
@@ -278,7 +281,8 @@ impl World {
                 nodes,
                 t,
             };
-            let work = |(b, ((xs, held), (drive, samples))): BlockSlot<'_>| {
+            let work = |buf: &mut batched::Buffers,
+                        (b, ((xs, held), (drive, samples))): BlockSlot<'_>| {
                 let block = batched::EvalBlock {
                     first: b * L,
                     xs,
@@ -286,7 +290,7 @@ impl World {
                     drive,
                     samples,
                 };
-                batched::evaluate(&cx, (planned, grid), block)
+                batched::evaluate(&cx, buf, (planned, grid), block)
             };
             let result = if parallel {
                 self.state
@@ -298,9 +302,11 @@ impl World {
                             .zip(self.samples.par_chunks_mut(L)),
                     )
                     .enumerate()
-                    .filter_map(work)
+                    .map_init(|| batched::Buffers::new(l.dim), work)
+                    .flatten()
                     .min_by_key(|d| d.agent)
             } else {
+                let buf = &mut self.buffers;
                 self.state
                     .chunks(L * l.dim)
                     .zip(self.held.chunks_mut(L))
@@ -310,7 +316,7 @@ impl World {
                             .zip(self.samples.chunks_mut(L)),
                     )
                     .enumerate()
-                    .find_map(work)
+                    .find_map(|slot| work(buf, slot))
             };
             return result.map_or(Ok(()), Err);
         }
@@ -373,20 +379,24 @@ impl World {
                 nodes,
                 t,
             };
-            let work = |(b, xs): (usize, &mut [f64])| {
+            let work = |buf: &mut batched::Buffers, (b, xs): (usize, &mut [f64])| {
                 let first = b * L;
                 let nb = xs.len() / l.dim;
                 let h = &held[first..first + nb];
                 let d = &drive[first * stride..(first + nb) * stride];
-                batched::advance(&cx, first, xs, h, d);
+                batched::advance(&cx, buf, first, xs, h, d);
             };
             if setup.parallel && n >= PARALLEL_MIN_AGENTS {
                 self.state
                     .par_chunks_mut(L * l.dim)
                     .enumerate()
-                    .for_each(work);
+                    .for_each_init(|| batched::Buffers::new(l.dim), work);
             } else {
-                self.state.chunks_mut(L * l.dim).enumerate().for_each(work);
+                let buf = &mut self.buffers;
+                self.state
+                    .chunks_mut(L * l.dim)
+                    .enumerate()
+                    .for_each(|slot| work(buf, slot));
             }
             self.step += 1;
             return;

@@ -20,9 +20,17 @@ pub struct F(pub [f64; L]);
 #[repr(C, align(64))]
 pub struct U(pub [u64; L]);
 
-/// Eight lane conditions.
+/// Eight lane conditions, each all ones (true) or all zeros (false), so that selecting
+/// is bitwise arithmetic and compiles to vector blends rather than branches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct M(pub [bool; L]);
+#[repr(C, align(64))]
+pub struct M(pub [u64; L]);
+
+/// The mask of a condition.
+#[inline(always)]
+fn mask(b: bool) -> u64 {
+    (b as u64).wrapping_neg()
+}
 
 macro_rules! lanes {
     ($t:ident, |$i:ident| $e:expr) => {{
@@ -73,22 +81,22 @@ impl F {
     /// Lanes where `self < o`.
     #[inline(always)]
     pub fn lt(self, o: Self) -> M {
-        lanes!(M, |i| self.0[i] < o.0[i])
+        lanes!(M, |i| mask(self.0[i] < o.0[i]))
     }
     /// Lanes where `self > o`.
     #[inline(always)]
     pub fn gt(self, o: Self) -> M {
-        lanes!(M, |i| self.0[i] > o.0[i])
+        lanes!(M, |i| mask(self.0[i] > o.0[i]))
     }
     /// Lanes where `self == o`.
     #[inline(always)]
     pub fn eq(self, o: Self) -> M {
-        lanes!(M, |i| self.0[i] == o.0[i])
+        lanes!(M, |i| mask(self.0[i] == o.0[i]))
     }
     /// Lanes that are NaN.
     #[inline(always)]
     pub fn is_nan(self) -> M {
-        lanes!(M, |i| self.0[i].is_nan())
+        lanes!(M, |i| mask(self.0[i].is_nan()))
     }
     /// `sign(x)` with sign(0) = 0 (`math::sign`).
     #[inline(always)]
@@ -151,7 +159,7 @@ impl U {
     /// Lanes where `self > o` (unsigned).
     #[inline(always)]
     pub fn gt(self, o: Self) -> M {
-        lanes!(M, |i| self.0[i] > o.0[i])
+        lanes!(M, |i| mask(self.0[i] > o.0[i]))
     }
 }
 
@@ -159,12 +167,24 @@ impl M {
     /// `a` where true, `b` elsewhere.
     #[inline(always)]
     pub fn select(self, a: F, b: F) -> F {
-        lanes!(F, |i| if self.0[i] { a.0[i] } else { b.0[i] })
+        lanes!(F, |i| f64::from_bits(
+            (a.0[i].to_bits() & self.0[i]) | (b.0[i].to_bits() & !self.0[i])
+        ))
     }
     /// `a` where true, `b` elsewhere (bit patterns).
     #[inline(always)]
     pub fn select_u(self, a: U, b: U) -> U {
-        lanes!(U, |i| if self.0[i] { a.0[i] } else { b.0[i] })
+        lanes!(U, |i| (a.0[i] & self.0[i]) | (b.0[i] & !self.0[i]))
+    }
+    /// The condition per lane.
+    #[inline(always)]
+    pub fn from_fn(f: impl Fn(usize) -> bool) -> Self {
+        lanes!(M, |i| mask(f(i)))
+    }
+    /// Whether lane `i` is true.
+    #[inline(always)]
+    pub fn lane(self, i: usize) -> bool {
+        self.0[i] != 0
     }
     /// Lane-wise or.
     #[inline(always)]
@@ -184,7 +204,7 @@ impl M {
     /// True in any lane.
     #[inline(always)]
     pub fn any(self) -> bool {
-        self.0.iter().any(|&b| b)
+        self.0.iter().fold(0, |a, &b| a | b) != 0
     }
 }
 
@@ -321,7 +341,7 @@ impl V3 {
         let (x, y, z) = (self.x / m, self.y / m, self.z / m);
         let n = (x * x + y * y + z * z).sqrt() * m;
         // m == 0 or non-finite: math::norm returns m itself
-        let plain = m.eq(F::zero()).or(lanes!(M, |i| !m.0[i].is_finite()));
+        let plain = m.eq(F::zero()).or(lanes!(M, |i| mask(!m.0[i].is_finite())));
         plain.select(m, n)
     }
 }

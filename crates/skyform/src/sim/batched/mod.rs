@@ -27,7 +27,7 @@ use crate::control::{AttitudeLaw, PositionLaw, PtsmcPosition};
 use crate::plant::NominalModel;
 use crate::sim::{IntegratorKind, WorldSetup};
 use laws::{Manifold, PaperPlant, Rbf};
-pub(super) use step::{advance_block, evaluate_block, Ctx, EvalBlock};
+pub(super) use step::{advance_block, evaluate_block, Buffers, Ctx, EvalBlock};
 
 /// The instruction set a batched kernel runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -168,12 +168,14 @@ macro_rules! dispatched {
 
 dispatched!(evaluate => evaluate_block(
     cx: &Ctx<'_>,
+    buf: &mut Buffers,
     nbr: (&[crate::math::Vec3], &crate::planner::NeighbourGrid),
     b: EvalBlock<'_>
 ) -> Option<crate::sim::Divergence>);
 
 dispatched!(advance => advance_block(
     cx: &Ctx<'_>,
+    buf: &mut Buffers,
     first: usize,
     xs: &mut [f64],
     held: &[crate::sim::world::Held],

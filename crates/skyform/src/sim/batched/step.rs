@@ -19,22 +19,6 @@ use crate::sim::world::{
 };
 use crate::sim::{Divergence, Sample, WorldSetup};
 
-/// Largest state of one agent the kernel steps: paper plant, filter, planner, weights.
-const MAXD: usize = 24 + MAX_NODES;
-
-/// Reads `dim` state entries of the agents of a block into lanes.
-#[inline(always)]
-fn gather(xs: &[f64], dim: usize, upto: usize, out: &mut [F; MAXD]) {
-    let nb = xs.len() / dim;
-    for lane in 0..L {
-        let a = if lane < nb { lane } else { 0 };
-        let x = &xs[a * dim..a * dim + upto];
-        for (k, v) in x.iter().enumerate() {
-            out[k].0[lane] = *v;
-        }
-    }
-}
-
 fn kinematics(x: &[F], lane: usize) -> Kinematics {
     let c = |i: usize| Vec3::new(x[i].0[lane], x[i + 1].0[lane], x[i + 2].0[lane]);
     Kinematics {
@@ -69,14 +53,21 @@ pub(in crate::sim) struct EvalBlock<'a> {
 #[inline(always)]
 pub(in crate::sim) fn evaluate_block(
     cx: &Ctx<'_>,
+    buf: &mut Buffers,
     nbr: (&[Vec3], &NeighbourGrid),
     b: EvalBlock<'_>,
 ) -> Option<Divergence> {
     let (setup, l, kn) = (cx.setup, cx.layout, cx.kernel);
     let c = &setup.controller;
     let nb = b.held.len();
-    let mut x = [F::zero(); MAXD];
-    gather(b.xs, l.dim, l.dim, &mut x);
+    let x = &mut buf.x;
+    for lane in 0..L {
+        let a = if lane < nb { lane } else { 0 };
+        for (k, v) in b.xs[a * l.dim..(a + 1) * l.dim].iter().enumerate() {
+            x[k].0[lane] = *v;
+        }
+    }
+    let x = &*x;
     let mut dead: [Option<(&'static str, f64)>; L] = [None; L];
     let mut kin = [Kinematics::at_rest(Vec3::zeros()); L];
     let mut reference = [RefPoint {
@@ -90,7 +81,7 @@ pub(in crate::sim) fn evaluate_block(
         let a = if lane < nb { lane } else { 0 };
         if lane < nb {
             let i = b.first + a;
-            kin[lane] = kinematics(&x, lane);
+            kin[lane] = kinematics(x, lane);
             dead[lane] = check_kinematics(&kin[lane]);
             if dead[lane].is_none() {
                 reference[lane] = setup.agents[i].reference_at(cx.t);
@@ -108,8 +99,8 @@ pub(in crate::sim) fn evaluate_block(
     }
 
     // position loop + estimator (eq 24–35)
-    let pos = V3::at(&x, 0);
-    let vel = V3::at(&x, 3);
+    let pos = V3::at(x, 0);
+    let vel = V3::at(x, 3);
     let surface = kn.position.surface(pos.minus(&dp), vel.minus(&dv));
     let mut drv = [F::zero(); MAX_NODES];
     let f_hat = match &kn.rbf {
@@ -149,12 +140,12 @@ pub(in crate::sim) fn evaluate_block(
     }
 
     // command filter and attitude loop (eq 46–53)
-    let xf = V3::at(&x, l.filter);
-    let vf = V3::at(&x, l.filter + 3);
+    let xf = V3::at(x, l.filter);
+    let vf = V3::at(x, l.filter + 3);
     let a_ddot = filter_accel(kn.omega, &ad, &xf, &vf);
     let att = kn
         .attitude
-        .surface(V3::at(&x, 6).minus(&xf), V3::at(&x, 9).minus(&vf));
+        .surface(V3::at(x, 6).minus(&xf), V3::at(x, 9).minus(&vf));
     let tau = attitude_control(&kn.attitude, &att, &a_ddot);
 
     let mut first_dead = None;
@@ -231,102 +222,143 @@ pub(in crate::sim) fn evaluate_block(
     first_dead
 }
 
+/// Stage buffers of one block, reused across blocks by a thread (no zeroing per step).
+pub(in crate::sim) struct Buffers {
+    x: Vec<F>,
+    k: [Vec<F>; 4],
+    tmp: Vec<F>,
+}
+
+impl Buffers {
+    /// Buffers for agents of `dim` state entries.
+    pub(in crate::sim) fn new(dim: usize) -> Self {
+        let v = || vec![F::zero(); dim];
+        Self {
+            x: v(),
+            k: [v(), v(), v(), v()],
+            tmp: v(),
+        }
+    }
+}
+
+/// The held commands of a block in lanes.
+struct HeldLanes<'a> {
+    held: &'a [Held],
+    first: usize,
+    thrust: F,
+    tau: V3,
+    cmd: V3,
+    drive: [F; MAX_NODES],
+    disturbed: bool,
+}
+
+/// The derivative of one block's state (`world::advance_agent`'s closure, lane-wise).
+#[inline(always)]
+fn derivative(cx: &Ctx<'_>, h: &HeldLanes<'_>, ts: f64, x: &[F], dx: &mut [F]) {
+    let (setup, l, kn) = (cx.setup, cx.layout, cx.kernel);
+    let nb = h.held.len();
+    let vel = V3::at(x, 3);
+    let mut fe = V3::zero();
+    if h.disturbed {
+        for lane in 0..nb {
+            let d = &setup.agents[h.first + lane].disturbance;
+            if !d.is_none() {
+                fe.set_lane(lane, &d.eval(ts, &kinematics(x, lane)));
+            }
+        }
+    }
+    let acc = kn.plant.acceleration(&vel, &V3::at(x, 6), h.thrust, &fe);
+    vel.put(dx, 0);
+    acc.put(dx, 3);
+    V3::at(x, 9).put(dx, 6);
+    h.tau.put(dx, 9);
+    let xf = V3::at(x, l.filter);
+    let vf = V3::at(x, l.filter + 3);
+    vf.put(dx, l.filter);
+    filter_accel(kn.omega, &h.cmd, &xf, &vf).put(dx, l.filter + 3);
+    match &setup.planner {
+        Some(apf) => {
+            let (mut pv, mut pa) = (V3::zero(), V3::zero());
+            for lane in 0..L {
+                let a = if lane < nb { lane } else { 0 };
+                let held = &h.held[a];
+                let agent = &setup.agents[h.first + a];
+                let p = V3::at(x, l.plan).lane(lane);
+                let v = V3::at(x, l.plan + 3).lane(lane);
+                let acc = held.gamma.unwrap_or_else(|| {
+                    apf.acceleration(&p, &v, &agent.reference_at(ts), &held.inter_push, held.mode)
+                });
+                pv.set_lane(lane, &v);
+                pa.set_lane(lane, &acc);
+            }
+            pv.put(dx, l.plan);
+            pa.put(dx, l.plan + 3);
+        }
+        None => dx[l.plan..l.plan + 6].fill(F::zero()),
+    }
+    if let Some(net) = &kn.rbf {
+        net.weight_rate(&h.drive, &x[l.weights..l.dim], &mut dx[l.weights..l.dim]);
+    }
+}
+
 /// One RK4 step of one block (`world::advance_agent` with `rk4::rk4_step`, lane-wise).
 #[inline(always)]
 pub(in crate::sim) fn advance_block(
     cx: &Ctx<'_>,
+    buf: &mut Buffers,
     first: usize,
     xs: &mut [f64],
     held: &[Held],
     drive: &[f64],
 ) {
-    let (setup, l, kn) = (cx.setup, cx.layout, cx.kernel);
+    let setup = cx.setup;
     let nb = held.len();
-    let dim = l.dim;
-    let mut x = [F::zero(); MAXD];
-    gather(xs, dim, dim, &mut x);
-    let hl = |lane: usize| &held[if lane < nb { lane } else { 0 }];
-    let mut thrust = F::zero();
-    let (mut tau, mut cmd) = (V3::zero(), V3::zero());
-    let mut drv = [F::zero(); MAX_NODES];
+    let dim = cx.layout.dim;
     let stride = cx.nodes.max(1);
+    let mut h = HeldLanes {
+        held,
+        first,
+        thrust: F::zero(),
+        tau: V3::zero(),
+        cmd: V3::zero(),
+        drive: [F::zero(); MAX_NODES],
+        disturbed: (0..nb).any(|a| !setup.agents[first + a].disturbance.is_none()),
+    };
     for lane in 0..L {
-        let h = hl(lane);
-        thrust.0[lane] = h.act.thrust;
-        tau.set_lane(lane, &h.act.tau);
-        cmd.set_lane(lane, &h.attitude_cmd);
         let a = if lane < nb { lane } else { 0 };
-        for (j, d) in drv.iter_mut().enumerate().take(cx.nodes) {
+        let hl = &held[a];
+        h.thrust.0[lane] = hl.act.thrust;
+        h.tau.set_lane(lane, &hl.act.tau);
+        h.cmd.set_lane(lane, &hl.attitude_cmd);
+        for (j, d) in h.drive.iter_mut().enumerate().take(cx.nodes) {
             d.0[lane] = drive[a * stride + j];
         }
     }
-    let disturbed = (0..nb).any(|a| !setup.agents[first + a].disturbance.is_none());
-    let f = |ts: f64, x: &[F; MAXD], dx: &mut [F; MAXD]| {
-        let vel = V3::at(x, 3);
-        let mut fe = V3::zero();
-        if disturbed {
-            for lane in 0..nb {
-                let d = &setup.agents[first + lane].disturbance;
-                if !d.is_none() {
-                    fe.set_lane(lane, &d.eval(ts, &kinematics(x, lane)));
-                }
-            }
+    let Buffers { x, k, tmp } = buf;
+    let [k1, k2, k3, k4] = k;
+    for lane in 0..L {
+        let a = if lane < nb { lane } else { 0 };
+        for (k, v) in xs[a * dim..(a + 1) * dim].iter().enumerate() {
+            x[k].0[lane] = *v;
         }
-        let acc = kn.plant.acceleration(&vel, &V3::at(x, 6), thrust, &fe);
-        vel.put(dx, 0);
-        acc.put(dx, 3);
-        V3::at(x, 9).put(dx, 6);
-        tau.put(dx, 9);
-        let xf = V3::at(x, l.filter);
-        let vf = V3::at(x, l.filter + 3);
-        vf.put(dx, l.filter);
-        filter_accel(kn.omega, &cmd, &xf, &vf).put(dx, l.filter + 3);
-        match &setup.planner {
-            Some(apf) => {
-                let (mut pv, mut pa) = (V3::zero(), V3::zero());
-                for lane in 0..L {
-                    let a = if lane < nb { lane } else { 0 };
-                    let h = hl(lane);
-                    let agent = &setup.agents[first + a];
-                    let p = V3::at(x, l.plan).lane(lane);
-                    let v = V3::at(x, l.plan + 3).lane(lane);
-                    let acc = h.gamma.unwrap_or_else(|| {
-                        apf.acceleration(&p, &v, &agent.reference_at(ts), &h.inter_push, h.mode)
-                    });
-                    pv.set_lane(lane, &v);
-                    pa.set_lane(lane, &acc);
-                }
-                pv.put(dx, l.plan);
-                pa.put(dx, l.plan + 3);
-            }
-            None => dx[l.plan..l.plan + 6].fill(F::zero()),
-        }
-        if let Some(net) = &kn.rbf {
-            net.weight_rate(&drv, &x[l.weights..dim], &mut dx[l.weights..dim]);
-        }
-    };
+    }
     // rk4::rk4_step, lane-wise
     let dt = setup.dt;
     let t = cx.t;
     let h2 = dt / 2.0;
-    let mut k1 = [F::zero(); MAXD];
-    let mut k2 = [F::zero(); MAXD];
-    let mut k3 = [F::zero(); MAXD];
-    let mut k4 = [F::zero(); MAXD];
-    let mut tmp = [F::zero(); MAXD];
-    f(t, &x, &mut k1);
+    derivative(cx, &h, t, x, k1);
     for i in 0..dim {
         tmp[i] = x[i] + h2 * k1[i];
     }
-    f(t + h2, &tmp, &mut k2);
+    derivative(cx, &h, t + h2, tmp, k2);
     for i in 0..dim {
         tmp[i] = x[i] + h2 * k2[i];
     }
-    f(t + h2, &tmp, &mut k3);
+    derivative(cx, &h, t + h2, tmp, k3);
     for i in 0..dim {
         tmp[i] = x[i] + dt * k3[i];
     }
-    f(t + dt, &tmp, &mut k4);
+    derivative(cx, &h, t + dt, tmp, k4);
     for i in 0..dim {
         x[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }

@@ -9,7 +9,7 @@
 // fdlibm's coefficients are kept digit for digit as published
 #![allow(clippy::excessive_precision)]
 
-use super::lanes::{F, L, M, U};
+use super::lanes::{F, L};
 
 const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1; // 0x3fe62e42_fee00000: 21 trailing zeros
 const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
@@ -18,25 +18,37 @@ const INV_LN2: f64 = std::f64::consts::LOG2_E;
 const MAGIC: f64 = 6_755_399_441_055_744.0;
 const MAGIC_BITS: u64 = 0x4338_0000_0000_0000;
 
+// Each function is written for one lane, branch-free (conditions are selects), and
+// applied to the eight lanes by a loop that the compiler vectorises whole.
+
+/// `if c { a } else { b }` written as a select.
+#[inline(always)]
+fn sel(c: bool, a: f64, b: f64) -> f64 {
+    if c {
+        a
+    } else {
+        b
+    }
+}
+
 /// (a + b) exactly as hi + lo (Knuth's TwoSum).
 #[inline(always)]
-fn two_sum(a: F, b: F) -> (F, F) {
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
     let s = a + b;
     let bb = s - a;
-    let e = (a - (s - bb)) + (b - bb);
-    (s, e)
+    (s, (a - (s - bb)) + (b - bb))
 }
 
 /// (a + b) exactly as hi + lo when |a| ≥ |b| (Dekker's Fast2Sum).
 #[inline(always)]
-fn fast_two_sum(a: F, b: F) -> (F, F) {
+fn fast_two_sum(a: f64, b: f64) -> (f64, f64) {
     let s = a + b;
     (s, b - (s - a))
 }
 
 /// Veltkamp split: a = hi + lo with 26-bit halves.
 #[inline(always)]
-fn split(a: F) -> (F, F) {
+fn split(a: f64) -> (f64, f64) {
     let c = a * 134_217_729.0; // 2^27 + 1
     let hi = c - (c - a);
     (hi, a - hi)
@@ -44,32 +56,31 @@ fn split(a: F) -> (F, F) {
 
 /// a·b exactly as hi + lo (Dekker's product, no FMA).
 #[inline(always)]
-fn two_prod(a: F, b: F) -> (F, F) {
+fn two_prod(a: f64, b: f64) -> (f64, f64) {
     let p = a * b;
     let (ah, al) = split(a);
     let (bh, bl) = split(b);
-    let e = ((ah * bh - p) + ah * bl + al * bh) + al * bl;
-    (p, e)
+    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
 }
 
-/// Round to the nearest integer (ties to even) for |x| < 2⁵¹, and that integer's bits.
+/// Round to the nearest integer (ties to even) for |x| < 2⁵¹, and that integer as i64 bits.
 #[inline(always)]
-fn round_int(x: F) -> (F, U) {
+fn round_int(x: f64) -> (f64, u64) {
     let t = x + MAGIC;
-    (t - MAGIC, t.bits().wsub(U::splat(MAGIC_BITS)))
+    (t - MAGIC, t.to_bits().wrapping_sub(MAGIC_BITS))
 }
 
-/// 2^k for integer lanes k in [−1022, 1023] (bit patterns of i64).
+/// 2^k for k in [−1022, 1023] (i64 bits).
 #[inline(always)]
-fn pow2(k: U) -> F {
-    k.wadd(U::splat(1023)).lshift(52).float()
+fn pow2(k: u64) -> f64 {
+    f64::from_bits(k.wrapping_add(1023) << 52)
 }
 
-/// e^(hi + lo) for |lo| ≤ 2⁻⁴⁰|hi| or so; overflow gives +∞, underflow 0 (subnormal
-/// results rounded twice), NaN stays NaN.
+/// e^(hi + lo) for |lo| ≪ |hi|; overflow gives +∞, underflow 0 (subnormal results
+/// rounded twice), NaN stays NaN.
 #[inline(always)]
-fn exp_dd(hi: F, lo: F) -> F {
-    let (k, ki) = round_int((hi * INV_LN2).max(F::splat(-1100.0)).min(F::splat(1100.0)));
+fn exp_dd(hi: f64, lo: f64) -> f64 {
+    let (k, ki) = round_int((hi * INV_LN2).clamp(-1100.0, 1100.0));
     // Cody–Waite: k·LN2_HI is exact and rh = hi − k·LN2_HI is exact (Sterbenz) for
     // |k| ≥ 1; the rest of the reduced argument is the small rl
     let rh = hi - k * LN2_HI;
@@ -77,7 +88,7 @@ fn exp_dd(hi: F, lo: F) -> F {
     let r = rh + rl;
     // e^r = 1 + r + r²q(r), q the Taylor series from 1/2 to r¹¹/13! (|r| ≤ 0.35: the
     // next term is < 5e-18), summed so that only the last addition rounds at 1
-    let mut q = F::splat(1.0 / 6_227_020_800.0);
+    let mut q = 1.0 / 6_227_020_800.0;
     for c in [
         1.0 / 479_001_600.0,
         1.0 / 39_916_800.0,
@@ -93,50 +104,40 @@ fn exp_dd(hi: F, lo: F) -> F {
     ] {
         q = q * r + c;
     }
-    let (s, e) = fast_two_sum(F::splat(1.0), rh);
+    let (s, e) = fast_two_sum(1.0, rh);
     let y = s + (e + (rl + r * r * q));
     // 2^k in two factors so that neither leaves the normal range
-    let k1 = ki.ashift(1);
-    let k2 = ki.wsub(k1);
+    let k1 = ((ki as i64) >> 1) as u64;
+    let k2 = ki.wrapping_sub(k1);
     let y = y * pow2(k1) * pow2(k2);
-    let y = hi
-        .gt(F::splat(709.782_712_893_384))
-        .select(F::splat(f64::INFINITY), y);
-    let y = hi.lt(F::splat(-745.2)).select(F::zero(), y);
-    hi.is_nan().select(hi, y)
+    let y = sel(hi > 709.782_712_893_384, f64::INFINITY, y);
+    let y = sel(hi < -745.2, 0.0, y);
+    sel(hi.is_nan(), hi, y)
 }
 
-/// e^x.
+/// ln x as hi + lo (error ≈ 2⁻⁶⁵ relative) for finite x > 0.
 #[inline(always)]
-pub fn exp(x: F) -> F {
-    exp_dd(x, F::zero())
-}
-
-/// ln x as hi + lo (|lo| ≤ ulp(hi)/2, error ≈ 2⁻⁶⁵ relative) for finite x > 0.
-#[inline(always)]
-fn ln_dd(x: F) -> (F, F) {
+fn ln_dd(x: f64) -> (f64, f64) {
     // subnormals: scale by 2⁵⁴ first
-    let tiny = x.lt(F::splat(f64::MIN_POSITIVE));
-    let x = tiny.select(x * 18_014_398_509_481_984.0, x);
-    let bits = x.bits();
-    let mant = bits.and(U::splat(0x000f_ffff_ffff_ffff));
+    let tiny = x < f64::MIN_POSITIVE;
+    let x = sel(tiny, x * 18_014_398_509_481_984.0, x);
+    let bits = x.to_bits();
+    let mant = bits & 0x000f_ffff_ffff_ffff;
     // m in [√½, √2): mantissas above √2's go to [√½, 1) with the exponent one up
-    let big = mant.gt(U::splat(0x0006_a09e_667f_3bcd));
-    let m = mant
-        .or(big.select_u(
-            U::splat(0x3fe0_0000_0000_0000),
-            U::splat(0x3ff0_0000_0000_0000),
-        ))
-        .float();
-    let e = bits
-        .rshift(52)
-        .wadd(big.select_u(U::splat(1), U::splat(0)))
-        .wsub(U::splat(1023));
-    let e = U::splat(MAGIC_BITS).wadd(e).float() - MAGIC;
-    let e = tiny.select(e - 54.0, e);
+    let big = mant > 0x0006_a09e_667f_3bcd;
+    let m = f64::from_bits(
+        mant | if big {
+            0x3fe0_0000_0000_0000
+        } else {
+            0x3ff0_0000_0000_0000
+        },
+    );
+    let e = (bits >> 52).wrapping_add(big as u64).wrapping_sub(1023);
+    let e = f64::from_bits(MAGIC_BITS.wrapping_add(e)) - MAGIC;
+    let e = sel(tiny, e - 54.0, e);
     // ln m = 2 atanh(s), s = (m − 1)/(m + 1); f = m − 1 is exact
     let f = m - 1.0;
-    let (vh, vl) = fast_two_sum(F::splat(1.0), m);
+    let (vh, vl) = fast_two_sum(1.0, m);
     let sh = f / vh;
     let (p, pe) = two_prod(sh, vh);
     let sl = (((f - p) - pe) - sh * vl) / vh;
@@ -155,39 +156,65 @@ fn ln_dd(x: F) -> (F, F) {
     fast_two_sum(h, lo)
 }
 
+#[inline(always)]
+fn ln1(x: f64) -> f64 {
+    let (h, l) = ln_dd(x);
+    let y = sel(x == 0.0, f64::NEG_INFINITY, h + l);
+    let y = sel(x == f64::INFINITY, x, y);
+    sel(x < 0.0 || x.is_nan(), f64::NAN, y)
+}
+
+#[inline(always)]
+fn pow1(x: f64, y: f64) -> f64 {
+    let safe = x > 0.0 && x < f64::INFINITY;
+    let (h, l) = ln_dd(sel(safe, x, 1.0));
+    let (ph, pl) = two_prod(y, h);
+    let r = exp_dd(ph, pl + y * l);
+    let at_zero = sel(y > 0.0, 0.0, f64::INFINITY);
+    let r = sel(x == 0.0, sel(y == 0.0, 1.0, at_zero), r);
+    let r = sel(x == f64::INFINITY, sel(y > 0.0, x, 0.0), r);
+    sel(x.is_nan() || x < 0.0, f64::NAN, r)
+}
+
+/// e^x.
+#[inline(always)]
+pub fn exp(x: F) -> F {
+    let mut o = [0.0; L];
+    for i in 0..L {
+        o[i] = exp_dd(x.0[i], 0.0);
+    }
+    F(o)
+}
+
 /// ln x for x ≥ 0 (ln 0 = −∞, ln ∞ = ∞; negative or NaN give NaN).
 #[inline(always)]
 pub fn ln(x: F) -> F {
-    let (h, l) = ln_dd(x);
-    let y = h + l;
-    let y = x.eq(F::zero()).select(F::splat(f64::NEG_INFINITY), y);
-    let y = x.eq(F::splat(f64::INFINITY)).select(x, y);
-    x.lt(F::zero()).or(x.is_nan()).select(F::splat(f64::NAN), y)
+    let mut o = [0.0; L];
+    for i in 0..L {
+        o[i] = ln1(x.0[i]);
+    }
+    F(o)
 }
 
 /// x^y for x ≥ 0 and finite y: e^{y ln x} with ln x and the product in double-double.
 /// 0^y = 0 for y > 0, ∞ for y < 0, 1 for y = 0 (as `f64::powf`); x = 1 gives 1 exactly.
 #[inline(always)]
 pub fn pow(x: F, y: F) -> F {
-    let safe = x.gt(F::zero()).and(x.lt(F::splat(f64::INFINITY)));
-    let xs = safe.select(x, F::splat(1.0));
-    let (h, l) = ln_dd(xs);
-    let (ph, pl) = two_prod(y, h);
-    let r = exp_dd(ph, pl + y * l);
-    let zero = x.eq(F::zero());
-    let at_zero = y.gt(F::zero()).select(F::zero(), F::splat(f64::INFINITY));
-    let at_zero = y.eq(F::zero()).select(F::splat(1.0), at_zero);
-    let r = zero.select(at_zero, r);
-    let inf = x.eq(F::splat(f64::INFINITY));
-    let at_inf = y.gt(F::zero()).select(x, F::zero());
-    let r = inf.select(at_inf, r);
-    x.is_nan().or(x.lt(F::zero())).select(F::splat(f64::NAN), r)
+    let mut o = [0.0; L];
+    for i in 0..L {
+        o[i] = pow1(x.0[i], y.0[i]);
+    }
+    F(o)
 }
 
 /// x^y for one exponent.
 #[inline(always)]
 pub fn powf(x: F, y: f64) -> F {
-    pow(x, F::splat(y))
+    let mut o = [0.0; L];
+    for i in 0..L {
+        o[i] = pow1(x.0[i], y);
+    }
+    F(o)
 }
 
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17; // first 33 bits of π/2
@@ -198,11 +225,9 @@ const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// Beyond this |x| the reduction leaves lanes to glibc (k·PIO2_i stops being exact).
 pub const SIN_COS_MAX: f64 = 1.0e6;
 
-/// (sin x, cos x) for |x| ≤ [`SIN_COS_MAX`]; larger or non-finite lanes are computed by
-/// glibc (`f64::sin_cos`) lane by lane.
 #[inline(always)]
-pub fn sin_cos(x: F) -> (F, F) {
-    let (k, ki) = round_int(x.max(F::splat(-SIN_COS_MAX)).min(F::splat(SIN_COS_MAX)) * TWO_OVER_PI);
+fn sin_cos1(x: f64) -> (f64, f64) {
+    let (k, ki) = round_int(x.clamp(-SIN_COS_MAX, SIN_COS_MAX) * TWO_OVER_PI);
     // x − kπ/2 as hi + lo: k·PIO2_i are exact for |k| < 2²⁰, x − k·PIO2_1 is exact
     let r = x - k * PIO2_1;
     let (t, e1) = two_sum(r, -(k * PIO2_2));
@@ -228,24 +253,29 @@ pub fn sin_cos(x: F) -> (F, F) {
     let w = 1.0 - hz;
     let c = w + (((1.0 - w) - hz) + (z * rc - hi * lo));
     // quadrant k mod 4: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s)
-    let q = ki.and(U::splat(3));
-    let swap = M(std::array::from_fn(|i| q.0[i] & 1 == 1));
-    let neg_s = M(std::array::from_fn(|i| q.0[i] & 2 == 2));
-    let neg_c = M(std::array::from_fn(|i| (q.0[i] + 1) & 2 == 2));
-    let (sn, cs) = (swap.select(c, s), swap.select(s, c));
-    let mut sn = neg_s.select(-sn, sn);
-    let mut cs = neg_c.select(-cs, cs);
-    let wide = M(std::array::from_fn(|i| {
-        x.0[i].abs() > SIN_COS_MAX || x.0[i].is_nan()
-    }));
-    if wide.any() {
+    let q = ki & 3;
+    let (sn, cs) = (sel(q & 1 == 1, c, s), sel(q & 1 == 1, s, c));
+    (sel(q & 2 == 2, -sn, sn), sel((q + 1) & 2 == 2, -cs, cs))
+}
+
+/// (sin x, cos x) for |x| ≤ [`SIN_COS_MAX`]; larger or non-finite lanes are computed by
+/// glibc (`f64::sin_cos`) lane by lane.
+#[inline(always)]
+pub fn sin_cos(x: F) -> (F, F) {
+    let (mut sn, mut cs) = ([0.0; L], [0.0; L]);
+    let mut wide = false;
+    for i in 0..L {
+        (sn[i], cs[i]) = sin_cos1(x.0[i]);
+        wide |= x.0[i].abs() > SIN_COS_MAX || x.0[i].is_nan();
+    }
+    if wide {
         for i in 0..L {
-            if wide.0[i] {
-                (sn.0[i], cs.0[i]) = x.0[i].sin_cos();
+            if x.0[i].abs() > SIN_COS_MAX || x.0[i].is_nan() {
+                (sn[i], cs[i]) = x.0[i].sin_cos();
             }
         }
     }
-    (sn, cs)
+    (F(sn), F(cs))
 }
 
 #[cfg(test)]
