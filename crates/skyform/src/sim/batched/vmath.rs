@@ -8,6 +8,8 @@
 
 // fdlibm's coefficients are kept digit for digit as published
 #![allow(clippy::excessive_precision)]
+// lane loops index several arrays at once, the form the vectoriser takes whole
+#![allow(clippy::needless_range_loop)]
 
 use super::lanes::{F, L};
 
