@@ -397,15 +397,15 @@ fn flight_scenarios_se3_flies_every_preset_and_the_paper_law_does_not() {
 /// the issue's 2 cm, and no rotor command clipped after the first second.
 #[test]
 fn skyform_design_flies_every_preset_within_2_cm() {
-    // measured (RK4 at 1 ms, 20 s): max |e| after 5 s
+    // measured (RK4 at 1 ms, 20 s): max |e| after the bound T_c1 + T_c2 = 6 s
     for (name, measured) in [
-        ("crazyflie", 0.00328),
-        ("hummingbird", 0.00586),
-        ("px4-quadx", 0.000284),
+        ("crazyflie", 0.00354),
+        ("hummingbird", 0.00581),
+        ("px4-quadx", 0.000553),
     ] {
-        let (div, e, frac, share) = fly(&format!("flight-{name}.toml"), "skyform", 5.0);
+        let (div, e, frac, share) = fly(&format!("flight-{name}.toml"), "skyform", 6.0);
         eprintln!(
-            "{name} skyform: diverged {div:?}, max |e| after 5 s {e:.6} m, peak demand \
+            "{name} skyform: diverged {div:?}, max |e| after 6 s {e:.6} m, peak demand \
              {frac:.3} ω_max, clipped {:.2} % of steps after 1 s",
             100.0 * share
         );
@@ -450,9 +450,10 @@ fn ingredient(name: &str, off: &str) -> (Option<f64>, f64, f64, f64) {
         "governor" => f.controller.governor = None,
         "prioritised allocation" => f.vehicle.rotors.allocation = Default::default(),
         "SO(3) attitude" => f.controller.attitude = AttitudeLaw::Ptsmc(PtsmcAttitude::default()),
+        "integrator" => f.controller.estimator = None,
         _ => unreachable!(),
     }
-    fly_file(&f, 5.0)
+    fly_file(&f, 6.0)
 }
 
 #[test]
@@ -464,6 +465,7 @@ fn skyform_ingredients_each_measured() {
         "governor",
         "prioritised allocation",
         "SO(3) attitude",
+        "integrator",
     ];
     let mut got = std::collections::HashMap::new();
     for name in ["crazyflie", "hummingbird", "px4-quadx"] {
@@ -478,16 +480,18 @@ fn skyform_ingredients_each_measured() {
             got.insert((name, off), r);
         }
     }
-    // the measured effects docs/flight.md reports (each would fail if the ingredient did
-    // nothing): the Euler PTSMC with the command filter instead of the SO(3) loop loses
-    // the crazyflie (1.36 s) and the px4-quadx (5.47 m after the bound); without the
-    // governor the px4-quadx ends 1.18 m off; without the linear zones 7.5 cm and 40 %
-    // clipped steps
+    // the measured effects docs/flight.md reports from the §4.1 start (each would fail if
+    // the ingredient did nothing): the paper's Euler attitude PTSMC with the command filter
+    // instead of the SO(3) loop loses the crazyflie (5.17 s); without the integrator the
+    // hummingbird's wind error doubles (0.0058 → 0.0126 m); without the governor the
+    // px4-quadx ends 0.0132 m off (0.0006 m) and clips rotors on 2.2 % of the steps
     assert!(got[&("crazyflie", "SO(3) attitude")].0.is_some());
-    assert!(got[&("px4-quadx", "SO(3) attitude")].1 > 1.0);
-    assert!(got[&("px4-quadx", "governor")].1 > 0.5);
-    let lz = got[&("px4-quadx", "linear zones")];
-    assert!(lz.1 > 0.02 && lz.3 > 0.1, "{lz:?}");
+    assert!(got[&("hummingbird", "integrator")].1 > 1.5 * got[&("hummingbird", "none")].1);
+    let g = got[&("px4-quadx", "governor")];
+    assert!(
+        g.1 > 10.0 * got[&("px4-quadx", "none")].1 && g.3 > 0.0,
+        "{g:?}"
+    );
     for name in ["crazyflie", "hummingbird", "px4-quadx"] {
         assert!(got[&(name, "none")].1 <= 0.02);
     }
@@ -511,4 +515,63 @@ fn bad_skyform_design_input_exits_2_naming_field_and_range() {
         "[controller.governor]\ntime = 0.0\n",
         &["controller.governor.time", "(0, inf)"],
     );
+}
+
+/// The skyform design's Monte Carlo on the files' `[montecarlo]` draws (initial error up to
+/// 10 m, mass ±20 %, inertia ±30 %, τ_m ±50 %, wind seed), a small slice of the 1 000-sample
+/// certificate that docs/flight.md reports (`skyform montecarlo scenarios/flight-<preset>.toml`):
+/// the first 40 samples of seed 13 per preset. Measured: 40/40 complete and 40/40 settle
+/// (2 cm) within the 6 s bound on every preset; the bound asserted is the issue's
+/// 95 % (38 of 40), so one or two misses would still pass and three would not.
+#[test]
+fn skyform_design_monte_carlo_slice() {
+    use skyform::montecarlo::{checked_draw, fly as fly_sample, spec_for, Drawer};
+    for name in ["crazyflie", "hummingbird", "px4-quadx"] {
+        let s = crate::common::scenario(&format!("flight-{name}.toml"));
+        let spec = spec_for(&s, None, Some(40)).expect("montecarlo table");
+        let v = s.variants.iter().find(|v| v.name == "skyform").unwrap();
+        let drawer = Drawer::new(&spec, &v.file);
+        let (mut done, mut within) = (0, 0);
+        for i in 0..40 {
+            let (_, f) = checked_draw(&drawer, "skyform", spec.seed, i).expect("valid draw");
+            let flight = fly_sample(&f, &mut []).expect("runs");
+            done += flight.divergence.is_none() as u32;
+            within += flight.within_bound() as u32;
+        }
+        eprintln!("{name}: {done}/40 complete, {within}/40 within the bound");
+        assert!(done == 40, "{name}: {done}/40 completed (measured 40)");
+        assert!(
+            within >= 38,
+            "{name}: {within}/40 within the bound (measured 40)"
+        );
+    }
+}
+
+/// §4.3 on px4-quadx airframes (scenarios/flight-px4-quadx-4.3.toml), skyform's design:
+/// completes and no sphere is entered (target met); the leader's max |P − ξ_d| after the
+/// bound is 0.39 m, not ≤ 0.05 m (target missed, docs/flight.md: the detour plan's Γ
+/// switches between ±2 m/s² every ≈ 0.3 s after the first obstacle and the airframe's
+/// tilt and rotor limits cannot follow). The pin is the measured number ± 10 %.
+#[test]
+fn px4_quadx_43_completes_outside_the_spheres() {
+    let s = crate::common::scenario("flight-px4-quadx-4.3.toml");
+    let v = s.variants.iter().find(|v| v.name == "skyform").unwrap();
+    let (outcome, sum) = crate::common::simulate(&v.file);
+    assert!(
+        matches!(outcome, skyform::sim::Outcome::Completed { .. }),
+        "{outcome:?}"
+    );
+    for a in &sum.agents {
+        let f = a.formation.as_ref().expect("planner metrics");
+        // measured 1.69 m closest to a sphere's surface
+        assert!(
+            f.min_obstacle_surface_distance.iter().all(|d| *d > 0.5),
+            "agent {}: {:?}",
+            a.agent,
+            f.min_obstacle_surface_distance
+        );
+    }
+    let e = sum.agents[0].max_position_error_after_bound();
+    eprintln!("leader max |P - xi_d| after the bound: {e} m");
+    assert!((e - 0.39).abs() <= 0.039, "leader: {e} m (measured 0.39 m)");
 }

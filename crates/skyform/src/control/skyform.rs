@@ -68,7 +68,7 @@ impl Practical {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SkyformPosition {
-    /// T_c1 (s) of the manifold Ψ₁ (eq 25). [choice] 2.
+    /// T_c1 (s) of the manifold Ψ₁ (eq 25). [choice] 3.
     pub tc1: f64,
     /// T_c2 (s) of the reaching law Ψ₂ (eq 30). [choice] 3.
     pub tc2: f64,
@@ -90,7 +90,7 @@ pub struct SkyformPosition {
     pub linear_s: f64,
     /// Switching gain ε (m/s²) of −ε sat(S/φ). [choice] 0.5.
     pub epsilon: f64,
-    /// Boundary layer φ (m/s). [choice] 0.1.
+    /// Boundary layer φ (m/s). [choice] 0.2.
     pub boundary_layer: f64,
     /// Largest tilt of the thrust direction (deg), FLIGHT.md §3(b). [choice] 35.
     pub max_tilt_deg: f64,
@@ -107,7 +107,7 @@ pub struct SkyformPosition {
 impl Default for SkyformPosition {
     fn default() -> Self {
         Self {
-            tc1: 2.0,
+            tc1: 3.0,
             tc2: 3.0,
             alpha1: 2.0,
             beta1: 2.0,
@@ -118,7 +118,7 @@ impl Default for SkyformPosition {
             linear_e: 0.05,
             linear_s: 0.1,
             epsilon: 0.5,
-            boundary_layer: 0.1,
+            boundary_layer: 0.2,
             max_tilt_deg: 35.0,
             thrust_share: 0.85,
             min_accel: 1.0,
@@ -224,7 +224,7 @@ impl PositionControl for SkyformPosition {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SkyformAttitude {
-    /// T_c3 (s). Paper: 1.
+    /// T_c3 (s). [choice] 1.6 (paper: 1).
     pub tc3: f64,
     /// T_c4 (s). Paper: 0.5.
     pub tc4: f64,
@@ -249,7 +249,7 @@ pub struct SkyformAttitude {
 impl Default for SkyformAttitude {
     fn default() -> Self {
         Self {
-            tc3: 1.0,
+            tc3: 1.6,
             tc4: 0.5,
             alpha3: 50.0,
             beta3: 150.0,

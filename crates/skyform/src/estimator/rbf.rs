@@ -26,13 +26,26 @@ pub enum RbfInput {
 }
 
 impl RbfInput {
-    fn read(self, s: &Surface) -> f64 {
+    /// The input on axis `k` (z = 2 is the paper's; x, y for `axes = "xyz"`).
+    fn read(self, s: &Surface, k: usize) -> f64 {
         match self {
-            RbfInput::Ez => s.e.z,
-            RbfInput::EzDot => s.e_dot.z,
-            RbfInput::Sz => s.s.z,
+            RbfInput::Ez => s.e[k],
+            RbfInput::EzDot => s.e_dot[k],
+            RbfInput::Sz => s.s[k],
         }
     }
+}
+
+/// Which axes the network estimates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RbfAxes {
+    /// f_z only (the paper).
+    #[default]
+    Z,
+    /// Beyond the paper: one copy of the network per axis, each driven by that axis's
+    /// e, ė, s (the inputs are read on the axis: `ez` means e_x for the x copy).
+    Xyz,
 }
 
 /// Network configuration (paper values by default).
@@ -51,6 +64,8 @@ pub struct RbfParams {
     pub c_w: Option<f64>,
     /// Override of the leakage α₂υ (otherwise derived from the position PTSMC gains).
     pub leakage: Option<f64>,
+    /// Estimated axes: `"z"` (the paper) or `"xyz"` (skyform's). Default z.
+    pub axes: RbfAxes,
 }
 
 impl Default for RbfParams {
@@ -66,6 +81,7 @@ impl Default for RbfParams {
             learning_rate: 1.0,
             c_w: None,
             leakage: None,
+            axes: RbfAxes::Z,
         }
     }
 }
@@ -89,6 +105,7 @@ pub struct RbfNetwork {
     pub(crate) c_w: f64,
     pub(crate) leak: f64,
     pub(crate) power: f64,
+    axes: RbfAxes,
 }
 
 impl RbfNetwork {
@@ -122,12 +139,26 @@ impl RbfNetwork {
             c_w: params.c_w.unwrap_or(c_w),
             leak: params.leakage.unwrap_or(gains.alpha2 * upsilon),
             power: 1.0 + eta,
+            axes: params.axes,
         }
     }
 
     /// Number of nodes.
     pub fn nodes(&self) -> usize {
         self.nodes
+    }
+
+    /// The estimated axes (indices into x, y, z): [2] for the paper, [0, 1, 2] for `"xyz"`.
+    pub fn axes(&self) -> &'static [usize] {
+        match self.axes {
+            RbfAxes::Z => &[2],
+            RbfAxes::Xyz => &[0, 1, 2],
+        }
+    }
+
+    /// Weights per agent: nodes × estimated axes.
+    pub fn states(&self) -> usize {
+        self.nodes * self.axes().len()
     }
 
     /// c_w of eq 35.
@@ -140,11 +171,16 @@ impl RbfNetwork {
         self.leak
     }
 
-    /// The input vector I read from the position surface.
+    /// The input vector I read from the position surface (the z axis, the paper's).
     pub fn input(&self, s: &Surface) -> [f64; 3] {
+        self.input_on(s, 2)
+    }
+
+    /// The input vector I read from the position surface on axis `axis`.
+    pub fn input_on(&self, s: &Surface, axis: usize) -> [f64; 3] {
         let mut x = [0.0; 3];
         for (k, inp) in self.inputs.iter().enumerate().take(3) {
-            x[k] = inp.read(s);
+            x[k] = inp.read(s, axis);
         }
         x
     }
@@ -257,5 +293,28 @@ mod tests {
         let mut dw = [0.0; 5];
         n.weight_rate(&drive, &[0.0; 5], &mut dw);
         assert!(dw.iter().all(|d| *d > 0.0));
+    }
+
+    #[test]
+    fn xyz_axes_read_each_axis_and_triple_the_weights() {
+        let p = RbfParams {
+            inputs: vec![RbfInput::Sz],
+            centers: vec![vec![0.0]],
+            width: 100.0,
+            axes: RbfAxes::Xyz,
+            ..RbfParams::default()
+        };
+        let n = RbfNetwork::new(&p, &PtsmcPosition::default());
+        assert_eq!((n.axes(), n.states()), (&[0usize, 1, 2][..], 3));
+        let s = Surface {
+            e: Vec3::zeros(),
+            e_dot: Vec3::zeros(),
+            s: Vec3::new(0.1, -0.2, 0.3),
+        };
+        assert_eq!(n.input_on(&s, 0)[0], 0.1);
+        assert_eq!(n.input_on(&s, 1)[0], -0.2);
+        assert_eq!(n.input(&s)[0], 0.3);
+        let paper = RbfNetwork::new(&RbfParams::default(), &PtsmcPosition::default());
+        assert_eq!((paper.axes(), paper.states()), (&[2usize][..], 5));
     }
 }

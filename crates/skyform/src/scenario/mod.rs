@@ -535,9 +535,15 @@ impl ScenarioFile {
         let estimator = c.estimator.as_ref().map(|EstimatorFile::Rbf(p)| {
             let gains = match &c.position {
                 PositionLaw::Ptsmc(g) => *g,
-                PositionLaw::Ftsmc(_) | PositionLaw::Se3(_) | PositionLaw::Skyform(_) => {
-                    PtsmcPosition::default()
-                }
+                // the skyform design's reaching law has the same (T_c2, α₂, β₂, η₂)
+                PositionLaw::Skyform(g) => PtsmcPosition {
+                    tc2: g.tc2,
+                    alpha2: g.alpha2,
+                    beta2: g.beta2,
+                    eta2: g.eta2,
+                    ..PtsmcPosition::default()
+                },
+                PositionLaw::Ftsmc(_) | PositionLaw::Se3(_) => PtsmcPosition::default(),
             };
             RbfNetwork::new(p, &gains)
         });

@@ -104,9 +104,9 @@ impl World {
             .controller
             .estimator
             .as_ref()
-            .map_or(0, RbfNetwork::nodes);
+            .map_or(0, RbfNetwork::states);
         assert!(
-            nodes <= MAX_NODES,
+            nodes <= 3 * MAX_NODES,
             "RBF node count is validated by the scenario"
         );
         let dp = setup.plant.dim();
@@ -570,10 +570,14 @@ fn evaluate_agent(
     let mut f_hat = Vec3::zeros();
     if let Some(net) = &c.estimator {
         let mut h = [0.0; MAX_NODES];
-        let h = &mut h[..net.nodes()];
-        net.hidden(&net.input(&surface), h);
-        f_hat.z = RbfNetwork::estimate(weights, h);
-        net.drive(h, surface.s.z, drive);
+        let n = net.nodes();
+        let h = &mut h[..n];
+        // one copy per estimated axis: z only in the paper (eq 13-14)
+        for (j, &k) in net.axes().iter().enumerate() {
+            net.hidden(&net.input_on(&surface, k), h);
+            f_hat[k] = RbfNetwork::estimate(&weights[j * n..(j + 1) * n], h);
+            net.drive(h, surface.s[k], &mut drive[j * n..(j + 1) * n]);
+        }
     }
     let model = setup.plant.nominal();
     let u = c.position.control(&model, &surface, &kin, &desired, &f_hat);

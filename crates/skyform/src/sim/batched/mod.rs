@@ -106,6 +106,9 @@ impl Batched {
         let AttitudeLaw::Ptsmc(attitude) = c.attitude else {
             return Err("the batched kernel has the PTSMC attitude law only");
         };
+        if c.estimator.as_ref().is_some_and(|n| n.axes().len() != 1) {
+            return Err("the batched kernel estimates f_z only");
+        }
         if c.governor.is_some() {
             return Err("the batched kernel has no reference governor");
         }
