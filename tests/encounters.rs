@@ -75,3 +75,194 @@ fn crossing_at_90_degrees_is_captured_with_every_paper_rule_and_detour() {
         assert!(e.open_at_end && e.closest < 1.5, "{r}: {e:?}");
     }
 }
+
+#[test]
+fn keep_right_passes_both_cases_and_the_cbf_baseline_deadlocks_the_swap() {
+    for name in ["encounter-swap-2.toml", "encounter-cross-90.toml"] {
+        let s = run_with(name, &rule("keep-right"));
+        assert_eq!(s.avoidance_failure(), None, "{name}");
+        assert_eq!(s.separation_violations(), 0, "{name}");
+        let e = &s.encounters[0];
+        // passed: the encounter closed; ≥ 1.3 m apart (measured 2.16 / 2.42 m)
+        assert!(!e.open_at_end && e.closest > 1.3, "{name}: {e:?}");
+    }
+    // the CBF filter as published has no symmetry breaking: the exact swap stalls
+    let s = run_with("encounter-swap-2.toml", &rule("cbf"));
+    assert_eq!(s.deadlocked(), 2);
+    assert_eq!(s.separation_violations(), 0, "but it keeps them apart");
+}
+
+type Agent = ([f64; 3], [f64; 3]);
+
+fn two_agents(a: Agent, b: Agent) -> String {
+    let v = |x: [f64; 3]| format!("[{:?}, {:?}, {:?}]", x[0], x[1], x[2]);
+    format!(
+        "[simulation]\nduration = 60.0\n[reference]\nkind = \"line\"\nstart = {}\nvelocity = {}\n\
+         [formation]\noffsets = [[0.0, 0.0, 0.0]]\nreferences = [{{ kind = \"line\", start = {}, velocity = {} }}]\n\
+         [initial]\nfrom_reference = true\n[planner]\n[planner.virtual_force]\nrule = \"keep-right\"\n",
+        v(a.0),
+        v(a.1),
+        v(b.0),
+        v(b.1)
+    )
+}
+
+/// (stuck, captured, min distance, per-encounter delay) per agent, in the given order.
+fn outcome(text: &str, order: [usize; 2]) -> Vec<(bool, bool, f64, f64)> {
+    let s = Scenario::from_toml(text).expect("valid");
+    let r = simulate(&s.variants[0].file).1;
+    assert_eq!(r.encounters.len(), 1);
+    order
+        .iter()
+        .map(|&i| {
+            let f = r.agents[i].formation.as_ref().unwrap();
+            let d = r.encounters[0].delay[i];
+            (f.stuck, f.captured, f.min_agent_distance.unwrap(), d)
+        })
+        .collect()
+}
+
+fn close(a: &[(bool, bool, f64, f64)], b: &[(bool, bool, f64, f64)], tol: f64, what: &str) {
+    for (x, y) in a.iter().zip(b) {
+        assert_eq!((x.0, x.1), (y.0, y.1), "{what}: flags");
+        assert!(
+            (x.2 - y.2).abs() <= tol,
+            "{what}: separation {x:?} vs {y:?}"
+        );
+        assert!(
+            (x.3 - y.3).abs() <= 10.0 * tol,
+            "{what}: delay {x:?} vs {y:?}"
+        );
+    }
+}
+
+#[test]
+fn keep_right_does_not_depend_on_agent_order_rotation_about_z_or_a_horizontal_mirror() {
+    // a 60° crossing with a 0.5 m height difference: no symmetry of its own
+    let t = 60f64.to_radians();
+    let a: Agent = ([-20.0, 0.0, 10.0], [1.0, 0.0, 0.0]);
+    let b: Agent = (
+        [-20.0 * t.cos(), -20.0 * t.sin(), 10.5],
+        [t.cos(), t.sin(), 0.0],
+    );
+    let base = outcome(&two_agents(a, b), [0, 1]);
+    assert!(!base[0].0 && !base[0].1 && base[0].2 > 1.0, "{base:?}");
+    // agents relabelled: the same numbers, bit for bit (one neighbour each, no sum order)
+    let swapped = outcome(&two_agents(b, a), [1, 0]);
+    assert_eq!(base, swapped, "agent order");
+    // rotated about z by 37° (and 90°): the planner is equivariant; the flown vehicle keeps
+    // ψ_d = 0, so its attitude loop is not, and the flown distances differ by the PTSMC
+    // limit cycle's few mm (README: 2–6 mm per agent), hence 1 cm; passing on the other
+    // side would differ by metres
+    for deg in [37.0f64, 90.0] {
+        let (c, s) = (deg.to_radians().cos(), deg.to_radians().sin());
+        let rot = |x: [f64; 3]| [c * x[0] - s * x[1], s * x[0] + c * x[1], x[2]];
+        let r = |g: Agent| (rot(g.0), rot(g.1));
+        close(
+            &base,
+            &outcome(&two_agents(r(a), r(b)), [0, 1]),
+            1e-2,
+            &format!("rotated {deg}°"),
+        );
+    }
+    // mirrored in the horizontal plane z = 10.25 (the upper agent becomes the lower one):
+    // r̂ = ĥ × ẑ is equivariant under z → −z; gravity is not, hence the tolerance
+    let m = |g: Agent| ([g.0[0], g.0[1], 20.5 - g.0[2]], [g.1[0], g.1[1], -g.1[2]]);
+    close(
+        &base,
+        &outcome(&two_agents(m(a), m(b)), [0, 1]),
+        1e-2,
+        "mirrored z",
+    );
+    // a mirror in a vertical plane turns "pass on the right" into "pass on the left": the
+    // convention is a handedness, so the mirrored scene is only equivalent to the original
+    // flown with the opposite convention (docs/encounters.md); it is not asserted equal
+}
+
+#[test]
+fn keep_right_passes_circle_and_sphere_swaps_without_deadlock_capture_or_violation() {
+    // a subset of the shipped benchmark (docs/encounters.md runs all 27 cases): the
+    // symmetric swaps where the paper's rules and the CBF baseline deadlock
+    for (file, keep) in [
+        ("encounter-circle.toml", &["n3", "n4", "n8"][..]),
+        ("encounter-sphere.toml", &["n6"][..]),
+    ] {
+        let text = std::fs::read_to_string(scenario_path(file)).unwrap();
+        let s = Scenario::from_toml_with(
+            &text,
+            &[(
+                "planner.virtual_force.rule".into(),
+                toml::Value::String("keep-right".into()),
+            )],
+        )
+        .unwrap();
+        for v in s
+            .variants
+            .iter()
+            .filter(|v| keep.contains(&v.name.as_str()))
+        {
+            let r = simulate(&v.file).1;
+            assert_eq!(r.status, "completed", "{file} {}", v.name);
+            assert_eq!(r.avoidance_failure(), None, "{file} {}", v.name);
+            assert_eq!(r.separation_violations(), 0, "{file} {}", v.name);
+            assert!(
+                r.encounters.iter().all(|e| !e.open_at_end),
+                "{file} {}",
+                v.name
+            );
+        }
+    }
+}
+
+#[test]
+fn random_encounter_draws_are_validated_with_the_field_and_range() {
+    let text = std::fs::read_to_string(scenario_path("montecarlo-encounters.toml")).unwrap();
+    for (path, value, field) in [
+        (
+            "montecarlo.encounter.speed",
+            "[0.0, 2.0]",
+            "montecarlo.encounter.speed",
+        ),
+        (
+            "montecarlo.encounter.timing",
+            "[-30.0, 1.0]",
+            "montecarlo.encounter.meet_time",
+        ),
+        (
+            "montecarlo.encounter.heading_deg",
+            "[10.0, 10.0]",
+            "montecarlo.encounter.heading_deg",
+        ),
+    ] {
+        let v: toml::Value = toml::from_str(&format!("x = {value}")).unwrap();
+        let e = Scenario::from_toml_with(&text, &[(path.into(), v["x"].clone())])
+            .err()
+            .unwrap_or_else(|| panic!("{path} = {value} accepted"));
+        assert!(e.to_string().contains(field), "{path}: {e}");
+    }
+}
+
+#[test]
+fn keep_right_passes_150_random_encounters() {
+    // the release certificate of docs/encounters.md, small: 150 draws of the shipped
+    // random-encounter scenario (seed 1) under keep-right; the 1 000-draw figures are in
+    // the docs. Every sample must pass; most must be real encounters (closer than R_ς).
+    use skyform::montecarlo::{checked_draw, fly, spec_for, Drawer};
+    let text = std::fs::read_to_string(scenario_path("montecarlo-encounters.toml")).unwrap();
+    let s = Scenario::from_toml(&text).unwrap();
+    let spec = spec_for(&s, None, None).unwrap();
+    let v = s.variants.iter().find(|v| v.name == "keep-right").unwrap();
+    let drawer = Drawer::new(&spec, &v.file);
+    let (mut close, mut failed) = (0, Vec::new());
+    for i in 0..150 {
+        let (_, file) = checked_draw(&drawer, &v.name, spec.seed, i).unwrap();
+        let flight = fly(&file, &mut []).unwrap();
+        let a = flight.avoidance.expect("a planner");
+        close += usize::from(a.min_separation.is_some_and(|d| d < 5.0));
+        if !flight.passed() {
+            failed.push((i, a));
+        }
+    }
+    assert!(failed.is_empty(), "{failed:?}");
+    assert!(close > 120, "only {close} of 150 draws came within 5 m");
+}

@@ -40,6 +40,9 @@ struct McFile<'a> {
     position_error: PositionError,
     #[serde(flatten)]
     tally: &'a Tally,
+    /// Random encounters only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    encounters: Option<skyform::montecarlo::EncounterRates>,
 }
 
 /// One variant's line of `comparison.json`.
@@ -143,6 +146,21 @@ fn write_samples(path: &Path, header: &[String], rows: &[SampleResult]) -> Resul
             Some((t, q)) => rec.extend([t.to_string(), q.clone()]),
             None => rec.extend([String::new(), String::new()]),
         }
+        if header.last().map(String::as_str)
+            == skyform::montecarlo::ENCOUNTER_COLUMNS.last().copied()
+        {
+            match &r.avoidance {
+                Some(a) => rec.extend([
+                    a.deadlocked.to_string(),
+                    a.captured.to_string(),
+                    a.violations.to_string(),
+                    a.min_separation.map_or(String::new(), |d| d.to_string()),
+                    a.mean_delay.to_string(),
+                    a.path_overhead.to_string(),
+                ]),
+                None => rec.extend(std::iter::repeat_n(String::new(), 6)),
+            }
+        }
         w.write_record(&rec).map_err(err)?;
     }
     w.flush()
@@ -167,10 +185,34 @@ fn read_samples(path: &Path, header: &[String]) -> Result<Vec<SampleResult>, Fai
         s.parse()
             .map_err(|_| bad(format!("`{s}` in column {what} is not a number")))
     };
+    let encounter =
+        header.last().map(String::as_str) == skyform::montecarlo::ENCOUNTER_COLUMNS.last().copied();
     let mut rows = Vec::new();
     for rec in r.records() {
         let rec = rec.map_err(|e| bad(e.to_string()))?;
-        let n = rec.len();
+        let n = rec.len() - if encounter { 6 } else { 0 };
+        let count = |k: usize| -> Result<usize, Failure> {
+            rec[k].parse().map_err(|_| {
+                bad(format!(
+                    "`{}` in column {} is not a count",
+                    &rec[k], header[k]
+                ))
+            })
+        };
+        let avoidance = match encounter && !rec[n].is_empty() {
+            false => None,
+            true => Some(skyform::montecarlo::Avoidance {
+                deadlocked: count(n)?,
+                captured: count(n + 1)?,
+                violations: count(n + 2)?,
+                min_separation: match &rec[n + 3] {
+                    "" => None,
+                    s => Some(f(s, "min_separation")?),
+                },
+                mean_delay: f(&rec[n + 4], "mean_delay")?,
+                path_overhead: f(&rec[n + 5], "path_overhead")?,
+            }),
+        };
         let sample = rec[0]
             .parse()
             .map_err(|_| bad(format!("`{}` is not a sample index", &rec[0])))?;
@@ -195,6 +237,7 @@ fn read_samples(path: &Path, header: &[String]) -> Result<Vec<SampleResult>, Fai
                 "" => None,
                 t => Some((f(t, "divergence_t")?, rec[n - 1].to_string())),
             },
+            avoidance,
         });
     }
     Ok(rows)
@@ -259,6 +302,11 @@ pub(super) fn finalize(
                 seed: plan.seed,
                 position_error: plan.spec.position_error,
                 tally: &tally,
+                encounters: vp
+                    .drawer
+                    .encounter()
+                    .then(|| skyform::montecarlo::EncounterRates::of(rows))
+                    .flatten(),
             },
         )?;
         write_worst(&vdir, plan, v, rows)?;

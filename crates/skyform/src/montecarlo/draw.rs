@@ -12,7 +12,7 @@ const SEED_LIMIT: u64 = 1 << 53;
 
 /// The uniform numbers of one sample in [0, 1), always drawn in this order whatever is
 /// enabled (so enabling one quantity does not change the others).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Uniforms {
     direction: [f64; 2],
     radius: f64,
@@ -25,10 +25,12 @@ struct Uniforms {
     motor: f64,
     disturbance: f64,
     seed: u64,
+    /// per agent: heading, speed, timing, altitude (drawn after everything else)
+    encounter: Vec<[f64; 4]>,
 }
 
 impl Uniforms {
-    fn new(seed: u64, sample: u64) -> Self {
+    fn new(seed: u64, sample: u64, agents: usize) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(sample);
         let mut u = || rng.random::<f64>();
@@ -39,7 +41,14 @@ impl Uniforms {
         let rate = [u(), u(), u()];
         let (mass, inertia, drag, motor, disturbance) = (u(), u(), u(), u(), u());
         let seed = rng.random_range(0..SEED_LIMIT);
+        let encounter = (0..agents)
+            .map(|_| {
+                let mut u = || rng.random::<f64>();
+                [u(), u(), u(), u()]
+            })
+            .collect();
         Self {
+            encounter,
             direction,
             radius,
             velocity,
@@ -68,6 +77,8 @@ pub struct Draw {
     pub e0: f64,
     /// The drawn values, one per column.
     pub values: Vec<f64>,
+    /// A random-encounter draw (judged by [`super::Flight::passed`]).
+    pub encounter: bool,
 }
 
 /// Draws samples for one (validated) scenario variant.
@@ -77,6 +88,7 @@ pub struct Drawer {
     base: ScenarioFile,
     start: Vec3,
     columns: Vec<String>,
+    agents: usize,
 }
 
 fn vec_columns(out: &mut Vec<String>, path: &str) {
@@ -87,7 +99,19 @@ impl Drawer {
     /// A drawer of `spec` over the variant `base`.
     pub fn new(spec: &MonteCarloFile, base: &ScenarioFile) -> Self {
         let mut columns = Vec::new();
-        vec_columns(&mut columns, "initial.position");
+        let agents = base.agent_offsets().len();
+        if spec.encounter.is_some() {
+            for k in 0..agents {
+                let path = match k {
+                    0 => "reference".to_string(),
+                    k => format!("formation.references[{}]", k - 1),
+                };
+                vec_columns(&mut columns, &format!("{path}.start"));
+                vec_columns(&mut columns, &format!("{path}.velocity"));
+            }
+        } else {
+            vec_columns(&mut columns, "initial.position");
+        }
         if spec.velocity.is_some() {
             vec_columns(&mut columns, "initial.velocity");
         }
@@ -117,7 +141,13 @@ impl Drawer {
             start: base.reference.eval(0.0).p,
             base: base.clone(),
             columns,
+            agents,
         }
+    }
+
+    /// Random encounters are drawn.
+    pub fn encounter(&self) -> bool {
+        self.spec.encounter.is_some()
     }
 
     /// The variant the draws are written into.
@@ -132,7 +162,15 @@ impl Drawer {
 
     /// The draws of sample `sample` under `seed`.
     pub fn draw(&self, seed: u64, sample: u64) -> Draw {
-        let u = Uniforms::new(seed, sample);
+        let u = Uniforms::new(
+            seed,
+            sample,
+            if self.spec.encounter.is_some() {
+                self.agents
+            } else {
+                0
+            },
+        );
         let s = &self.spec;
         let b = &self.base;
         // direction uniform on the sphere: z uniform in [-1, 1], azimuth uniform
@@ -148,8 +186,21 @@ impl Drawer {
             PositionError::Fixed { value } => value,
         };
         let p = self.start + dir * r;
-        let mut values: Vec<f64> = p.iter().copied().collect();
-        let e0 = (p - self.start).norm();
+        let (mut values, e0): (Vec<f64>, f64) = match &s.encounter {
+            // each agent: start = point + (0, 0, altitude) − velocity·(meet_time + timing)
+            Some(e) => {
+                let mut v = Vec::with_capacity(6 * self.agents);
+                for x in &u.encounter {
+                    let h = lerp(e.heading_deg, x[0]).to_radians();
+                    let vel = Vec3::new(h.cos(), h.sin(), 0.0) * lerp(e.speed, x[1]);
+                    let meet = Vec3::from(e.point) + Vec3::z() * lerp(e.altitude, x[3]);
+                    let start = meet - vel * (e.meet_time + lerp(e.timing, x[2]));
+                    v.extend(start.iter().chain(vel.iter()).copied());
+                }
+                (v, 0.0)
+            }
+            None => (p.iter().copied().collect(), (p - self.start).norm()),
+        };
         let mut offsets = |on: Option<[f64; 2]>, base: [f64; 3], us: [f64; 3]| {
             if let Some(range) = on {
                 values.extend((0..3).map(|k| base[k] + lerp(range, us[k])));
@@ -177,7 +228,12 @@ impl Drawer {
         if s.gust_seed {
             values.push(u.seed as f64);
         }
-        Draw { sample, e0, values }
+        Draw {
+            sample,
+            e0,
+            values,
+            encounter: s.encounter.is_some(),
+        }
     }
 
     /// The variant's scenario with `draw` written in (and no `[montecarlo]` table): a
@@ -189,7 +245,19 @@ impl Drawer {
         let mut v = draw.values.iter().copied();
         let mut next = || v.next().expect("one value per column");
         let s = &self.spec;
-        f.initial.position = [next(), next(), next()];
+        if s.encounter.is_some() {
+            // agents start on their drawn references
+            f.initial.from_reference = true;
+            let mut line = || {
+                let start = [next(), next(), next()];
+                let velocity = [next(), next(), next()];
+                crate::reference::Reference::Line { start, velocity }
+            };
+            f.reference = line();
+            f.formation.references = (1..self.agents).map(|_| line()).collect();
+        } else {
+            f.initial.position = [next(), next(), next()];
+        }
         if s.velocity.is_some() {
             f.initial.velocity = [next(), next(), next()];
         }

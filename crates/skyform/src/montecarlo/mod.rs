@@ -18,7 +18,9 @@ pub mod spec;
 pub mod stats;
 
 pub use draw::{Draw, Drawer};
-pub use plan::{checked_draw, columns, spec_for};
+pub use plan::{checked_draw, columns, spec_for, ENCOUNTER_COLUMNS};
 pub use sample::{fly, Avoidance, Flight, SampleResult};
-pub use spec::{MonteCarloFile, PositionError};
-pub use stats::{bin_edges, pair_counts, wilson95, worst_order, PairCounts, Tally};
+pub use spec::{EncounterDraw, MonteCarloFile, PositionError};
+pub use stats::{
+    bin_edges, pair_counts, wilson95, worst_order, EncounterRates, Mean, PairCounts, Rate, Tally,
+};

@@ -67,12 +67,30 @@ pub fn checked_draw(
 }
 
 /// The columns of `samples.csv`: sample, e0, status, settling_time, within_bound, the
-/// drawn quantities, divergence_t, divergence_quantity.
+/// drawn quantities, divergence_t, divergence_quantity, and for random encounters
+/// [`ENCOUNTER_COLUMNS`].
 pub fn columns(drawer: &Drawer) -> Vec<String> {
+    let extra: &[&str] = if drawer.encounter() {
+        &ENCOUNTER_COLUMNS
+    } else {
+        &[]
+    };
     ["sample", "e0", "status", "settling_time", "within_bound"]
         .into_iter()
         .map(str::to_string)
         .chain(drawer.columns().iter().cloned())
         .chain(["divergence_t", "divergence_quantity"].map(str::to_string))
+        .chain(extra.iter().map(|c| c.to_string()))
         .collect()
 }
+
+/// The last columns of a random-encounter `samples.csv` ([`super::Avoidance`]; empty
+/// when the sample diverged).
+pub const ENCOUNTER_COLUMNS: [&str; 6] = [
+    "deadlocked",
+    "captured",
+    "violations",
+    "min_separation",
+    "mean_delay",
+    "path_overhead",
+];

@@ -106,6 +106,12 @@ impl Avoidance {
 }
 
 impl Flight {
+    /// A random-encounter sample passes: completed, no deadlock, no capture, no
+    /// separation violation (settling is not judged).
+    pub fn passed(&self) -> bool {
+        self.divergence.is_none() && self.avoidance.is_some_and(|a| a.ok() && a.violations == 0)
+    }
+
     /// Completed and settled no later than the bound.
     pub fn within_bound(&self) -> bool {
         self.divergence.is_none()
@@ -172,6 +178,8 @@ pub struct SampleResult {
     pub values: Vec<f64>,
     /// Time (s) and quantity of the divergence, if any.
     pub divergence: Option<(f64, String)>,
+    /// Random encounters only: how the agents avoided each other (`None` if diverged).
+    pub avoidance: Option<Avoidance>,
 }
 
 impl SampleResult {
@@ -182,7 +190,16 @@ impl SampleResult {
             e0: draw.e0,
             completed: flight.divergence.is_none(),
             settling_time: flight.settling_time,
-            within_bound: flight.within_bound(),
+            within_bound: if draw.encounter {
+                flight.passed()
+            } else {
+                flight.within_bound()
+            },
+            avoidance: if draw.encounter {
+                flight.avoidance
+            } else {
+                None
+            },
             values: draw.values,
             divergence: flight
                 .divergence

@@ -51,6 +51,42 @@ impl PositionError {
     }
 }
 
+/// Random encounters (`[montecarlo.encounter]`, skyform's, issue 18): every agent gets a
+/// straight reference through a common meeting point, with its own heading, speed,
+/// timing and altitude drawn uniformly; agent k passes `point` + (0, 0, altitude_k) at
+/// t = `meet_time` + timing_k. Replaces the initial-position draw (agents start on their
+/// references); a sample passes when it completes without a deadlock, a capture or a
+/// separation violation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EncounterDraw {
+    /// Meeting point (m). Default [0, 0, 10].
+    pub point: [f64; 3],
+    /// When the agents reach it with zero timing offset (s). Default 20.
+    pub meet_time: f64,
+    /// Heading of travel in the horizontal plane, from +x (deg). Default [0, 360].
+    pub heading_deg: [f64; 2],
+    /// Speed (m/s). Default [0.5, 2].
+    pub speed: [f64; 2],
+    /// Timing offset (s). Default [-3, 3].
+    pub timing: [f64; 2],
+    /// Altitude offset (m). Default [-1, 1].
+    pub altitude: [f64; 2],
+}
+
+impl Default for EncounterDraw {
+    fn default() -> Self {
+        Self {
+            point: [0.0, 0.0, 10.0],
+            meet_time: 20.0,
+            heading_deg: [0.0, 360.0],
+            speed: [0.5, 2.0],
+            timing: [-3.0, 3.0],
+            altitude: [-1.0, 1.0],
+        }
+    }
+}
+
 /// What `skyform montecarlo` draws per sample (`[montecarlo]`). Every range is `[lo, hi]`
 /// with lo < hi, drawn uniformly; `None` draws nothing for that quantity.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -84,6 +120,8 @@ pub struct MonteCarloFile {
     pub disturbance_scale: Option<[f64; 2]>,
     /// Draw the scenario `seed` (the gusts) per sample. Default false.
     pub gust_seed: bool,
+    /// Random encounters instead of random starts (see [`EncounterDraw`]).
+    pub encounter: Option<EncounterDraw>,
 }
 
 impl Default for MonteCarloFile {
@@ -103,6 +141,7 @@ impl Default for MonteCarloFile {
             motor_time_constant: None,
             disturbance_scale: None,
             gust_seed: false,
+            encounter: None,
         }
     }
 }
@@ -209,6 +248,55 @@ impl MonteCarloFile {
             // RK4 on the motor lag needs τ_m ≥ dt (as vehicle.rotors.time_constant)
             let dt = f.simulation.dt;
             range(&mut out, "motor_time_constant", r, Some((dt, true)), " s");
+        }
+        if let Some(e) = &self.encounter {
+            if !e.point.iter().all(|x| x.is_finite()) {
+                out.push((
+                    "montecarlo.encounter.point".into(),
+                    format!(
+                        "= {:?} m is not finite; allowed three finite numbers",
+                        e.point
+                    ),
+                ));
+            }
+            range(
+                &mut out,
+                "encounter.heading_deg",
+                e.heading_deg,
+                None,
+                " deg",
+            );
+            range(
+                &mut out,
+                "encounter.speed",
+                e.speed,
+                Some((0.0, false)),
+                " m/s",
+            );
+            range(&mut out, "encounter.timing", e.timing, None, " s");
+            range(&mut out, "encounter.altitude", e.altitude, None, " m");
+            let earliest = e.meet_time + e.timing[0];
+            if !(e.meet_time.is_finite() && earliest > 0.0) {
+                out.push((
+                    "montecarlo.encounter.meet_time".into(),
+                    format!(
+                        "= {} s with timing from {} s meets before the start; allowed meet_time + timing[0] > 0 s",
+                        e.meet_time, e.timing[0]
+                    ),
+                ));
+            }
+            if f.planner.is_none() {
+                out.push((
+                    "montecarlo.encounter".into(),
+                    "needs a [planner]: without one the agents do not avoid each other".into(),
+                ));
+            }
+            if f.formation.lattice.is_some() {
+                out.push((
+                    "montecarlo.encounter".into(),
+                    "cannot draw references for a [formation.lattice]; allowed only with [formation] offsets".into(),
+                ));
+            }
         }
         let rigid = f.vehicle.model != PlantModel::Paper;
         for (key, given) in [

@@ -253,7 +253,34 @@ mod tests {
             within_bound: within,
             values: Vec::new(),
             divergence: None,
+            avoidance: None,
         }
+    }
+
+    #[test]
+    fn encounter_rates_count_a_diverged_sample_as_a_deadlock_and_average_the_rest() {
+        use crate::montecarlo::Avoidance;
+        let a = |captured, delay| Avoidance {
+            deadlocked: 0,
+            captured,
+            violations: 0,
+            min_separation: Some(2.0),
+            mean_delay: delay,
+            path_overhead: 0.0,
+        };
+        let mut rows = vec![row(0, 0.0, true), row(1, 0.0, false), row(2, 0.0, false)];
+        rows[0].avoidance = Some(a(0, 1.0));
+        rows[1].avoidance = Some(a(1, 3.0));
+        rows[2].completed = false;
+        let r = EncounterRates::of(&rows).unwrap();
+        assert_eq!(
+            (r.deadlock.count, r.capture.count, r.passed.count),
+            (1, 1, 1)
+        );
+        assert_eq!(r.mean_delay.mean, 2.0);
+        // s = √2, half-width 1.96·√2/√2
+        assert!((r.mean_delay.ci95[1] - 2.0 - 1.959964).abs() < 1e-12);
+        assert_eq!(r.min_separation, Some(2.0));
     }
 
     #[test]
@@ -289,5 +316,88 @@ mod tests {
         assert_eq!(bin_of(&e, 0.5), 1);
         assert_eq!(bin_of(&e, 10.0), 2);
         assert_eq!(bin_of(&e, 0.009), 0);
+    }
+}
+
+/// A rate with its Wilson 95 % interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Rate {
+    /// Samples counted.
+    pub count: u64,
+    /// count / samples.
+    pub rate: f64,
+    /// Wilson 95 % interval.
+    pub wilson95: [f64; 2],
+}
+
+/// A mean with its normal-approximation 95 % interval, mean ± 1.96 s/√n.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Mean {
+    /// Mean.
+    pub mean: f64,
+    /// [mean − 1.96 s/√n, mean + 1.96 s/√n] (the mean twice for n < 2).
+    pub ci95: [f64; 2],
+}
+
+fn mean(xs: &[f64]) -> Mean {
+    let n = xs.len() as f64;
+    let m = xs.iter().sum::<f64>() / n.max(1.0);
+    let half = if xs.len() > 1 {
+        let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+        1.959964 * (var / n).sqrt()
+    } else {
+        0.0
+    };
+    Mean {
+        mean: m,
+        ci95: [m - half, m + half],
+    }
+}
+
+/// The random-encounter rates of one variant (`montecarlo.json` `encounters`): a
+/// diverged sample counts as deadlocked (it did not pass) and is left out of the means.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EncounterRates {
+    /// Samples with a deadlocked agent (or diverged).
+    pub deadlock: Rate,
+    /// Samples with a captured agent.
+    pub capture: Rate,
+    /// Samples with a separation violation.
+    pub separation_violation: Rate,
+    /// Samples that passed (none of the three, completed).
+    pub passed: Rate,
+    /// Closest separation over all samples (m).
+    pub min_separation: Option<f64>,
+    /// Mean final along-track delay per agent (s).
+    pub mean_delay: Mean,
+    /// Mean path-length overhead (flown / reference − 1).
+    pub path_overhead: Mean,
+}
+
+impl EncounterRates {
+    /// The rates of random-encounter rows (`None` for no rows).
+    pub fn of(rows: &[SampleResult]) -> Option<Self> {
+        if rows.is_empty() {
+            return None;
+        }
+        let n = rows.len() as u64;
+        let rate = |f: &dyn Fn(&SampleResult) -> bool| {
+            let count = rows.iter().filter(|r| f(r)).count() as u64;
+            Rate {
+                count,
+                rate: count as f64 / n as f64,
+                wilson95: wilson95(count, n).unwrap_or([0.0, 1.0]),
+            }
+        };
+        let a: Vec<_> = rows.iter().filter_map(|r| r.avoidance).collect();
+        Some(Self {
+            deadlock: rate(&|r| r.avoidance.is_none_or(|a| a.deadlocked > 0)),
+            capture: rate(&|r| r.avoidance.is_some_and(|a| a.captured > 0)),
+            separation_violation: rate(&|r| r.avoidance.is_some_and(|a| a.violations > 0)),
+            passed: rate(&|r| r.within_bound),
+            min_separation: a.iter().filter_map(|a| a.min_separation).reduce(f64::min),
+            mean_delay: mean(&a.iter().map(|a| a.mean_delay).collect::<Vec<_>>()),
+            path_overhead: mean(&a.iter().map(|a| a.path_overhead).collect::<Vec<_>>()),
+        })
     }
 }

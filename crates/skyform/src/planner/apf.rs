@@ -3,7 +3,9 @@
 //! Per agent: ξ̇₁ᵈ = ξ₂ᵈ, ξ̇₂ᵈ = Γ (eq 15) with
 //! Γ = c₁(ξ₁ʳ − ξ₁ᵈ) + c₂(ξ₂ʳ − ξ₂ᵈ) + ς + ς_o + ι + ι_o (eq 16).
 
-use super::grid::SphereIndex;
+use super::cbf::{self, CbfParams};
+use super::grid::{NeighbourGrid, SphereIndex};
+use super::keep_right::{self, Gate};
 use crate::math::{angle_between, norm, Vec3};
 use crate::reference::RefPoint;
 use serde::{Deserialize, Serialize};
@@ -25,6 +27,19 @@ pub enum VirtualForceRule {
     /// along the reference's direction of travel projected onto the plane ⊥ ς (fallback:
     /// ẑ ⊥ ς for obstacles, ς × ẑ for agents): the plan slides round the obstacle.
     Detour,
+    /// [skyform, ours, beyond the spec] between agents a pairwise antisymmetric force that
+    /// passes every pair on the right ([`super::keep_right`]); obstacles as `detour`.
+    KeepRight,
+    /// [baseline from the literature] between agents no repulsion and no ι but the CBF
+    /// safety filter of Wang, Ames & Egerstedt 2017 ([`super::cbf`]); obstacles as `detour`.
+    Cbf,
+}
+
+impl VirtualForceRule {
+    /// Obstacles are handled as `detour` handles them (attraction kept while ι acts).
+    fn detours(self) -> bool {
+        matches!(self, Self::Detour | Self::KeepRight | Self::Cbf)
+    }
 }
 
 /// Virtual-force settings.
@@ -39,6 +54,8 @@ pub struct VirtualForce {
     pub alpha_deg: f64,
     /// Threshold β for obstacle repulsion (degrees). Paper: 10.
     pub beta_deg: f64,
+    /// When the `keep-right` force acts ([`Gate`]). Default `pressing`.
+    pub gate: Gate,
 }
 
 impl Default for VirtualForce {
@@ -48,6 +65,7 @@ impl Default for VirtualForce {
             rule: VirtualForceRule::HeadOn,
             alpha_deg: 10.0,
             beta_deg: 10.0,
+            gate: Gate::Pressing,
         }
     }
 }
@@ -73,6 +91,20 @@ pub struct ApfParams {
     pub attraction_limit: Option<f64>,
     /// The virtual force.
     pub virtual_force: VirtualForce,
+    /// The CBF safety filter (rule `cbf` only).
+    pub cbf: CbfParams,
+}
+
+/// The other agents' planned states, for the inter-agent terms: positions, velocities and
+/// the grid over the positions (cell = R_ς).
+#[derive(Debug, Clone, Copy)]
+pub struct Neighbours<'a> {
+    /// Planned positions ξ_j, all agents.
+    pub p: &'a [Vec3],
+    /// Planned velocities ξ̇_j, all agents.
+    pub v: &'a [Vec3],
+    /// Grid over `p` with cell R_ς.
+    pub grid: &'a NeighbourGrid,
 }
 
 impl Default for ApfParams {
@@ -85,6 +117,7 @@ impl Default for ApfParams {
             min_distance: 0.1,
             attraction_limit: None,
             virtual_force: VirtualForce::default(),
+            cbf: CbfParams::default(),
         }
     }
 }
@@ -227,7 +260,9 @@ impl Apf {
         match vf.rule {
             VirtualForceRule::Paper => within(*push),
             VirtualForceRule::HeadOn => within(-push),
-            VirtualForceRule::Detour => attract.dot(push) < 0.0,
+            VirtualForceRule::Detour | VirtualForceRule::KeepRight | VirtualForceRule::Cbf => {
+                attract.dot(push) < 0.0
+            }
         }
     }
 
@@ -246,7 +281,7 @@ impl Apf {
         let dir = match self.params.virtual_force.rule {
             VirtualForceRule::Paper => right(),
             VirtualForceRule::HeadOn => climb(),
-            VirtualForceRule::Detour => {
+            VirtualForceRule::Detour | VirtualForceRule::KeepRight | VirtualForceRule::Cbf => {
                 let along = perp(travel);
                 if norm(&along) > 1e-3 * norm(travel) {
                     along
@@ -258,6 +293,68 @@ impl Apf {
             }
         };
         dir.normalize() * n
+    }
+
+    /// The held inter-agent term of agent `i` at planned state (`p`, `v`) and the
+    /// virtual-force mode for the coming step (both evaluated at its start): Σ ς_ij under
+    /// the paper's rules and `detour` (ι is added by [`Apf::acceleration`]), Σ (ς_ij + ι_ij)
+    /// under `keep-right`, the CBF correction Γ_safe − Γ⁰ under `cbf`.
+    pub fn interaction(
+        &self,
+        i: usize,
+        p: &Vec3,
+        v: &Vec3,
+        r: &RefPoint,
+        nb: &Neighbours<'_>,
+    ) -> (Vec3, VfMode) {
+        let obstacle_push = self.obstacle_push(p);
+        let vf = &self.params.virtual_force;
+        let attract = self.attraction(p, v, r);
+        match vf.rule {
+            VirtualForceRule::Cbf => {
+                let mut ks = Vec::new();
+                nb.grid.for_each_neighbour(nb.p, i, |j| {
+                    ks.push(self.params.cbf.constraint(p, v, &nb.p[j], &nb.v[j]));
+                });
+                let nominal = attract + obstacle_push;
+                let obstacle = self.triggers(v, &attract, &obstacle_push, vf.beta_deg);
+                let nominal = if obstacle {
+                    nominal + self.virtual_force(&obstacle_push, &r.v, true)
+                } else {
+                    nominal
+                };
+                let mode = VfMode {
+                    inter: false,
+                    obstacle,
+                };
+                (cbf::filter(&nominal, &ks) - nominal, mode)
+            }
+            VirtualForceRule::KeepRight => {
+                let mut term = Vec3::zeros();
+                let mut lateral = false;
+                nb.grid.for_each_neighbour(nb.p, i, |j| {
+                    let push = self.pair_push(p, &nb.p[j]);
+                    let iota = if vf.enabled {
+                        keep_right::lateral(p, v, &attract, &nb.p[j], &nb.v[j], &push, vf.gate)
+                    } else {
+                        Vec3::zeros()
+                    };
+                    lateral |= iota != Vec3::zeros();
+                    term += push + iota;
+                });
+                let mode = VfMode {
+                    inter: lateral,
+                    obstacle: self.triggers(v, &attract, &obstacle_push, vf.beta_deg),
+                };
+                (term, mode)
+            }
+            _ => {
+                let mut push = Vec3::zeros();
+                nb.grid
+                    .for_each_neighbour(nb.p, i, |j| push += self.pair_push(p, &nb.p[j]));
+                (push, self.mode(p, v, r, &push, &obstacle_push))
+            }
+        }
     }
 
     /// The virtual-force mode for the coming step (evaluated at its start).
@@ -288,15 +385,18 @@ impl Apf {
         mode: VfMode,
     ) -> Vec3 {
         let obs = self.obstacle_push(p);
+        let rule = self.params.virtual_force.rule;
         let mut g = inter_push + obs;
-        if mode.inter {
+        // keep-right's ι is in the held term already; cbf has none
+        if mode.inter && !matches!(rule, VirtualForceRule::KeepRight | VirtualForceRule::Cbf) {
             g += self.virtual_force(inter_push, &r.v, false);
         }
         if mode.obstacle {
             g += self.virtual_force(&obs, &r.v, true);
         }
-        // the paper's rules suspend the attraction (c₁ = c₂ = 0) while ι acts; detour keeps it
-        if !mode.any() || self.params.virtual_force.rule == VirtualForceRule::Detour {
+        // the paper's rules suspend the attraction (c₁ = c₂ = 0) while ι acts; detour,
+        // keep-right and cbf keep it
+        if !mode.any() || rule.detours() {
             g += self.attraction(p, v, r);
         }
         g

@@ -2,7 +2,11 @@
 //! and the uniform grid used to find neighbours.
 
 pub mod apf;
+pub mod cbf;
 pub mod grid;
+pub mod keep_right;
 
-pub use apf::{Apf, ApfParams, Obstacle, VfMode, VirtualForce, VirtualForceRule};
+pub use apf::{Apf, ApfParams, Neighbours, Obstacle, VfMode, VirtualForce, VirtualForceRule};
+pub use cbf::CbfParams;
 pub use grid::{NeighbourGrid, SphereIndex};
+pub use keep_right::Gate;

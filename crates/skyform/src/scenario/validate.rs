@@ -338,6 +338,9 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
         c.non_negative("planner.c2", p.c2, "1/s");
         c.non_negative("planner.k_rep", p.k_rep, "m^4/s^2");
         c.positive("planner.range", p.range, "m");
+        c.positive("planner.cbf.a_max", p.cbf.a_max, "m/s^2");
+        c.positive("planner.cbf.gamma", p.cbf.gamma, "");
+        c.positive("planner.cbf.safety_distance", p.cbf.safety_distance, "m");
         if p.range.is_finite() && p.range > 0.0 {
             c.range(
                 "planner.min_distance",

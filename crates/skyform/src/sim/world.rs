@@ -10,7 +10,7 @@ use crate::control::{
 use crate::estimator::rbf::MAX_NODES;
 use crate::estimator::RbfNetwork;
 use crate::math::Vec3;
-use crate::planner::{NeighbourGrid, VfMode};
+use crate::planner::{NeighbourGrid, Neighbours, VfMode};
 use crate::plant::{Actuation, Kinematics};
 use crate::reference::RefPoint;
 use rayon::prelude::*;
@@ -68,6 +68,7 @@ pub struct World {
     samples: Vec<Sample>,
     scratch: Scratch,
     planned: Vec<Vec3>,
+    planned_v: Vec<Vec3>,
     grid: NeighbourGrid,
     /// Commands supplied from outside the control chain, one per agent (or none).
     external: Vec<External>,
@@ -139,6 +140,7 @@ impl World {
             samples: vec![blank_sample(); n],
             scratch: Scratch::new(layout.dim),
             planned: vec![Vec3::zeros(); n],
+            planned_v: vec![Vec3::zeros(); n],
             grid: NeighbourGrid::new(),
             external: Vec::new(),
             buffers: batched::Buffers::new(layout.dim),
@@ -261,14 +263,23 @@ impl World {
         let l = self.layout;
         let n = self.agents();
         if let Some(apf) = &self.setup.planner {
-            for (p, x) in self.planned.iter_mut().zip(self.state.chunks(l.dim)) {
+            for ((p, v), x) in self
+                .planned
+                .iter_mut()
+                .zip(self.planned_v.iter_mut())
+                .zip(self.state.chunks(l.dim))
+            {
                 *p = v3(x, l.plan);
+                *v = v3(x, l.plan + 3);
             }
             self.grid.build(&self.planned, apf.params.range);
         }
         let setup = &self.setup;
-        let planned = &self.planned;
-        let grid = &self.grid;
+        let nb = Neighbours {
+            p: &self.planned,
+            v: &self.planned_v,
+            grid: &self.grid,
+        };
         let nodes = self.nodes;
         let external = &self.external;
         let stride = nodes.max(1);
@@ -290,7 +301,7 @@ impl World {
                     drive,
                     samples,
                 };
-                batched::evaluate(&cx, buf, (planned, grid), block)
+                batched::evaluate(&cx, buf, &nb, block)
             };
             let result = if parallel {
                 self.state
@@ -324,7 +335,7 @@ impl World {
             evaluate_agent(
                 setup,
                 l,
-                (planned, grid),
+                &nb,
                 i,
                 t,
                 x,
@@ -500,7 +511,7 @@ pub(super) fn check_limits(
 pub(super) fn plan_agent(
     setup: &WorldSetup,
     l: Layout,
-    (planned, grid): (&[Vec3], &NeighbourGrid),
+    nb: &Neighbours<'_>,
     i: usize,
     x: &[f64],
     reference: &RefPoint,
@@ -513,8 +524,7 @@ pub(super) fn plan_agent(
         Some(apf) => {
             let p = v3(x, l.plan);
             let v = v3(x, l.plan + 3);
-            grid.for_each_neighbour(planned, i, |j| inter_push += apf.pair_push(&p, &planned[j]));
-            mode = apf.mode(&p, &v, reference, &inter_push, &apf.obstacle_push(&p));
+            (inter_push, mode) = apf.interaction(i, &p, &v, reference, nb);
             let a = match external {
                 Some(External::Gamma(g)) => *g,
                 _ => apf.acceleration(&p, &v, reference, &inter_push, mode),
@@ -529,7 +539,7 @@ pub(super) fn plan_agent(
 fn evaluate_agent(
     setup: &WorldSetup,
     l: Layout,
-    (planned, grid): (&[Vec3], &NeighbourGrid),
+    nb: &Neighbours<'_>,
     i: usize,
     t: f64,
     x: &[f64],
@@ -553,8 +563,7 @@ fn evaluate_agent(
         return diverged(name, bad);
     }
     let reference = agent.reference_at(t);
-    let (desired, inter_push, mode) =
-        plan_agent(setup, l, (planned, grid), i, x, &reference, external);
+    let (desired, inter_push, mode) = plan_agent(setup, l, nb, i, x, &reference, external);
     // the reference governor without a planner (control::governor)
     let desired = match (&setup.planner, &c.governor) {
         (None, Some(g)) => g.shape(t, &agent.initial, &agent.reference_at(0.0), &desired),

@@ -172,7 +172,7 @@ macro_rules! dispatched {
 dispatched!(evaluate => evaluate_block(
     cx: &Ctx<'_>,
     buf: &mut Buffers,
-    nbr: (&[crate::math::Vec3], &crate::planner::NeighbourGrid),
+    nbr: &crate::planner::Neighbours<'_>,
     b: EvalBlock<'_>
 ) -> Option<crate::sim::Divergence>);
 

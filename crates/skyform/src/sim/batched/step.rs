@@ -11,7 +11,6 @@ use super::Batched;
 use crate::control::extract;
 use crate::estimator::rbf::MAX_NODES;
 use crate::math::Vec3;
-use crate::planner::NeighbourGrid;
 use crate::plant::{Actuation, Kinematics};
 use crate::reference::RefPoint;
 use crate::sim::world::{
@@ -54,7 +53,7 @@ pub(in crate::sim) struct EvalBlock<'a> {
 pub(in crate::sim) fn evaluate_block(
     cx: &Ctx<'_>,
     buf: &mut Buffers,
-    nbr: (&[Vec3], &NeighbourGrid),
+    nbr: &crate::planner::Neighbours<'_>,
     b: EvalBlock<'_>,
 ) -> Option<Divergence> {
     let (setup, l, kn) = (cx.setup, cx.layout, cx.kernel);
