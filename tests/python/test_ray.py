@@ -23,22 +23,23 @@ SCENARIO = ROOT / "scenarios" / "montecarlo-4.1.toml"
 SAMPLES, SEED = 24, 7
 
 
-def cli_rows(tmp: Path) -> dict[str, list[dict[str, str]]]:
+def cli_rows(tmp: Path, scenario: Path = SCENARIO, samples: int = SAMPLES,
+             seed: int = SEED) -> dict[str, list[dict[str, str]]]:
     assert BIN.exists(), f"{BIN} is missing: build it with `cargo build --release --bin skyform`"
     out = tmp / "mc"
-    proc = subprocess.run([str(BIN), "montecarlo", str(SCENARIO), "--samples", str(SAMPLES), "--seed", str(SEED),
+    proc = subprocess.run([str(BIN), "montecarlo", str(scenario), "--samples", str(samples), "--seed", str(seed),
                            "--out", str(out), "--quiet"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     rows = {}
-    for v in skyform.Scenario.load(SCENARIO).variants:
+    for v in skyform.Scenario.load(scenario).variants:
         folder = out / v if (out / v).is_dir() else out
         with open(folder / "samples.csv", newline="") as f:
             rows[v] = list(csv.DictReader(f))
     return rows
 
 
-def same(py_rows: list[dict], csv_rows: list[dict[str, str]]) -> None:
-    assert len(py_rows) == len(csv_rows) == SAMPLES
+def same(py_rows: list[dict], csv_rows: list[dict[str, str]], samples: int = SAMPLES) -> None:
+    assert len(py_rows) == len(csv_rows) == samples
     for p, c in zip(py_rows, csv_rows):
         assert list(p) == list(c), "the same columns in the same order"
         for k, text in c.items():
@@ -69,6 +70,18 @@ def test_local_rows_equal_the_command_line(expected) -> None:
     assert one == got[s.variants[0]], "threads do not change rows"
     df = skyform.montecarlo(s, SAMPLES, SEED, dataframe=True)[s.variants[0]]
     assert len(df) == SAMPLES and list(df.columns) == list(expected[s.variants[0]][0])
+
+
+def test_random_encounter_rows_equal_the_command_line(tmp_path: Path) -> None:
+    # the encounter columns (deadlocked … path_overhead) follow the divergence columns
+    scenario = ROOT / "scenarios" / "montecarlo-encounters.toml"
+    expected = cli_rows(tmp_path, scenario, samples=4, seed=3)
+    got = skyform.montecarlo(skyform.Scenario.load(scenario), 4, 3)
+    assert set(got) == set(expected)
+    for v in expected:
+        assert list(expected[v][0])[-6:] == ["deadlocked", "captured", "violations", "min_separation",
+                                             "mean_delay", "path_overhead"]
+        same(got[v], expected[v], samples=4)
 
 
 def test_bad_montecarlo_input_raises() -> None:

@@ -73,9 +73,20 @@ fn row<'py>(py: Python<'py>, cols: &[String], r: &SampleResult) -> PyResult<Boun
     for (c, v) in cols[5..].iter().zip(&r.values) {
         d.set_item(c, *v)?;
     }
-    let n = cols.len();
-    d.set_item(&cols[n - 2], r.divergence.as_ref().map(|(t, _)| *t))?;
-    d.set_item(&cols[n - 1], r.divergence.as_ref().map(|(_, q)| q.clone()))?;
+    // then divergence_t, divergence_quantity, and for random encounters the
+    // ENCOUNTER_COLUMNS (None where the sample diverged), in `columns` order
+    let n = 5 + r.values.len();
+    d.set_item(&cols[n], r.divergence.as_ref().map(|(t, _)| *t))?;
+    d.set_item(&cols[n + 1], r.divergence.as_ref().map(|(_, q)| q.clone()))?;
+    if let Some(names) = cols.get(n + 2..n + 8) {
+        let a = r.avoidance.as_ref();
+        d.set_item(&names[0], a.map(|a| a.deadlocked))?;
+        d.set_item(&names[1], a.map(|a| a.captured))?;
+        d.set_item(&names[2], a.map(|a| a.violations))?;
+        d.set_item(&names[3], a.and_then(|a| a.min_separation))?;
+        d.set_item(&names[4], a.map(|a| a.mean_delay))?;
+        d.set_item(&names[5], a.map(|a| a.path_overhead))?;
+    }
     Ok(d)
 }
 
