@@ -88,7 +88,9 @@ fn faithful_run_exits_3_and_keeps_what_was_recorded() {
     );
 }
 
-fn bad(body: &str, expect: &[&str]) {
+/// Runs `body` as a scenario: exit code 2, a message containing each of `expect`, and
+/// nothing written (only the scenario file remains).
+pub(crate) fn bad(body: &str, expect: &[&str]) {
     let dir = tempfile::tempdir().expect("tempdir");
     let sc = dir.path().join("bad.toml");
     std::fs::write(&sc, body).unwrap();

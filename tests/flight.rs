@@ -7,6 +7,7 @@
 //! the same commands with RK4 at 1 ms, the quaternion renormalised after each 10 ms step as
 //! RotorPy does.
 
+use crate::cli::bad;
 use skyform::math::Vec3;
 use skyform::plant::{Actuation, Kinematics, Plant, Preset, RotorSpeedQuadrotor};
 use skyform::sim::rk4::{rk4_step, Rk4Scratch};
@@ -159,29 +160,6 @@ fn open_loop_matches_rotorpy_run_now() {
         assert!(dx < 1e-6 && da < 1e-6, "{p:?}: {dx:e} m, {da:e} rad");
     }
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-fn bad(body: &str, expect: &[&str]) {
-    use crate::cli::{skyform, text};
-    let dir = tempfile::tempdir().expect("tempdir");
-    let sc = dir.path().join("bad.toml");
-    std::fs::write(&sc, body).unwrap();
-    let out = dir.path().join("o");
-    let o = skyform(
-        &["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()],
-        dir.path(),
-    );
-    assert_eq!(o.status.code(), Some(2), "{body}: {}", text(&o));
-    let t = text(&o);
-    for e in expect {
-        assert!(t.contains(e), "message for {body:?} lacks {e:?}: {t}");
-    }
-    assert!(!out.exists(), "no output directory on bad input");
-    assert_eq!(
-        std::fs::read_dir(dir.path()).unwrap().count(),
-        1,
-        "nothing written"
-    );
 }
 
 #[test]
