@@ -15,6 +15,7 @@ RULES = [
     ("keep-right, no limit", ["planner.virtual_force.rule=\"keep-right\"", "planner.attraction_limit=1e9"]),
     ("keep-right, gate always", ["planner.virtual_force.rule=\"keep-right\"", "planner.virtual_force.gate=\"always\"", "planner.attraction_limit=5.0"]),
     ("keep-right + limit 5 m", ["planner.virtual_force.rule=\"keep-right\"", "planner.attraction_limit=5.0"]),
+    ("keep-right, obstacle slide as detour", ["planner.virtual_force.rule=\"keep-right\"", "planner.virtual_force.obstacle=\"detour\""]),
 ]
 files = sorted(glob.glob("scenarios/encounter-*.toml"))
 print("| rule | runs | deadlock runs | capture runs | violation runs | min separation (m) | mean delay per encounter (s) | max delay (s) | path overhead (%) |")

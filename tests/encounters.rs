@@ -266,3 +266,45 @@ fn keep_right_passes_150_random_encounters() {
     assert!(failed.is_empty(), "{failed:?}");
     assert!(close > 120, "only {close} of 150 draws came within 5 m");
 }
+
+#[test]
+fn keep_right_fades_its_obstacle_slide_behind_a_sphere_so_the_plan_does_not_chatter() {
+    // swarm-1000's agent 495 alone: its reference runs through a sphere's centre (1 m
+    // below it); the plan slides under, then waits on the far side, where ς_o ∥ the travel.
+    // `detour`'s unit slide direction flips sign there as the plan crosses the axis, so Γ
+    // chatters by ±‖ς_o‖ and the vehicle cannot follow (measured 0.088 m); K4's fade
+    // (docs/encounters.md) takes the slide to zero on that side (measured 0.0064 m, the
+    // PTSMC limit cycle's level: `head-on` gives 0.0073 m on the same case)
+    let text = |slide: &str| {
+        format!(
+            "[simulation]\nduration = 20.0\n[reference]\nkind = \"line\"\n\
+             start = [30.0, 64.0, 24.0]\nvelocity = [0.0, 1.0, 0.0]\n\
+             [initial]\nfrom_reference = true\n\
+             [planner.virtual_force]\nrule = \"keep-right\"\nobstacle = \"{slide}\"\n\
+             [controller.estimator]\nkind = \"rbf\"\n\
+             [[disturbance]]\nkind = \"constant\"\nvalue = 1.0\n\
+             [[obstacles]]\ncenter = [30.0, 80.0, 25.0]\nradius = 8.0\n"
+        )
+    };
+    let worst = |slide: &str| {
+        let s = Scenario::from_toml(&text(slide)).expect("valid");
+        let r = simulate(&s.variants[0].file).1;
+        assert_eq!(r.avoidance_failure(), None, "{slide}");
+        let f = r.agents[0].formation.as_ref().unwrap();
+        assert!(f.min_planned_surface_distance[0] > 1.0, "{slide}: {f:?}");
+        let e = r.agents[0]
+            .position
+            .iter()
+            .map(|p| p.max_abs_after_bound)
+            .fold(0.0, f64::max);
+        (e, f.max_planned_acceleration)
+    };
+    let (fade, detour) = (worst("fade"), worst("detour"));
+    assert!(fade.0 < 0.01, "fade: max |P − ξ_d| {} m", fade.0);
+    assert!(detour.0 > 0.05, "detour slide: {} m", detour.0);
+    // the chatter shows in Γ too: measured 2.0 (the start) vs 11.0 m/s²
+    assert!(
+        fade.1 < 3.0 && detour.1 > 8.0,
+        "max ‖Γ‖ {fade:?} {detour:?}"
+    );
+}

@@ -5,7 +5,7 @@
 
 use super::cbf::{self, CbfParams};
 use super::grid::{NeighbourGrid, SphereIndex};
-use super::keep_right::{self, Gate};
+use super::keep_right::{self, Gate, ObstacleSlide};
 use crate::math::{angle_between, norm, Vec3};
 use crate::reference::RefPoint;
 use serde::{Deserialize, Serialize};
@@ -56,6 +56,8 @@ pub struct VirtualForce {
     pub beta_deg: f64,
     /// When the `keep-right` force acts ([`Gate`]). Default `pressing`.
     pub gate: Gate,
+    /// How the `keep-right` rule slides round obstacles ([`ObstacleSlide`]). Default `fade`.
+    pub obstacle: ObstacleSlide,
 }
 
 impl Default for VirtualForce {
@@ -66,6 +68,7 @@ impl Default for VirtualForce {
             alpha_deg: 10.0,
             beta_deg: 10.0,
             gate: Gate::Pressing,
+            obstacle: ObstacleSlide::Fade,
         }
     }
 }
@@ -278,7 +281,16 @@ impl Apf {
         let or = |a: Vec3, b: &dyn Fn() -> Vec3| if norm(&a) < 1e-9 { b() } else { a };
         let climb = || or(perp(&Vec3::z()), &|| perp(&Vec3::x()));
         let right = || or(u.cross(&Vec3::z()), &|| u.cross(&Vec3::x()));
-        let dir = match self.params.virtual_force.rule {
+        let vf = &self.params.virtual_force;
+        let fade = if obstacle
+            && vf.rule == VirtualForceRule::KeepRight
+            && vf.obstacle == ObstacleSlide::Fade
+        {
+            keep_right::obstacle_fade(push, travel)
+        } else {
+            1.0
+        };
+        let dir = match vf.rule {
             VirtualForceRule::Paper => right(),
             VirtualForceRule::HeadOn => climb(),
             VirtualForceRule::Detour | VirtualForceRule::KeepRight | VirtualForceRule::Cbf => {
@@ -292,7 +304,7 @@ impl Apf {
                 }
             }
         };
-        dir.normalize() * n
+        dir.normalize() * (n * fade)
     }
 
     /// The held inter-agent term of agent `i` at planned state (`p`, `v`) and the

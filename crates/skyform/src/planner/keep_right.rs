@@ -13,10 +13,14 @@
 //!   attraction presses towards j, A_i·ĥ_ij > 0 (a head-on pair at rest: the deadlock);
 //!   `gate = "always"` drops the gate (an ingredient measured in docs/encounters.md).
 //! - K3 (magnitude): ι_ij = ‖ς_ij‖ r̂_ij, as the paper's ι (‖ι‖ = ‖ς‖, ι ⊥ ς).
+//! - K4 (obstacles, `obstacle = "fade"`, default): ι_o = ‖ς_o‖ min(1, 1 − ς̂_o·t̂) ŝ, ŝ the
+//!   direction of travel t̂ ⊥ ς_o (as `detour`), fading to zero as the plan reaches the far
+//!   side of the obstacle (ς̂_o → t̂), where `detour`'s unit ŝ flips sign across the axis
+//!   of travel and makes Γ chatter; `obstacle = "detour"` keeps `detour`'s ι_o.
 //!
-//! The attraction is never suspended (as in `detour`); obstacles are treated as `detour`
-//! treats them. The force depends on the two agents' planned states only, not on their
-//! indices: relabelling the agents relabels the result.
+//! The attraction is never suspended (as in `detour`). The force depends on the two
+//! agents' planned states only, not on their indices: relabelling the agents relabels the
+//! result.
 
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
@@ -30,6 +34,28 @@ pub enum Gate {
     Pressing,
     /// Whenever j is within R_ς.
     Always,
+}
+
+/// How the `keep-right` rule slides round obstacles (K4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObstacleSlide {
+    /// `detour`'s ι_o scaled by min(1, 1 − ς̂_o·t̂): full on the near half of the
+    /// obstacle, fading to zero on its far side (default).
+    #[default]
+    Fade,
+    /// `detour`'s ι_o, ‖ι_o‖ = ‖ς_o‖ wherever it fires.
+    Detour,
+}
+
+/// The K4 factor min(1, 1 − ς̂_o·t̂) on `detour`'s obstacle force for push `push` and
+/// reference velocity `travel` (1 when either is zero).
+pub fn obstacle_fade(push: &Vec3, travel: &Vec3) -> f64 {
+    let (n, t) = (push.norm(), travel.norm());
+    if n == 0.0 || t == 0.0 {
+        return 1.0;
+    }
+    (1.0 - push.dot(travel) / (n * t)).min(1.0)
 }
 
 /// r̂_ij (K1): the right hand of an agent facing `towards` (ẑ up), unit length.
@@ -85,6 +111,19 @@ mod tests {
         // straight above: the fallback is still ⊥ and antisymmetric
         let up = right_of(&Vec3::z());
         assert!(up.dot(&Vec3::z()).abs() < 1e-12 && (up + right_of(&-Vec3::z())).norm() < 1e-12);
+    }
+
+    #[test]
+    fn the_obstacle_slide_fades_out_on_the_far_side_only() {
+        let t = Vec3::y();
+        // near half (push against or across the travel): full
+        assert_eq!(obstacle_fade(&-Vec3::y(), &t), 1.0);
+        assert_eq!(obstacle_fade(&Vec3::x(), &t), 1.0);
+        // far side: 1 − cos θ, zero on the axis, continuous
+        let far = Vec3::new(0.6, 0.8, 0.0);
+        assert!((obstacle_fade(&far, &t) - 0.2).abs() < 1e-12);
+        assert_eq!(obstacle_fade(&(Vec3::y() * 3.0), &t), 0.0);
+        assert_eq!(obstacle_fade(&Vec3::zeros(), &t), 1.0);
     }
 
     #[test]

@@ -9,4 +9,4 @@ pub mod keep_right;
 pub use apf::{Apf, ApfParams, Neighbours, Obstacle, VfMode, VirtualForce, VirtualForceRule};
 pub use cbf::CbfParams;
 pub use grid::{NeighbourGrid, SphereIndex};
-pub use keep_right::Gate;
+pub use keep_right::{Gate, ObstacleSlide};
