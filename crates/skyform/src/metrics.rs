@@ -4,11 +4,12 @@
 //! `summary.json` contains.
 
 pub mod encounter;
+pub mod pairs;
 
 pub use encounter::{Encounter, ENCOUNTER_GAP};
 
 use crate::math::Vec3;
-use crate::planner::{NeighbourGrid, Obstacle, SphereIndex};
+use crate::planner::{Obstacle, SphereIndex};
 use crate::sim::{Divergence, Observer, Outcome, Sample, SimError, StepView};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -338,9 +339,9 @@ struct AgentAcc {
     infeasible: u64,
     rotor_demand: f64,
     rotor_clamped: u64,
-    min_center: Vec<f64>,
-    min_surface: Vec<f64>,
-    min_planned_surface: Vec<f64>,
+    /// per obstacle: min centre distance, min surface distance, min planned surface
+    /// distance (one array, so the per-obstacle loop indexes once)
+    min_obstacle: Vec<[f64; 3]>,
     min_agent: Option<f64>,
     max_gamma: f64,
     final_offset: f64,
@@ -352,8 +353,6 @@ struct AgentAcc {
     activations: Vec<Activation>,
     capture: encounter::CaptureClock,
     track: encounter::Track,
-    /// this step's neighbours j > i within pair_range and their distances
-    near: Vec<(u32, f64)>,
     path: f64,
     ref_path: f64,
     last_p: Option<(Vec3, Vec3)>,
@@ -376,7 +375,7 @@ pub struct MetricsObserver {
     t_last: f64,
     dt: f64,
     steps: u64,
-    grid: NeighbourGrid,
+    pairs: pairs::ClosePairs,
     positions: Vec<Vec3>,
     summary: Option<RunSummary>,
     safety: f64,
@@ -408,7 +407,7 @@ impl MetricsObserver {
             t_last: 0.0,
             dt: 0.0,
             steps: 0,
-            grid: NeighbourGrid::new(),
+            pairs: pairs::ClosePairs::new(cfg.pair_range),
             positions: Vec::new(),
             summary: None,
             safety: cfg.safety_distance_for(crate::plant::VehicleParams::default().arm),
@@ -453,9 +452,9 @@ impl MetricsObserver {
             peak_rotor_demand: a.rotor_demand,
             rotor_clamped_steps: a.rotor_clamped,
             formation: self.obstacles.as_ref().map(|_| FormationMetrics {
-                min_obstacle_center_distance: a.min_center.clone(),
-                min_obstacle_surface_distance: a.min_surface.clone(),
-                min_planned_surface_distance: a.min_planned_surface.clone(),
+                min_obstacle_center_distance: a.min_obstacle.iter().map(|m| m[0]).collect(),
+                min_obstacle_surface_distance: a.min_obstacle.iter().map(|m| m[1]).collect(),
+                min_planned_surface_distance: a.min_obstacle.iter().map(|m| m[2]).collect(),
                 min_agent_distance: a.min_agent,
                 max_planned_acceleration: a.max_gamma,
                 final_plan_offset: a.final_offset,
@@ -485,9 +484,7 @@ impl Observer for MetricsObserver {
             let k = self.obstacles.as_ref().map_or(0, Vec::len);
             self.agents = vec![
                 AgentAcc {
-                    min_center: vec![f64::INFINITY; k],
-                    min_surface: vec![f64::INFINITY; k],
-                    min_planned_surface: vec![f64::INFINITY; k],
+                    min_obstacle: vec![[f64::INFINITY; 3]; k],
                     ..AgentAcc::default()
                 };
                 step.samples.len()
@@ -508,12 +505,10 @@ impl Observer for MetricsObserver {
                 self.positions.clear();
                 self.positions
                     .extend(step.samples.iter().map(|s| s.kin.position));
-                self.grid.build(&self.positions, self.cfg.pair_range);
                 Some(Formation {
                     obstacles,
                     index: self.obstacle_index.as_ref(),
                     positions: &self.positions,
-                    grid: &self.grid,
                 })
             }
             None => None,
@@ -542,10 +537,15 @@ impl Observer for MetricsObserver {
         if self.obstacles.is_some() {
             self.tracks.clear();
             self.tracks.extend(self.agents.iter().map(|a| a.track));
-            for (i, a) in self.agents.iter().enumerate() {
-                for &(j, d) in &a.near {
-                    self.encounters.see(t, i, j as usize, d, &self.tracks);
+            // each pair within pair_range once (min and the encounters do not depend on
+            // the order the pairs come in)
+            for &(i, j, d) in self.pairs.update(&self.positions) {
+                for k in [i, j] {
+                    let m = &mut self.agents[k as usize].min_agent;
+                    *m = Some(m.map_or(d, |m| m.min(d)));
                 }
+                self.encounters
+                    .see(t, i as usize, j as usize, d, &self.tracks);
             }
             self.encounters.close_stale(t, &self.tracks, self.safety);
         }
@@ -608,36 +608,25 @@ struct Formation<'a> {
     obstacles: &'a [Obstacle],
     index: Option<&'a SphereIndex>,
     positions: &'a [Vec3],
-    grid: &'a NeighbourGrid,
 }
 
 /// Agents below this count are accumulated on one thread.
 const PARALLEL_MIN_AGENTS: usize = 64;
 
-/// Distances to obstacles and other agents, planned acceleration, progress along the
-/// reference and virtual-force activations.
+/// Distances to obstacles (those to other agents are `observe`'s), planned acceleration,
+/// progress along the reference and virtual-force activations.
 fn formation_step(acc: &mut AgentAcc, i: usize, s: &Sample, f: &Formation<'_>, ctx: &StepCtx) {
     let p = f.positions[i];
-    let mut min_d = acc.min_agent;
-    acc.near.clear();
-    let near = &mut acc.near;
-    f.grid.for_each_neighbour(f.positions, i, |j| {
-        let d = (f.positions[j] - p).norm();
-        min_d = Some(min_d.map_or(d, |m: f64| m.min(d)));
-        if j > i {
-            near.push((j as u32, d));
-        }
-    });
-    acc.min_agent = min_d;
     let mut near_obstacle = false;
     let mut visit = |k: usize| {
         let o = &f.obstacles[k];
         let c = Vec3::from(o.center);
         let d = (p - c).norm();
-        acc.min_center[k] = acc.min_center[k].min(d);
-        acc.min_surface[k] = acc.min_surface[k].min(d - o.radius);
         let planned = (s.desired.p - c).norm() - o.radius;
-        acc.min_planned_surface[k] = acc.min_planned_surface[k].min(planned);
+        let m = &mut acc.min_obstacle[k];
+        m[0] = m[0].min(d);
+        m[1] = m[1].min(d - o.radius);
+        m[2] = m[2].min(planned);
         near_obstacle |= planned < ctx.cfg.pair_range;
     };
     match f.index {

@@ -1,7 +1,8 @@
-//! Uniform neighbour grid: points are bucketed by the hash of their cell (edge = the
-//! search radius) with a counting sort, so building is O(N) and a query visits the
-//! 27 cells around a point. Within a bucket points keep ascending index order, so the
-//! visiting order — and every sum built from it — is deterministic.
+//! Uniform neighbour grid: the occupied cells (edge = the search radius) are kept in an
+//! open-addressing table, each with the run of its points, ascending, built with a
+//! counting sort, so building is O(N) and a query looks up the 27 cells around a point.
+//! A query visits the cells in a fixed order and each cell's points in ascending index,
+//! so the visiting order — and every sum built from it — is deterministic.
 
 use crate::math::Vec3;
 
@@ -9,20 +10,66 @@ use crate::math::Vec3;
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourGrid {
     cell: f64,
+    /// table size − 1 (a power of two minus one)
     mask: usize,
-    /// bucket b holds entries[start[b]..start[b + 1]]
-    start: Vec<u32>,
-    entries: Vec<u32>,
+    /// log2 of the table size, for the multiplicative hash
+    bits: u32,
+    /// open-addressing table of the occupied cells (linear probing, load ≤ 1/2)
+    slots: Vec<Slot>,
+    /// the points, cell by cell, ascending within a cell; a slot's run indexes it
+    members: Vec<u32>,
     /// cell of each point (by point index)
     cells: Vec<[i64; 3]>,
+    /// slot of each point's cell (by point index; unused for non-finite points)
+    slot_of: Vec<u32>,
 }
 
-fn hash(c: &[i64; 3], mask: usize) -> usize {
-    let h = (c[0].wrapping_mul(73_856_093))
-        ^ (c[1].wrapping_mul(19_349_663))
-        ^ (c[2].wrapping_mul(83_492_791));
-    (h as u64 as usize) & mask
+/// One occupied cell: its key and its points `members[start..end]`. An empty slot has
+/// `key[0] == EMPTY`.
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    key: [i64; 3],
+    start: u32,
+    end: u32,
 }
+
+/// The key of an empty slot and the cell of a non-finite point: below every clamped
+/// cell index (|index| ≤ `MAX_CELL` + 1).
+const EMPTY: i64 = i64::MIN;
+
+const FREE: Slot = Slot {
+    key: [EMPTY; 3],
+    start: 0,
+    end: 0,
+};
+
+/// The hash multipliers of the three axes.
+const PRIMES: [i64; 3] = [73_856_093, 19_349_663, 83_492_791];
+
+/// The hash terms of cells c − 1, c, c + 1 along one axis: a cell's hash mixes the xor of
+/// its three axes' terms, so a query multiplies 9 times instead of 81.
+fn axis_terms(c: i64, prime: i64) -> [i64; 3] {
+    [-1, 0, 1].map(|d| (c + d).wrapping_mul(prime))
+}
+
+/// The 13 cell offsets after (0, 0, 0) in lexicographic (dx, dy, dz) order: with the own
+/// cell's higher indices, one half of the 27-cell neighbourhood, so every pair is found
+/// from exactly one of its two points.
+const FORWARD: [[i64; 3]; 13] = [
+    [0, 0, 1],
+    [0, 1, -1],
+    [0, 1, 0],
+    [0, 1, 1],
+    [1, -1, -1],
+    [1, -1, 0],
+    [1, -1, 1],
+    [1, 0, -1],
+    [1, 0, 0],
+    [1, 0, 1],
+    [1, 1, -1],
+    [1, 1, 0],
+    [1, 1, 1],
+];
 
 impl NeighbourGrid {
     /// An empty grid.
@@ -30,13 +77,45 @@ impl NeighbourGrid {
         Self::default()
     }
 
+    /// The home slot of a cell whose axis terms xor to `h` (Fibonacci hashing: the top
+    /// bits of h × 2⁶⁴/φ, so lattice-regular cells spread over the table).
+    #[inline(always)]
+    fn home(&self, h: i64) -> usize {
+        ((h as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - self.bits)) as usize
+    }
+
+    fn home_of(&self, c: &[i64; 3]) -> usize {
+        self.home(
+            c[0].wrapping_mul(PRIMES[0])
+                ^ c[1].wrapping_mul(PRIMES[1])
+                ^ c[2].wrapping_mul(PRIMES[2]),
+        )
+    }
+
+    /// The slot holding cell `q`, probing from `home`; `None` if no point is in it.
+    #[inline(always)]
+    fn find(&self, home: usize, q: &[i64; 3]) -> Option<&Slot> {
+        let mut s = home;
+        loop {
+            let slot = &self.slots[s];
+            if slot.key == *q {
+                return Some(slot);
+            }
+            if slot.key[0] == EMPTY {
+                return None;
+            }
+            s = (s + 1) & self.mask;
+        }
+    }
+
     /// Rebuilds the grid over `points` with cell edge `cell` (the search radius).
     /// Non-finite points are left out.
     pub fn build(&mut self, points: &[Vec3], cell: f64) {
         let n = points.len();
         self.cell = cell;
-        let buckets = (2 * n).next_power_of_two().max(16);
-        self.mask = buckets - 1;
+        let size = (2 * n).next_power_of_two().max(16);
+        self.mask = size - 1;
+        self.bits = size.trailing_zeros();
         self.cells.clear();
         self.cells.extend(points.iter().map(|p| {
             if p.iter().all(|x| x.is_finite()) {
@@ -46,51 +125,111 @@ impl NeighbourGrid {
                     cell_index(p.z, cell),
                 ]
             } else {
-                [i64::MIN; 3]
+                [EMPTY; 3]
             }
         }));
-        self.start.clear();
-        self.start.resize(buckets + 1, 0);
-        for c in &self.cells {
-            if c[0] != i64::MIN {
-                self.start[hash(c, self.mask) + 1] += 1;
-            }
-        }
-        for b in 0..buckets {
-            self.start[b + 1] += self.start[b];
-        }
-        self.entries.clear();
-        self.entries.resize(self.start[buckets] as usize, 0);
-        let mut fill = self.start.clone();
+        self.slots.clear();
+        self.slots.resize(size, FREE);
+        self.slot_of.clear();
+        self.slot_of.resize(n, 0);
+        // insert each point's cell, counting its points in `end`
         for (i, c) in self.cells.iter().enumerate() {
-            if c[0] != i64::MIN {
-                let b = hash(c, self.mask);
-                self.entries[fill[b] as usize] = i as u32;
-                fill[b] += 1;
+            if c[0] == EMPTY {
+                continue;
+            }
+            let mut s = self.home_of(c);
+            while self.slots[s].key != *c && self.slots[s].key[0] != EMPTY {
+                s = (s + 1) & self.mask;
+            }
+            let slot = &mut self.slots[s];
+            slot.key = *c;
+            slot.end += 1;
+            self.slot_of[i] = s as u32;
+        }
+        // runs in slot order, then the points in index order (ascending within a cell)
+        let mut next = 0;
+        for slot in &mut self.slots {
+            let count = slot.end;
+            slot.start = next;
+            slot.end = next;
+            next += count;
+        }
+        self.members.clear();
+        self.members.resize(next as usize, 0);
+        for (i, c) in self.cells.iter().enumerate() {
+            if c[0] != EMPTY {
+                let slot = &mut self.slots[self.slot_of[i] as usize];
+                self.members[slot.end as usize] = i as u32;
+                slot.end += 1;
             }
         }
     }
 
-    /// Calls `f(j)` for every point j ≠ `i` with ‖p_j − p_i‖ < cell edge.
+    /// Calls `f(j)` for every point j ≠ `i` with ‖p_j − p_i‖ < cell edge: the 27 cells
+    /// around p_i in lexicographic (dx, dy, dz) order, ascending j within a cell.
     pub fn for_each_neighbour(&self, points: &[Vec3], i: usize, mut f: impl FnMut(usize)) {
         let c = self.cells[i];
-        if c[0] == i64::MIN {
+        if c[0] == EMPTY {
             return;
         }
-        let r2 = self.cell * self.cell;
-        let p = points[i];
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let q = [c[0] + dx, c[1] + dy, c[2] + dz];
-                    let b = hash(&q, self.mask);
-                    for &j in &self.entries[self.start[b] as usize..self.start[b + 1] as usize] {
-                        let j = j as usize;
-                        if j != i && self.cells[j] == q && (points[j] - p).norm_squared() < r2 {
-                            f(j);
-                        }
+        let (hx, hy, hz) = (
+            axis_terms(c[0], PRIMES[0]),
+            axis_terms(c[1], PRIMES[1]),
+            axis_terms(c[2], PRIMES[2]),
+        );
+        let (p, r2) = (points[i], self.cell * self.cell);
+        for (x, hx) in (c[0] - 1..).zip(hx) {
+            for (y, hy) in (c[1] - 1..).zip(hy) {
+                let hxy = hx ^ hy;
+                for (z, hz) in (c[2] - 1..).zip(hz) {
+                    let q = [x, y, z];
+                    if let Some(slot) = self.find(self.home(hxy ^ hz), &q) {
+                        self.visit(slot, points, &p, r2, i, 0, &mut f);
                     }
                 }
+            }
+        }
+    }
+
+    /// Calls `f(j)` for the neighbours j of `i` (as [`Self::for_each_neighbour`]) in the
+    /// 13 cells after i's own (lexicographic offsets) and, in i's own cell, those with
+    /// j > i. Over all i this visits every neighbour pair exactly once: the relation is
+    /// symmetric (cells differ by at most one per axis, exact distance test), and of the
+    /// offsets d and −d between two cells exactly one is in the forward half.
+    pub fn for_each_pair_from(&self, points: &[Vec3], i: usize, mut f: impl FnMut(usize)) {
+        let c = self.cells[i];
+        if c[0] == EMPTY {
+            return;
+        }
+        let (p, r2) = (points[i], self.cell * self.cell);
+        let own = &self.slots[self.slot_of[i] as usize];
+        self.visit(own, points, &p, r2, i, i + 1, &mut f);
+        for d in &FORWARD {
+            let q = [c[0] + d[0], c[1] + d[1], c[2] + d[2]];
+            if let Some(slot) = self.find(self.home_of(&q), &q) {
+                self.visit(slot, points, &p, r2, i, 0, &mut f);
+            }
+        }
+    }
+
+    /// The points of one cell other than `i`, with index ≥ `from`, closer to `p` = p_i
+    /// than the cell edge (r2 = its square), in ascending index.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn visit(
+        &self,
+        slot: &Slot,
+        points: &[Vec3],
+        p: &Vec3,
+        r2: f64,
+        i: usize,
+        from: usize,
+        f: &mut impl FnMut(usize),
+    ) {
+        for &j in &self.members[slot.start as usize..slot.end as usize] {
+            let j = j as usize;
+            if j != i && j >= from && (points[j] - p).norm_squared() < r2 {
+                f(j);
             }
         }
     }
@@ -145,15 +284,28 @@ mod tests {
             let points: Vec<Vec3> = pts.iter().map(|&(x, y, z)| Vec3::new(x, y, z)).collect();
             let mut g = NeighbourGrid::new();
             g.build(&points, radius);
+            let mut pairs = Vec::new();
             for i in 0..points.len() {
                 let mut got = Vec::new();
                 g.for_each_neighbour(&points, i, |j| got.push(j));
-                got.sort_unstable();
-                let want: Vec<usize> = (0..points.len())
+                // the visiting order the planner's sums depend on: by cell offset
+                // (lexicographic), then ascending index
+                let cell = |k: usize| points[k].map(|x| cell_index(x, radius));
+                let mut want: Vec<usize> = (0..points.len())
                     .filter(|&j| j != i && (points[j] - points[i]).norm_squared() < radius * radius)
                     .collect();
-                prop_assert_eq!(got, want);
+                want.sort_by_key(|&j| ((cell(j) - cell(i)).as_slice().to_vec(), j));
+                prop_assert_eq!(&got, &want);
+                g.for_each_pair_from(&points, i, |j| pairs.push((i.min(j), i.max(j))));
             }
+            // every neighbour pair exactly once
+            let mut all: Vec<(usize, usize)> = (0..points.len())
+                .flat_map(|i| (i + 1..points.len()).map(move |j| (i, j)))
+                .filter(|&(i, j)| (points[j] - points[i]).norm_squared() < radius * radius)
+                .collect();
+            pairs.sort_unstable();
+            all.sort_unstable();
+            prop_assert_eq!(pairs, all);
         }
     }
 
