@@ -308,3 +308,81 @@ fn keep_right_fades_its_obstacle_slide_behind_a_sphere_so_the_plan_does_not_chat
         "max ‖Γ‖ {fade:?} {detour:?}"
     );
 }
+
+#[test]
+fn keep_right_flies_paper_43_no_worse_than_head_on() {
+    // issue 18 item 4: the default must not make §4.3 worse. The shipped file under both
+    // rules (no attraction limit), the README's numbers (two or three digits printed:
+    // distances ±0.0005 m, Γ ±0.005 m/s², errors ±5e-6 m)
+    let fly = |r: &str| {
+        let s = run_with("paper-4.3.toml", &rule(r));
+        assert_eq!(s.status, "completed", "{r}");
+        let f: Vec<_> = s
+            .agents
+            .iter()
+            .map(|a| a.formation.clone().unwrap())
+            .collect();
+        let stall = f.iter().map(|x| x.longest_stall).fold(0.0, f64::max);
+        let sphere = f
+            .iter()
+            .flat_map(|x| x.min_obstacle_surface_distance.clone())
+            .fold(f64::INFINITY, f64::min);
+        let gamma = f
+            .iter()
+            .map(|x| x.max_planned_acceleration)
+            .fold(0.0, f64::max);
+        let err = s
+            .agents
+            .iter()
+            .map(|a| a.max_position_error_after_bound())
+            .fold(0.0, f64::max);
+        let back = f.iter().map(|x| x.final_plan_offset).fold(0.0, f64::max);
+        (
+            s.deadlocked(),
+            s.captured(),
+            stall,
+            sphere,
+            gamma,
+            err,
+            back,
+        )
+    };
+    let k = fly("keep-right");
+    let h = fly("head-on");
+    let near = |v: f64, want: f64, tol: f64, what: &str| {
+        assert!((v - want).abs() <= tol, "{what}: {v}, README {want}");
+    };
+    assert_eq!((k.0, k.1), (0, 0), "keep-right: deadlocks, captures");
+    near(k.2, 0.797, 0.0005, "keep-right: longest stall");
+    near(k.3, 0.885, 0.0005, "keep-right: closest to a sphere");
+    near(k.4, 3.87, 0.005, "keep-right: max Γ");
+    near(k.5, 0.00893, 5e-6, "keep-right: worst max |P − ξ_d|");
+    assert!(k.6 < 1e-6, "keep-right returns to its reference: {} m", k.6);
+    assert_eq!(h.0, 3, "head-on: all three agents stuck");
+    near(h.2, 49.3, 0.05, "head-on: longest stall");
+    near(h.3, 0.802, 0.0005, "head-on: closest to a sphere");
+    near(h.4, 72.8, 0.05, "head-on: max Γ");
+    near(h.5, 0.0183, 5e-5, "head-on: worst max |P − ξ_d|");
+    // not worse on any of them
+    assert!(k.2 <= h.2 && k.3 >= h.3 && k.4 <= h.4 && k.5 <= h.5 && k.6 < 0.1);
+}
+
+#[test]
+fn the_issues_two_cases_pass_with_the_default_rule() {
+    // issue 18's head-on swap and 90° crossing as shipped, no rule set: the default
+    // (keep-right) neither deadlocks nor is captured, and the pair passes (the encounter
+    // closes); under `head-on`, the default before, the first deadlocks and the second
+    // is captured (tests above)
+    for name in ["encounter-swap-2.toml", "encounter-cross-90.toml"] {
+        let s = run_with(name, &[]);
+        assert_eq!((s.deadlocked(), s.captured()), (0, 0), "{name}");
+        assert_eq!(s.separation_violations(), 0, "{name}");
+        assert!(
+            s.encounters
+                .iter()
+                .all(|e| !e.open_at_end && e.closest > 1.3),
+            "{name}: {:?}",
+            s.encounters
+        );
+    }
+}

@@ -138,7 +138,14 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
                     "{} {setup}: margin {margin}, value {v}, threshold {t}",
                     c["id"]
                 );
-                assert_eq!(margin > 0.0, m["holds"].as_bool().unwrap(), "{}", c["id"]);
+                // … except that a deadlock or capture fails the claim whatever the margin
+                let avoidance = text.contains(", but deadlock") || text.contains(", but capture");
+                assert_eq!(
+                    margin > 0.0 && !avoidance,
+                    m["holds"].as_bool().unwrap(),
+                    "{}",
+                    c["id"]
+                );
             }
         }
     }
@@ -198,13 +205,13 @@ fn pinned(claims: &[serde_json::Value]) {
         ("4.2-rbf-faster", "robust", 1.574, STEP, "depends on ω_f (yes with ours)"),
         ("4.2-z-accuracy-200x", "robust", 1.6059, rel(1.6059), "no"),
         ("4.2-estimate-bounded", "robust", 1.3911, rel(1.3911), "yes"),
-        ("4.3-obstacles-avoided", "robust", 0.8069, rel(0.8069), "yes"),
+        ("4.3-obstacles-avoided", "robust", 0.8069, rel(0.8069), "no"),
         ("4.3-obstacles-avoided", "beyond", 1.7000, rel(1.7), "yes"),
         ("4.3-no-local-minimum", "robust", 49.323, 0.05, "no"),
         ("4.3-no-local-minimum", "beyond", 0.797, 0.01, "yes"),
-        ("4.3-return-to-reference", "robust", 0.0, 1e-9, "yes"),
+        ("4.3-return-to-reference", "robust", 0.0, 1e-9, "no"),
         ("4.3-return-to-reference", "beyond", 0.0, 1e-9, "yes"),
-        ("4.3-leader-error-0.05", "robust", 0.018332, rel(0.018332), "yes"),
+        ("4.3-leader-error-0.05", "robust", 0.018332, rel(0.018332), "no"),
         ("4.3-leader-error-0.05", "beyond", 0.026333, rel(0.026333), "depends on ω_f (yes with ours)"),
         ("4.3-obstacles-avoided", "faithful", f64::NAN, 0.0, "no"),
         ("ftsmc-within-bound", "faithful", 1.623, STEP, "yes"),
@@ -219,6 +226,23 @@ fn pinned(claims: &[serde_json::Value]) {
             );
         }
         assert_eq!(&got, verdict, "{id} {setup} ({text})");
+    }
+    // issue 18: a run with a deadlock fails every claim read from it, whatever the number
+    // (the robust §4.3 run: head-on, all three agents stall ≈ 49 s); its numbers above
+    // would pass (0.8069 m > 0, 2.7e-11 m < 0.1 m, 0.0183 m ≤ 0.05 m), its verdicts are "no"
+    for id in [
+        "4.3-obstacles-avoided",
+        "4.3-no-local-minimum",
+        "4.3-return-to-reference",
+        "4.3-leader-error-0.05",
+    ] {
+        let (_, text, _) = value(claims, id, "robust");
+        assert!(
+            text.ends_with("but deadlock (3 agents stuck)"),
+            "{id} robust: {text}"
+        );
+        let (_, text, _) = value(claims, id, "beyond");
+        assert!(!text.contains("deadlock"), "{id} beyond: {text}");
     }
     // the faithful runs diverge, at pinned times (the divergence is the measured result)
     for (id, t) in [

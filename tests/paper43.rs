@@ -83,7 +83,9 @@ const TWO_AGENTS: &str = include_str!("../scenarios/planner-two-agents.toml");
 
 #[test]
 fn two_agents_meeting_head_on_keep_their_distance() {
-    let s = Scenario::from_toml(TWO_AGENTS).expect("valid");
+    // the README's row "two agents head-on, `head-on` rule" (the default is keep-right)
+    let text = TWO_AGENTS.replace("[planner]", "[planner.virtual_force]\nrule = \"head-on\"");
+    let s = Scenario::from_toml(&text).expect("valid");
     let (outcome, sum) = simulate(&s.variants[0].file);
     assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
     let d = sum.agents[0]

@@ -1,5 +1,6 @@
 //! The README's swarm numbers (`scenarios/swarm-1000.toml`, 1 000 agents, 30 s), pinned:
-//! the default `head-on` rule and `detour`. The heaviest test (≈ 1 min of CPU per run).
+//! the default `keep-right` rule and `head-on`, the default before issue 18. The heaviest
+//! test (≈ 1 min of CPU per run).
 
 use crate::common::{scenario_path, simulate};
 use skyform::metrics::RunSummary;
@@ -9,6 +10,8 @@ struct Totals {
     sphere: f64,
     agents: f64,
     stuck: usize,
+    captured: usize,
+    violations: usize,
     used_vf: usize,
     gamma: f64,
     final_offset: f64,
@@ -31,6 +34,8 @@ fn totals(sum: &RunSummary) -> Totals {
             .filter_map(|x| x.min_agent_distance)
             .fold(f64::INFINITY, f64::min),
         stuck: f.iter().filter(|x| x.stuck).count(),
+        captured: f.iter().filter(|x| x.captured).count(),
+        violations: f.iter().filter(|x| x.separation_violation).count(),
         used_vf: f.iter().filter(|x| x.vf_steps > 0).count(),
         gamma: f
             .iter()
@@ -45,17 +50,23 @@ fn totals(sum: &RunSummary) -> Totals {
     }
 }
 
-fn run(rule: &str) -> Totals {
+/// The shipped file with `rule` set, or as shipped (the default rule) for `None`.
+fn run(rule: Option<&str>) -> Totals {
     let text = std::fs::read_to_string(scenario_path("swarm-1000.toml")).expect("shipped");
-    let ov = [(
-        "planner.virtual_force.rule".to_string(),
-        toml::Value::String(rule.into()),
-    )];
+    let ov: Vec<(String, toml::Value)> = rule
+        .iter()
+        .map(|r| {
+            (
+                "planner.virtual_force.rule".to_string(),
+                toml::Value::String(r.to_string()),
+            )
+        })
+        .collect();
     let s = Scenario::from_toml_with(&text, &ov).expect("valid");
     let (outcome, sum) = simulate(&s.variants[0].file);
     assert!(
         matches!(outcome, skyform::sim::Outcome::Completed { .. }),
-        "{rule}: {outcome:?}"
+        "{rule:?}: {outcome:?}"
     );
     totals(&sum)
 }
@@ -67,7 +78,29 @@ fn swarm_numbers_match_the_readme() {
     let close = |v: f64, want: f64, tol: f64, what: &str| {
         assert!((v - want).abs() <= tol, "{what}: {v}, README {want}");
     };
-    let h = run("head-on");
+    // the default: keep-right (docs/encounters.md: not worse than head-on on any of these)
+    let k = run(None);
+    close(k.sphere, 1.61, 0.005, "keep-right: closest to a sphere");
+    close(k.agents, 2.14, 0.005, "keep-right: closest two agents");
+    assert_eq!(
+        (k.stuck, k.captured, k.violations, k.used_vf),
+        (0, 0, 0, 171),
+        "keep-right: stuck, captured, separation violations, used the virtual force"
+    );
+    close(k.gamma, 3.38, 0.05, "keep-right: max Γ");
+    close(
+        k.final_offset,
+        9.25,
+        0.05,
+        "keep-right: largest final offset",
+    );
+    close(
+        k.worst_error,
+        0.0102,
+        0.0005,
+        "keep-right: worst max |P − ξ_d|",
+    );
+    let h = run(Some("head-on"));
     close(h.sphere, 1.16, 0.005, "head-on: closest to a sphere");
     close(h.agents, 1.53, 0.005, "head-on: closest two agents");
     assert_eq!(
@@ -78,15 +111,4 @@ fn swarm_numbers_match_the_readme() {
     close(h.gamma, 27.1, 0.05, "head-on: max Γ");
     close(h.final_offset, 13.2, 0.05, "head-on: largest final offset");
     close(h.worst_error, 0.017, 0.0005, "head-on: worst max |P − ξ_d|");
-    let d = run("detour");
-    close(d.sphere, 1.44, 0.005, "detour: closest to a sphere");
-    close(d.agents, 1.59, 0.005, "detour: closest two agents");
-    assert_eq!(
-        (d.stuck, d.used_vf),
-        (0, 171),
-        "detour: stuck, used the virtual force"
-    );
-    close(d.gamma, 13.5, 0.05, "detour: max Γ");
-    close(d.final_offset, 8.8, 0.05, "detour: largest final offset");
-    close(d.worst_error, 0.30, 0.005, "detour: worst max |P − ξ_d|");
 }

@@ -397,6 +397,8 @@ offsets = [[0.5, 1.0, 0.0]]
 [initial]
 from_reference = true
 [planner]
+[planner.virtual_force]
+rule = "head-on"
 [[obstacles]]
 center = [0.0, 2.05, 0.0]
 radius = 2.0

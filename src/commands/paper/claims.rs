@@ -126,9 +126,13 @@ pub(crate) fn diverged_text(r: &RunResult) -> Option<String> {
     })
 }
 
+/// A measured number against its criterion. A run that diverged, deadlocked or was
+/// captured (issue 18: `RunSummary::avoidance_failure`) fails every claim read from it,
+/// whatever the number says.
 fn measured(r: &RunResult, value: f64, pointer: String, crit: Crit, unit: &str) -> Measured {
     let diverged = diverged_text(r);
-    let ok = crit.holds(value) && diverged.is_none();
+    let failure = r.summary.avoidance_failure();
+    let ok = crit.holds(value) && diverged.is_none() && failure.is_none();
     let t = crit.threshold();
     let margin = crit.margin(value);
     let finite = |x: f64| x.is_finite().then_some(x);
@@ -140,10 +144,19 @@ fn measured(r: &RunResult, value: f64, pointer: String, crit: Crit, unit: &str) 
     Measured {
         value,
         holds: ok,
-        text: match diverged {
-            Some(d) => d,
-            None if value.is_nan() || unit.is_empty() => fmt(value),
-            None => format!("{} {unit}", fmt(value)),
+        text: match (diverged, failure) {
+            (Some(d), _) => d,
+            (None, f) => {
+                let v = if value.is_nan() || unit.is_empty() {
+                    fmt(value)
+                } else {
+                    format!("{} {unit}", fmt(value))
+                };
+                match f {
+                    Some(f) => format!("{v}, but {f}"),
+                    None => v,
+                }
+            }
         },
         source: r.source.clone(),
         pointer,

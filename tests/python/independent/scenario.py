@@ -248,7 +248,7 @@ def _build(name: str, doc: dict) -> Setup:
         planner = dict(c1=pl.get("c1", 1.0), c2=pl.get("c2", 2.0), k_rep=pl.get("k_rep", 50.0),
                        range=pl.get("range", 5.0), min_distance=pl.get("min_distance", 0.1),
                        attraction_limit=pl.get("attraction_limit"),
-                       vf_enabled=vf.get("enabled", True), rule=vf.get("rule", "head-on"),
+                       vf_enabled=vf.get("enabled", True), rule=vf.get("rule", "keep-right"),
                        alpha=math.radians(vf.get("alpha_deg", 10.0)),
                        beta=math.radians(vf.get("beta_deg", 10.0)))
         vf.done()

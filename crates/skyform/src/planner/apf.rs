@@ -17,9 +17,9 @@ pub enum VirtualForceRule {
     /// The text as written: fires when the planned velocity points *along* the repulsion
     /// (∠(ξ₂ᵈ, ς) < α); ι ∥ ς × ẑ. Does not fire on a head-on approach.
     Paper,
-    /// [choice, default] fires when the agent approaches straight into the repulsion
-    /// (∠(ξ₂ᵈ, −ς) < α); ι along the part of ẑ perpendicular to ς ("climb over").
-    #[default]
+    /// [choice, skyform's default until issue 18] fires when the agent approaches straight
+    /// into the repulsion (∠(ξ₂ᵈ, −ς) < α); ι along the part of ẑ perpendicular to ς
+    /// ("climb over").
     HeadOn,
     /// [skyform, beyond the spec] fires while the attraction pushes the plan into a
     /// repulsion field (attraction · ς < 0, at any speed: the condition under which APF
@@ -27,8 +27,11 @@ pub enum VirtualForceRule {
     /// along the reference's direction of travel projected onto the plane ⊥ ς (fallback:
     /// ẑ ⊥ ς for obstacles, ς × ẑ for agents): the plan slides round the obstacle.
     Detour,
-    /// [skyform, ours, beyond the spec] between agents a pairwise antisymmetric force that
-    /// passes every pair on the right ([`super::keep_right`]); obstacles as `detour`.
+    /// [skyform, ours, beyond the spec, default] between agents a pairwise antisymmetric
+    /// force that passes every pair on the right ([`super::keep_right`]); obstacles as
+    /// `detour` with the slide faded out on the far side. The default because it is the
+    /// rule that passes the encounter benchmark (docs/encounters.md).
+    #[default]
     KeepRight,
     /// [baseline from the literature] between agents no repulsion and no ι but the CBF
     /// safety filter of Wang, Ames & Egerstedt 2017 ([`super::cbf`]); obstacles as `detour`.
@@ -64,7 +67,7 @@ impl Default for VirtualForce {
     fn default() -> Self {
         Self {
             enabled: true,
-            rule: VirtualForceRule::HeadOn,
+            rule: VirtualForceRule::KeepRight,
             alpha_deg: 10.0,
             beta_deg: 10.0,
             gate: Gate::Pressing,
@@ -419,9 +422,12 @@ impl Apf {
 mod tests {
     use super::*;
 
+    /// The `head-on` rule (the tests below were written for it; the default is keep-right).
     fn apf() -> Apf {
+        let mut params = ApfParams::default();
+        params.virtual_force.rule = VirtualForceRule::HeadOn;
         Apf::new(
-            ApfParams::default(),
+            params,
             vec![Obstacle {
                 center: [0.0, 10.0, 0.0],
                 radius: 2.0,
