@@ -28,6 +28,18 @@ fn fly(
     isa: Option<Isa>,
     seconds: f64,
 ) -> (Outcome, Track) {
+    fly_width(file, kernel, parallel, isa, 8, seconds)
+}
+
+/// [`fly`] in blocks of at most `width` lanes.
+fn fly_width(
+    file: &ScenarioFile,
+    kernel: Kernel,
+    parallel: bool,
+    isa: Option<Isa>,
+    width: usize,
+    seconds: f64,
+) -> (Outcome, Track) {
     let mut f = file.clone();
     f.simulation.kernel = kernel;
     f.simulation.parallel = parallel;
@@ -35,6 +47,9 @@ fn fly(
     assert_eq!(world.kernel().0, kernel, "{:?}", world.kernel());
     if let Some(isa) = isa {
         assert!(world.set_isa(isa), "{isa:?} unavailable");
+    }
+    if kernel == Kernel::Batched {
+        assert!(world.set_block_width(width), "width {width}");
     }
     let steps = f.steps().min((seconds / f.simulation.dt).round() as u64);
     let mut track = Track::default();
@@ -139,5 +154,28 @@ fn batched_bits_do_not_depend_on_instruction_set_or_threads() {
             );
         }
         eprintln!("identical on {compared:?}, serial and 1, 2, 3 threads");
+    }
+}
+
+#[test]
+fn batched_bits_do_not_depend_on_block_width() {
+    // 100 swarm agents (12 blocks of 8 and one of 4 at full width) and §4.3 (3 agents: a
+    // block of 2 and one of 1) in blocks of at most 8, 4, 2 and 1 lanes: every lane is
+    // computed on its own, so an agent's bits do not depend on its block's width
+    let mut swarm = scenario("swarm-1000.toml").variants[0].file.clone();
+    swarm.formation.lattice.as_mut().expect("a lattice").count = [10, 1, 10];
+    for (file, seconds) in [
+        (scenario("paper-4.3.toml").variants[0].file.clone(), 3.0),
+        (swarm, 1.0),
+    ] {
+        let (o, reference) = fly_width(&file, Kernel::Batched, false, None, 8, seconds);
+        assert!(matches!(o, Outcome::Completed { .. }));
+        for width in [4, 2, 1] {
+            let (_, t) = fly_width(&file, Kernel::Batched, false, None, width, seconds);
+            assert!(
+                same_bits(&reference, &t),
+                "blocks of {width} differ from blocks of 8"
+            );
+        }
     }
 }

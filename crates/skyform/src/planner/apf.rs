@@ -227,6 +227,27 @@ impl Apf {
         f
     }
 
+    /// The obstacles whose field may reach `p`, ascending (`None`: no index, every
+    /// obstacle may). The lane-wise planner of the batched kernel walks the same list.
+    pub fn obstacle_candidates(&self, p: &Vec3) -> Option<&[u32]> {
+        self.index.as_ref().map(|idx| idx.candidates(p))
+    }
+
+    /// Whether the rule suspends the attraction while a virtual force acts (eq 16) — all
+    /// but `detour`, `keep-right` and `cbf`.
+    pub fn suspends_attraction(&self) -> bool {
+        !self.params.virtual_force.rule.detours()
+    }
+
+    /// Whether the inter-agent ι is added at each stage by [`Apf::acceleration`] (not for
+    /// `keep-right`, whose ι is in the held term, nor for `cbf`, which has none).
+    pub fn adds_inter_iota(&self) -> bool {
+        !matches!(
+            self.params.virtual_force.rule,
+            VirtualForceRule::KeepRight | VirtualForceRule::Cbf
+        )
+    }
+
     #[inline]
     fn add_obstacle_push(&self, o: &Obstacle, p: &Vec3, f: &mut Vec3) {
         let d = p - Vec3::from(o.center);
@@ -400,10 +421,9 @@ impl Apf {
         mode: VfMode,
     ) -> Vec3 {
         let obs = self.obstacle_push(p);
-        let rule = self.params.virtual_force.rule;
         let mut g = inter_push + obs;
         // keep-right's ι is in the held term already; cbf has none
-        if mode.inter && !matches!(rule, VirtualForceRule::KeepRight | VirtualForceRule::Cbf) {
+        if mode.inter && self.adds_inter_iota() {
             g += self.virtual_force(inter_push, &r.v, false);
         }
         if mode.obstacle {
@@ -411,7 +431,7 @@ impl Apf {
         }
         // the paper's rules suspend the attraction (c₁ = c₂ = 0) while ι acts; detour,
         // keep-right and cbf keep it
-        if !mode.any() || rule.detours() {
+        if !mode.any() || !self.suspends_attraction() {
             g += self.attraction(p, v, r);
         }
         g

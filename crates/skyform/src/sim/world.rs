@@ -143,7 +143,7 @@ impl World {
             planned_v: vec![Vec3::zeros(); n],
             grid: NeighbourGrid::new(),
             external: Vec::new(),
-            buffers: batched::Buffers::new(layout.dim),
+            buffers: batched::Buffers::new(layout.dim, nodes),
             batched: match setup.kernel {
                 Kernel::Scalar => Err("simulation.kernel = \"scalar\""),
                 Kernel::Batched => Batched::new(&setup),
@@ -173,6 +173,13 @@ impl World {
     /// CPU lacks it or the scalar kernel runs. Results are the same bits on every `isa`.
     pub fn set_isa(&mut self, isa: Isa) -> bool {
         self.batched.as_mut().is_ok_and(|b| b.set_isa(isa))
+    }
+
+    /// Runs the batched kernel in blocks of at most `w` lanes (8, 4, 2 or 1) from now on
+    /// (tests, benchmarks): false for another `w` or when the scalar kernel runs. Results
+    /// are the same bits at every width.
+    pub fn set_block_width(&mut self, w: usize) -> bool {
+        self.batched.as_mut().is_ok_and(|b| b.set_max_width(w))
     }
 
     /// The setup the world was built from.
@@ -313,7 +320,7 @@ impl World {
                             .zip(self.samples.par_chunks_mut(L)),
                     )
                     .enumerate()
-                    .map_init(|| batched::Buffers::new(l.dim), work)
+                    .map_init(|| batched::Buffers::new(l.dim, nodes), work)
                     .flatten()
                     .min_by_key(|d| d.agent)
             } else {
@@ -401,7 +408,7 @@ impl World {
                 self.state
                     .par_chunks_mut(L * l.dim)
                     .enumerate()
-                    .for_each_init(|| batched::Buffers::new(l.dim), work);
+                    .for_each_init(|| batched::Buffers::new(l.dim, nodes), work);
             } else {
                 let buf = &mut self.buffers;
                 self.state

@@ -1,30 +1,32 @@
-//! Eight f64 lanes, one agent each, with lane-wise arithmetic only.
+//! `W` f64 lanes (W = 1, 2, 4 or [`L`] = 8), one agent each, with lane-wise arithmetic
+//! only.
 //!
 //! Every operation is the IEEE-754 operation of each lane on its own (add, sub, mul, div,
 //! sqrt are correctly rounded; no fused multiply-add, no horizontal sum), so a result does
-//! not depend on how many lanes the hardware processes at once: the AVX-512, AVX2 and
-//! portable builds of the same code give the same bits.
+//! not depend on how many lanes the hardware processes at once nor on how many agents a
+//! block holds: the AVX-512, AVX2 and portable builds of the same code, and blocks of any
+//! width, give the same bits.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// Lanes per block.
+/// Lanes of a full block.
 pub const L: usize = 8;
 
-/// Eight f64 lanes.
+/// `W` f64 lanes.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(C, align(64))]
-pub struct F(pub [f64; L]);
+#[repr(C)]
+pub struct F<const W: usize = L>(pub [f64; W]);
 
-/// Eight u64 lanes (bit patterns).
+/// `W` u64 lanes (bit patterns).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(C, align(64))]
-pub struct U(pub [u64; L]);
+#[repr(C)]
+pub struct U<const W: usize = L>(pub [u64; W]);
 
-/// Eight lane conditions, each all ones (true) or all zeros (false), so that selecting
+/// `W` lane conditions, each all ones (true) or all zeros (false), so that selecting
 /// is bitwise arithmetic and compiles to vector blends rather than branches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(C, align(64))]
-pub struct M(pub [u64; L]);
+#[repr(C)]
+pub struct M<const W: usize = L>(pub [u64; W]);
 
 /// The mask of a condition.
 #[inline(always)]
@@ -34,24 +36,24 @@ fn mask(b: bool) -> u64 {
 
 macro_rules! lanes {
     ($t:ident, |$i:ident| $e:expr) => {{
-        let mut o = [Default::default(); L];
-        for $i in 0..L {
+        let mut o = [Default::default(); W];
+        for $i in 0..W {
             o[$i] = $e;
         }
         $t(o)
     }};
 }
 
-impl F {
+impl<const W: usize> F<W> {
     /// All lanes `x`.
     #[inline(always)]
     pub fn splat(x: f64) -> Self {
-        F([x; L])
+        F([x; W])
     }
     /// All lanes 0.
     #[inline(always)]
     pub fn zero() -> Self {
-        F([0.0; L])
+        F([0.0; W])
     }
     /// |x|.
     #[inline(always)]
@@ -75,27 +77,27 @@ impl F {
     }
     /// The bit patterns.
     #[inline(always)]
-    pub fn bits(self) -> U {
+    pub fn bits(self) -> U<W> {
         lanes!(U, |i| self.0[i].to_bits())
     }
     /// Lanes where `self < o`.
     #[inline(always)]
-    pub fn lt(self, o: Self) -> M {
+    pub fn lt(self, o: Self) -> M<W> {
         lanes!(M, |i| mask(self.0[i] < o.0[i]))
     }
     /// Lanes where `self > o`.
     #[inline(always)]
-    pub fn gt(self, o: Self) -> M {
+    pub fn gt(self, o: Self) -> M<W> {
         lanes!(M, |i| mask(self.0[i] > o.0[i]))
     }
     /// Lanes where `self == o`.
     #[inline(always)]
-    pub fn eq(self, o: Self) -> M {
+    pub fn eq(self, o: Self) -> M<W> {
         lanes!(M, |i| mask(self.0[i] == o.0[i]))
     }
     /// Lanes that are NaN.
     #[inline(always)]
-    pub fn is_nan(self) -> M {
+    pub fn is_nan(self) -> M<W> {
         lanes!(M, |i| mask(self.0[i].is_nan()))
     }
     /// `sign(x)` with sign(0) = 0 (`math::sign`).
@@ -110,15 +112,15 @@ impl F {
     }
 }
 
-impl U {
+impl<const W: usize> U<W> {
     /// All lanes `x`.
     #[inline(always)]
     pub fn splat(x: u64) -> Self {
-        U([x; L])
+        U([x; W])
     }
     /// Reinterprets as f64.
     #[inline(always)]
-    pub fn float(self) -> F {
+    pub fn float(self) -> F<W> {
         lanes!(F, |i| f64::from_bits(self.0[i]))
     }
     /// Wrapping add.
@@ -158,22 +160,22 @@ impl U {
     }
     /// Lanes where `self > o` (unsigned).
     #[inline(always)]
-    pub fn gt(self, o: Self) -> M {
+    pub fn gt(self, o: Self) -> M<W> {
         lanes!(M, |i| mask(self.0[i] > o.0[i]))
     }
 }
 
-impl M {
+impl<const W: usize> M<W> {
     /// `a` where true, `b` elsewhere.
     #[inline(always)]
-    pub fn select(self, a: F, b: F) -> F {
+    pub fn select(self, a: F<W>, b: F<W>) -> F<W> {
         lanes!(F, |i| f64::from_bits(
             (a.0[i].to_bits() & self.0[i]) | (b.0[i].to_bits() & !self.0[i])
         ))
     }
     /// `a` where true, `b` elsewhere (bit patterns).
     #[inline(always)]
-    pub fn select_u(self, a: U, b: U) -> U {
+    pub fn select_u(self, a: U<W>, b: U<W>) -> U<W> {
         lanes!(U, |i| (a.0[i] & self.0[i]) | (b.0[i] & !self.0[i]))
     }
     /// The condition per lane.
@@ -210,24 +212,24 @@ impl M {
 
 macro_rules! binop {
     ($tr:ident, $f:ident, $op:tt) => {
-        impl $tr for F {
-            type Output = F;
+        impl<const W: usize> $tr for F<W> {
+            type Output = F<W>;
             #[inline(always)]
-            fn $f(self, o: F) -> F {
+            fn $f(self, o: F<W>) -> F<W> {
                 lanes!(F, |i| self.0[i] $op o.0[i])
             }
         }
-        impl $tr<f64> for F {
-            type Output = F;
+        impl<const W: usize> $tr<f64> for F<W> {
+            type Output = F<W>;
             #[inline(always)]
-            fn $f(self, o: f64) -> F {
+            fn $f(self, o: f64) -> F<W> {
                 lanes!(F, |i| self.0[i] $op o)
             }
         }
-        impl $tr<F> for f64 {
-            type Output = F;
+        impl<const W: usize> $tr<F<W>> for f64 {
+            type Output = F<W>;
             #[inline(always)]
-            fn $f(self, o: F) -> F {
+            fn $f(self, o: F<W>) -> F<W> {
                 lanes!(F, |i| self $op o.0[i])
             }
         }
@@ -239,29 +241,29 @@ binop!(Sub, sub, -);
 binop!(Mul, mul, *);
 binop!(Div, div, /);
 
-impl Neg for F {
-    type Output = F;
+impl<const W: usize> Neg for F<W> {
+    type Output = F<W>;
     #[inline(always)]
-    fn neg(self) -> F {
+    fn neg(self) -> F<W> {
         lanes!(F, |i| -self.0[i])
     }
 }
 
 /// Three lanes-vectors: a [`crate::math::Vec3`] per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct V3 {
+pub struct V3<const W: usize = L> {
     /// x components.
-    pub x: F,
+    pub x: F<W>,
     /// y components.
-    pub y: F,
+    pub y: F<W>,
     /// z components.
-    pub z: F,
+    pub z: F<W>,
 }
 
-impl V3 {
+impl<const W: usize> V3<W> {
     /// From components.
     #[inline(always)]
-    pub fn new(x: F, y: F, z: F) -> Self {
+    pub fn new(x: F<W>, y: F<W>, z: F<W>) -> Self {
         Self { x, y, z }
     }
     /// All lanes the vector `v`.
@@ -276,12 +278,12 @@ impl V3 {
     }
     /// Reads `x[i..i+3]` of a structure-of-arrays state.
     #[inline(always)]
-    pub fn at(x: &[F], i: usize) -> Self {
+    pub fn at(x: &[F<W>], i: usize) -> Self {
         Self::new(x[i], x[i + 1], x[i + 2])
     }
     /// Writes into `x[i..i+3]`.
     #[inline(always)]
-    pub fn put(&self, x: &mut [F], i: usize) {
+    pub fn put(&self, x: &mut [F<W>], i: usize) {
         x[i] = self.x;
         x[i + 1] = self.y;
         x[i + 2] = self.z;
@@ -310,7 +312,7 @@ impl V3 {
     }
     /// Times a per-lane scalar.
     #[inline(always)]
-    pub fn scale(&self, s: F) -> Self {
+    pub fn scale(&self, s: F<W>) -> Self {
         Self::new(self.x * s, self.y * s, self.z * s)
     }
     /// Times a scalar.
@@ -330,13 +332,13 @@ impl V3 {
     }
     /// Dot product, summed as nalgebra does for 3-vectors: (x·x′ + y·y′) + z·z′.
     #[inline(always)]
-    pub fn dot(&self, o: &Self) -> F {
+    pub fn dot(&self, o: &Self) -> F<W> {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
     /// `math::norm`: the Euclidean norm scaled by the largest |component| (never
     /// underflows), with the same operations in the same order.
     #[inline(always)]
-    pub fn norm(&self) -> F {
+    pub fn norm(&self) -> F<W> {
         let m = self.x.abs().max(self.y.abs()).max(self.z.abs());
         let (x, y, z) = (self.x / m, self.y / m, self.z / m);
         let n = (x * x + y * y + z * z).sqrt() * m;

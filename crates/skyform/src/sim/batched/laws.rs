@@ -1,26 +1,26 @@
 //! The control laws lane by lane: the predefined-time manifold and reaching terms (eq 25,
-//! 28–30, 46–53), the command filter (spec §5), the RBF network (eq 13–14, 35) and the
-//! paper plant (eq 7–10). Each is the scalar code's expression with the same operations
+//! 28–30, 46–53), the command filter (spec §5) and the RBF network (eq 13–14, 35), for
+//! blocks of any width `W`. Each is the scalar code's expression with the same operations
 //! in the same order; only `powf`, `exp` and `sin_cos` are the lane-wise [`vmath`] ones.
 
-use super::lanes::{F, L, V3};
+use super::lanes::{F, V3};
 use super::vmath;
 use crate::control::{PtsmcAttitude, PtsmcPosition};
 use crate::estimator::rbf::RbfInput;
 use crate::estimator::RbfNetwork;
-use crate::plant::{NominalModel, VehicleParams};
+use crate::plant::NominalModel;
 
 /// α V^{−η/2} + β V^{η/2} with V = ½n² and the power V^{η/2} (`ptsmc::power_gain`):
 /// 0 at n = 0; below n = 1e-150 (where V underflows) the lane is computed as the scalar
 /// code does, with glibc.
 #[inline(always)]
-fn power_gain(n: F, alpha: f64, beta: f64, eta: f64) -> F {
+fn power_gain<const W: usize>(n: F<W>, alpha: f64, beta: f64, eta: f64) -> F<W> {
     let h = eta / 2.0;
     let p = vmath::powf(0.5 * n * n, h);
     let mut g = alpha / p + beta * p;
     let tiny = n.lt(F::splat(1e-150));
     if tiny.any() {
-        for i in 0..L {
+        for i in 0..W {
             let n = n.0[i];
             if n < 1e-150 {
                 g.0[i] = alpha * 2f64.powf(h) * n.powf(-eta) + beta * 2f64.powf(-h) * n.powf(eta);
@@ -74,7 +74,7 @@ impl Manifold {
 
     /// Errors and sliding variable S = Ė + Ψ(E) (eq 28 / 47), and V^{η/2} of Ψ̇.
     #[inline(always)]
-    pub fn surface(&self, e: V3, e_dot: V3) -> Surface {
+    pub fn surface<const W: usize>(&self, e: V3<W>, e_dot: V3<W>) -> Surface<W> {
         let n = e.norm();
         let psi = e.scale(self.k * power_gain(n, self.alpha, self.beta, self.eta));
         // Ψ̇ evaluates V at max(‖E‖, ε): the same V^{η/2} unless ‖E‖ < ε
@@ -98,7 +98,7 @@ impl Manifold {
 
     /// Ψ̇ = k [g′(V)(EᵀĖ) E + g(V) Ė] (`PredefinedTime::psi_dot`).
     #[inline(always)]
-    pub fn psi_dot(&self, s: &Surface) -> V3 {
+    pub fn psi_dot<const W: usize>(&self, s: &Surface<W>) -> V3<W> {
         let n = s.n.max(F::splat(self.eps));
         let v = 0.5 * n * n;
         let h = self.eta / 2.0;
@@ -112,7 +112,7 @@ impl Manifold {
 
     /// k′(α V^{−η/2} + cβ V^{η/2}) S (eq 30 / 53).
     #[inline(always)]
-    pub fn reaching(&self, s: &V3) -> V3 {
+    pub fn reaching<const W: usize>(&self, s: &V3<W>) -> V3<W> {
         let (k, alpha, beta, eta) = self.reach;
         s.scale(k * power_gain(s.norm(), alpha, beta, eta))
     }
@@ -120,31 +120,31 @@ impl Manifold {
 
 /// One loop's surface in lanes.
 #[derive(Debug, Clone, Copy)]
-pub struct Surface {
+pub struct Surface<const W: usize> {
     /// E.
-    pub e: V3,
+    pub e: V3<W>,
     /// Ė.
-    pub e_dot: V3,
+    pub e_dot: V3<W>,
     /// S.
-    pub s: V3,
+    pub s: V3<W>,
     /// ‖E‖ (`math::norm`).
-    n: F,
+    n: F<W>,
     /// V^{η/2} at max(‖E‖, ε_sing).
-    p: F,
+    p: F<W>,
 }
 
 /// U of eq 30 (`PtsmcPosition::control`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn position_control(
+pub fn position_control<const W: usize>(
     m: &Manifold,
     c: &PtsmcPosition,
     model: &NominalModel,
-    s: &Surface,
-    vel: &V3,
-    a_d: &V3,
-    f_hat_z: F,
-) -> V3 {
+    s: &Surface<W>,
+    vel: &V3<W>,
+    a_d: &V3<W>,
+    f_hat_z: F<W>,
+) -> V3<W> {
     let reach = m.reaching(&s.s);
     let k = V3::splat(&model.drag_per_mass);
     let g = V3::splat(&model.gravity_vector());
@@ -165,13 +165,13 @@ pub fn position_control(
 
 /// τ of eq 53 (`PtsmcAttitude::control`).
 #[inline(always)]
-pub fn attitude_control(m: &Manifold, s: &Surface, a_ddot: &V3) -> V3 {
+pub fn attitude_control<const W: usize>(m: &Manifold, s: &Surface<W>, a_ddot: &V3<W>) -> V3<W> {
     a_ddot.minus(&m.psi_dot(s)).minus(&m.reaching(&s.s))
 }
 
 /// ẍ_f of the command filter (`CommandFilter::accel`).
 #[inline(always)]
-pub fn filter_accel(omega: f64, input: &V3, x: &V3, v: &V3) -> V3 {
+pub fn filter_accel<const W: usize>(omega: f64, input: &V3<W>, x: &V3<W>, v: &V3<W>) -> V3<W> {
     input
         .minus(x)
         .scale1(omega * omega)
@@ -208,7 +208,7 @@ impl Rbf {
 
     /// f̂_z = Ŵᵀh (eq 13–14) and the driving terms Γ h s_z, written into `drive`.
     #[inline(always)]
-    pub fn estimate(&self, s: &Surface, w: &[F], drive: &mut [F]) -> F {
+    pub fn estimate<const W: usize>(&self, s: &Surface<W>, w: &[F<W>], drive: &mut [F<W>]) -> F<W> {
         let m = self.inputs.len();
         let mut input = [F::zero(); 3];
         for (k, inp) in self.inputs.iter().enumerate().take(3) {
@@ -234,54 +234,10 @@ impl Rbf {
 
     /// Ŵ̇ = drive − c_w sig(Ŵ)^{1+η₂} − α₂υŴ (eq 35), `RbfNetwork::weight_rate`.
     #[inline(always)]
-    pub fn weight_rate(&self, drive: &[F], w: &[F], dw: &mut [F]) {
+    pub fn weight_rate<const W: usize>(&self, drive: &[F<W>], w: &[F<W>], dw: &mut [F<W>]) {
         for j in 0..self.nodes {
             let sig = vmath::powf(w[j].abs(), self.power) * w[j].sign();
             dw[j] = drive[j] - self.c_w * sig - self.leak * w[j];
         }
-    }
-}
-
-/// R(A)e₃ for ZYX Euler angles (`plant::thrust_direction`, eq 12).
-#[inline(always)]
-pub fn thrust_direction(a: &V3) -> V3 {
-    let (sphi, cphi) = vmath::sin_cos(a.x);
-    let (sth, cth) = vmath::sin_cos(a.y);
-    let (spsi, cpsi) = vmath::sin_cos(a.z);
-    V3::new(
-        cpsi * sth * cphi + spsi * sphi,
-        spsi * sth * cphi - cpsi * sphi,
-        cth * cphi,
-    )
-}
-
-/// The flown paper plant's constants (`PaperQuadrotor::derivative`, eq 7–10).
-#[derive(Debug, Clone, Copy)]
-pub struct PaperPlant {
-    /// m of the flown vehicle.
-    pub mass: f64,
-    /// G = [0, 0, g].
-    pub g: crate::math::Vec3,
-    /// K = k/m.
-    pub k: crate::math::Vec3,
-}
-
-impl PaperPlant {
-    /// From the flown parameters.
-    pub fn new(p: &VehicleParams) -> Self {
-        Self {
-            mass: p.mass,
-            g: crate::math::Vec3::new(0.0, 0.0, p.gravity),
-            k: p.drag_per_mass(),
-        }
-    }
-
-    /// P̈ = −G + (T/m) R(A)e₃ − K∘Ṗ + F (eq 7).
-    #[inline(always)]
-    pub fn acceleration(&self, vel: &V3, att: &V3, thrust: F, f: &V3) -> V3 {
-        V3::splat(&-self.g)
-            .plus(&thrust_direction(att).scale(thrust / self.mass))
-            .minus(&V3::splat(&self.k).cmul(vel))
-            .plus(f)
     }
 }

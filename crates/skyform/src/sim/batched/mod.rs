@@ -1,8 +1,9 @@
 //! The batched kernel (`simulation.kernel = "batched"`): agents in blocks of [`L`] = 8
-//! lanes, structure of arrays, evaluated lane-wise — the PTSMC position and attitude laws,
-//! the RBF estimator, the command filter, the paper plant and the RK4 stages; the
-//! reference, planner, disturbance, thrust extraction and checks run per lane through the
-//! scalar code.
+//! lanes (the agents a count leaves over in blocks of 4, 2 and 1), structure of arrays,
+//! evaluated lane-wise — the PTSMC position and attitude laws, the RBF estimator, the
+//! command filter, the plant ([`plant::LanePlant`]), the planner's Γ at each stage and
+//! the RK4 stages; the reference, the planner's neighbour sums, the disturbance, thrust
+//! extraction and checks run per lane through the scalar code.
 //!
 //! The same source is compiled three times — for AVX-512, for AVX2 and for the baseline
 //! (SSE2 on x86-64) — and the fastest the CPU has is chosen at run time. Every operation is
@@ -18,6 +19,8 @@
 
 pub mod lanes;
 mod laws;
+mod planner;
+pub mod plant;
 mod step;
 pub mod vmath;
 
@@ -25,9 +28,12 @@ pub use lanes::L;
 
 use crate::control::{AttitudeLaw, PositionLaw, PtsmcPosition};
 use crate::plant::NominalModel;
-use crate::sim::{IntegratorKind, WorldSetup};
-use laws::{Manifold, PaperPlant, Rbf};
-pub(super) use step::{advance_block, evaluate_block, Buffers, Ctx, EvalBlock};
+use crate::sim::world::Held;
+use crate::sim::{Divergence, IntegratorKind, WorldSetup};
+use laws::{Manifold, Rbf};
+use plant::LanePlant;
+use step::{advance_block, evaluate_block};
+pub(super) use step::{Buffers, Ctx, EvalBlock};
 
 /// The instruction set a batched kernel runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -84,18 +90,18 @@ pub struct Batched {
     position_gains: PtsmcPosition,
     attitude: Manifold,
     model: NominalModel,
-    plant: PaperPlant,
+    plant: LanePlant,
     omega: f64,
     rbf: Option<Rbf>,
     isa: Isa,
+    /// the widest block used (8 unless a test narrows it)
+    max_width: usize,
 }
 
 impl Batched {
     /// The kernel for `setup`, or why it cannot step it.
     pub fn new(setup: &WorldSetup) -> Result<Self, &'static str> {
-        let Some(plant) = setup.plant.as_paper() else {
-            return Err("the batched kernel steps the paper plant only");
-        };
+        let plant = LanePlant::new(&*setup.plant)?;
         if setup.integrator.kind != IntegratorKind::Rk4 {
             return Err("the batched kernel integrates with RK4 only");
         }
@@ -116,17 +122,28 @@ impl Batched {
             position: Manifold::position(&position_gains),
             position_gains,
             attitude: Manifold::attitude(&attitude),
-            model: plant.known,
-            plant: PaperPlant::new(&plant.params),
+            model: setup.plant.nominal(),
+            plant,
             omega: c.filter.omega,
             rbf: c.estimator.as_ref().map(Rbf::new),
             isa: Isa::detect(),
+            max_width: L,
         })
     }
 
     /// The instruction set in use.
     pub fn isa(&self) -> Isa {
         self.isa
+    }
+
+    /// Uses blocks of at most `w` lanes (8, 4, 2 or 1) from now on (for tests and
+    /// benchmarks: results are the same bits at every width); refused for other `w`.
+    pub fn set_max_width(&mut self, w: usize) -> bool {
+        let ok = matches!(w, 1 | 2 | 4 | 8);
+        if ok {
+            self.max_width = w;
+        }
+        ok
     }
 
     /// Runs on `isa` from now on (for tests and benchmarks); refused when this CPU lacks it.
@@ -169,18 +186,92 @@ macro_rules! dispatched {
     };
 }
 
-dispatched!(evaluate => evaluate_block(
+/// The width of the next block of `n` agents: 8, else the largest of 4, 2, 1 that fits
+/// (at most `max`).
+#[inline(always)]
+fn width(n: usize, max: usize) -> usize {
+    match n.min(max) {
+        8.. => 8,
+        4.. => 4,
+        2.. => 2,
+        _ => 1,
+    }
+}
+
+/// The control chain of up to [`L`] agents, in blocks of the widths [`width`] gives.
+/// Returns the divergence of the lowest agent, if any.
+#[inline(always)]
+fn evaluate_blocks(
     cx: &Ctx<'_>,
     buf: &mut Buffers,
     nbr: &crate::planner::Neighbours<'_>,
-    b: EvalBlock<'_>
-) -> Option<crate::sim::Divergence>);
+    b: EvalBlock<'_>,
+) -> Option<Divergence> {
+    let (dim, stride) = (cx.layout.dim, cx.nodes.max(1));
+    let n = b.held.len();
+    let mut first_dead = None;
+    let mut at = 0;
+    while at < n {
+        let w = width(n - at, cx.kernel.max_width);
+        let sub = EvalBlock {
+            first: b.first + at,
+            xs: &b.xs[at * dim..(at + w) * dim],
+            held: &mut b.held[at..at + w],
+            drive: &mut b.drive[at * stride..(at + w) * stride],
+            samples: &mut b.samples[at..at + w],
+        };
+        let dead = match w {
+            8 => evaluate_block::<8>(cx, &mut buf.w8, nbr, sub),
+            4 => evaluate_block::<4>(cx, &mut buf.w4, nbr, sub),
+            2 => evaluate_block::<2>(cx, &mut buf.w2, nbr, sub),
+            _ => evaluate_block::<1>(cx, &mut buf.w1, nbr, sub),
+        };
+        first_dead = first_dead.or(dead);
+        at += w;
+    }
+    first_dead
+}
 
-dispatched!(advance => advance_block(
+/// One RK4 step of up to [`L`] agents, in blocks of the widths [`width`] gives.
+#[inline(always)]
+fn advance_blocks(
     cx: &Ctx<'_>,
     buf: &mut Buffers,
     first: usize,
     xs: &mut [f64],
-    held: &[crate::sim::world::Held],
+    held: &[Held],
+    drive: &[f64],
+) {
+    let (dim, stride) = (cx.layout.dim, cx.nodes.max(1));
+    let n = held.len();
+    let mut at = 0;
+    while at < n {
+        let w = width(n - at, cx.kernel.max_width);
+        let (xs, held) = (&mut xs[at * dim..(at + w) * dim], &held[at..at + w]);
+        let drive = &drive[at * stride..(at + w) * stride];
+        let first = first + at;
+        match w {
+            8 => advance_block::<8>(cx, &mut buf.w8, first, xs, held, drive),
+            4 => advance_block::<4>(cx, &mut buf.w4, first, xs, held, drive),
+            2 => advance_block::<2>(cx, &mut buf.w2, first, xs, held, drive),
+            _ => advance_block::<1>(cx, &mut buf.w1, first, xs, held, drive),
+        }
+        at += w;
+    }
+}
+
+dispatched!(evaluate => evaluate_blocks(
+    cx: &Ctx<'_>,
+    buf: &mut Buffers,
+    nbr: &crate::planner::Neighbours<'_>,
+    b: EvalBlock<'_>
+) -> Option<Divergence>);
+
+dispatched!(advance => advance_blocks(
+    cx: &Ctx<'_>,
+    buf: &mut Buffers,
+    first: usize,
+    xs: &mut [f64],
+    held: &[Held],
     drive: &[f64]
 ) -> ());

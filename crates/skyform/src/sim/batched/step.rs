@@ -1,32 +1,25 @@
-//! One block of up to [`L`] agents: the control chain ([`evaluate_block`]) and one RK4 step
-//! ([`advance_block`]) in structure-of-arrays lanes. Lanes past the last agent of a short
-//! block repeat its first agent and are never written back. What is not lane-wise — the
-//! reference, the planner's neighbour sums, the disturbance, thrust extraction (asin,
-//! atan2), the divergence checks and the samples — runs per lane through the scalar
-//! code itself, so both kernels share it.
+//! One block of `W` agents (W = 8, or 4, 2, 1 for the agents a world's count leaves
+//! over): the control chain ([`evaluate_block`]) and one RK4 step ([`advance_block`]) in
+//! structure-of-arrays lanes. Every lane is computed on its own, so an agent's bits do
+//! not depend on the block it is in. What is not lane-wise — the reference, the
+//! planner's neighbour sums, the disturbance, thrust extraction (asin, atan2), the
+//! divergence checks and the samples — runs per lane through the scalar code itself, so
+//! both kernels share it.
 
-use super::lanes::{F, L, V3};
+use super::lanes::{F, V3};
 use super::laws::{attitude_control, filter_accel, position_control};
+use super::planner;
+use super::plant::ActLanes;
 use super::Batched;
 use crate::control::extract;
-use crate::estimator::rbf::MAX_NODES;
 use crate::math::Vec3;
+use crate::planner::VfMode;
 use crate::plant::{Actuation, Kinematics};
 use crate::reference::RefPoint;
 use crate::sim::world::{
     check_desired, check_kinematics, check_limits, non_finite, plan_agent, v3, Held, Layout,
 };
 use crate::sim::{Divergence, Sample, WorldSetup};
-
-fn kinematics(x: &[F], lane: usize) -> Kinematics {
-    let c = |i: usize| Vec3::new(x[i].0[lane], x[i + 1].0[lane], x[i + 2].0[lane]);
-    Kinematics {
-        position: c(0),
-        velocity: c(3),
-        attitude: c(6),
-        attitude_rate: c(9),
-    }
-}
 
 /// What the block needs of the world.
 pub(in crate::sim) struct Ctx<'a> {
@@ -47,49 +40,91 @@ pub(in crate::sim) struct EvalBlock<'a> {
     pub(in crate::sim) samples: &'a mut [Sample],
 }
 
-/// The control chain of one block (`world::evaluate_agent`, lane-wise). Returns the
-/// divergence of its lowest agent, if any.
+/// Stage buffers of one block width, reused across blocks by a thread (no zeroing per
+/// step).
+pub(in crate::sim) struct Stage<const W: usize> {
+    x: Vec<F<W>>,
+    k: [Vec<F<W>>; 4],
+    tmp: Vec<F<W>>,
+    drive: Vec<F<W>>,
+}
+
+impl<const W: usize> Stage<W> {
+    fn new(dim: usize, nodes: usize) -> Self {
+        let v = |n| vec![F::zero(); n];
+        Self {
+            x: v(dim),
+            k: [v(dim), v(dim), v(dim), v(dim)],
+            tmp: v(dim),
+            drive: v(nodes),
+        }
+    }
+
+    /// Loads the block's states (`W` agents of `dim` entries, one after the other).
+    #[inline(always)]
+    fn load(&mut self, xs: &[f64], dim: usize) {
+        for (k, x) in self.x.iter_mut().enumerate() {
+            for lane in 0..W {
+                x.0[lane] = xs[lane * dim + k];
+            }
+        }
+    }
+}
+
+/// Stage buffers for every block width.
+pub(in crate::sim) struct Buffers {
+    pub(super) w8: Stage<8>,
+    pub(super) w4: Stage<4>,
+    pub(super) w2: Stage<2>,
+    pub(super) w1: Stage<1>,
+}
+
+impl Buffers {
+    /// Buffers for agents of `dim` state entries and `nodes` RBF weights.
+    pub(in crate::sim) fn new(dim: usize, nodes: usize) -> Self {
+        Self {
+            w8: Stage::new(dim, nodes),
+            w4: Stage::new(dim, nodes),
+            w2: Stage::new(dim, nodes),
+            w1: Stage::new(dim, nodes),
+        }
+    }
+}
+
+/// The control chain of one block of `W` agents (`world::evaluate_agent`, lane-wise).
+/// Returns the divergence of its lowest agent, if any.
 #[inline(always)]
-pub(in crate::sim) fn evaluate_block(
+pub(super) fn evaluate_block<const W: usize>(
     cx: &Ctx<'_>,
-    buf: &mut Buffers,
+    buf: &mut Stage<W>,
     nbr: &crate::planner::Neighbours<'_>,
     b: EvalBlock<'_>,
 ) -> Option<Divergence> {
     let (setup, l, kn) = (cx.setup, cx.layout, cx.kernel);
     let c = &setup.controller;
-    let nb = b.held.len();
-    let x = &mut buf.x;
-    for lane in 0..L {
-        let a = if lane < nb { lane } else { 0 };
-        for (k, v) in b.xs[a * l.dim..(a + 1) * l.dim].iter().enumerate() {
-            x[k].0[lane] = *v;
-        }
-    }
+    debug_assert_eq!(b.held.len(), W);
+    buf.load(b.xs, l.dim);
+    let Stage { x, drive: drv, .. } = buf;
     let x = &*x;
-    let mut dead: [Option<(&'static str, f64)>; L] = [None; L];
-    let mut kin = [Kinematics::at_rest(Vec3::zeros()); L];
+    let kl = kn.plant.kinematics(&x[..l.filter]);
+    let mut dead: [Option<(&'static str, f64)>; W] = [None; W];
+    let mut kin = [Kinematics::at_rest(Vec3::zeros()); W];
     let mut reference = [RefPoint {
         p: Vec3::zeros(),
         v: Vec3::zeros(),
         a: Vec3::zeros(),
-    }; L];
-    let mut planned = [(reference[0], Vec3::zeros(), Default::default()); L];
+    }; W];
+    let mut planned = [(reference[0], Vec3::zeros(), VfMode::default()); W];
     let (mut dp, mut dv, mut da) = (V3::zero(), V3::zero(), V3::zero());
-    for lane in 0..L {
-        let a = if lane < nb { lane } else { 0 };
-        if lane < nb {
-            let i = b.first + a;
-            kin[lane] = kinematics(x, lane);
-            dead[lane] = check_kinematics(&kin[lane]);
-            if dead[lane].is_none() {
-                reference[lane] = setup.agents[i].reference_at(cx.t);
-                let xi = &b.xs[a * l.dim..(a + 1) * l.dim];
-                planned[lane] = plan_agent(setup, l, nbr, i, xi, &reference[lane], None);
-                dead[lane] = check_desired(&planned[lane].0);
-            }
-        } else {
-            (kin[lane], reference[lane], planned[lane]) = (kin[0], reference[0], planned[0]);
+    for lane in 0..W {
+        let i = b.first + lane;
+        kin[lane] = kl.lane(lane);
+        dead[lane] = check_kinematics(&kin[lane]);
+        if dead[lane].is_none() {
+            reference[lane] = setup.agents[i].reference_at(cx.t);
+            let xi = &b.xs[lane * l.dim..(lane + 1) * l.dim];
+            planned[lane] = plan_agent(setup, l, nbr, i, xi, &reference[lane], None);
+            dead[lane] = check_desired(&planned[lane].0);
         }
         let d = &planned[lane].0;
         dp.set_lane(lane, &d.p);
@@ -98,12 +133,10 @@ pub(in crate::sim) fn evaluate_block(
     }
 
     // position loop + estimator (eq 24–35)
-    let pos = V3::at(x, 0);
-    let vel = V3::at(x, 3);
-    let surface = kn.position.surface(pos.minus(&dp), vel.minus(&dv));
-    let mut drv = [F::zero(); MAX_NODES];
+    let vel = kl.velocity;
+    let surface = kn.position.surface(kl.position.minus(&dp), vel.minus(&dv));
     let f_hat = match &kn.rbf {
-        Some(net) => net.estimate(&surface, &x[l.weights..l.dim], &mut drv),
+        Some(net) => net.estimate(&surface, &x[l.weights..l.dim], drv),
         None => F::zero(),
     };
     let u = position_control(
@@ -117,9 +150,9 @@ pub(in crate::sim) fn evaluate_block(
     );
 
     // thrust and desired attitude (eq 11–12), per lane
-    let mut cmds = [None; L];
+    let mut cmds = [None; W];
     let mut ad = V3::zero();
-    for lane in 0..L {
+    for lane in 0..W {
         if dead[lane].is_none() {
             let ui = u.lane(lane);
             if let Some(bad) = non_finite(&ui) {
@@ -144,11 +177,11 @@ pub(in crate::sim) fn evaluate_block(
     let a_ddot = filter_accel(kn.omega, &ad, &xf, &vf);
     let att = kn
         .attitude
-        .surface(V3::at(x, 6).minus(&xf), V3::at(x, 9).minus(&vf));
+        .surface(kl.attitude.minus(&xf), kl.attitude_rate.minus(&vf));
     let tau = attitude_control(&kn.attitude, &att, &a_ddot);
 
     let mut first_dead = None;
-    for lane in 0..nb {
+    for lane in 0..W {
         let i = b.first + lane;
         let diverged = |(quantity, value): (&str, f64)| Divergence {
             t: cx.t,
@@ -221,149 +254,139 @@ pub(in crate::sim) fn evaluate_block(
     first_dead
 }
 
-/// Stage buffers of one block, reused across blocks by a thread (no zeroing per step).
-pub(in crate::sim) struct Buffers {
-    x: Vec<F>,
-    k: [Vec<F>; 4],
-    tmp: Vec<F>,
-}
-
-impl Buffers {
-    /// Buffers for agents of `dim` state entries.
-    pub(in crate::sim) fn new(dim: usize) -> Self {
-        let v = || vec![F::zero(); dim];
-        Self {
-            x: v(),
-            k: [v(), v(), v(), v()],
-            tmp: v(),
-        }
-    }
-}
-
 /// The held commands of a block in lanes.
-struct HeldLanes<'a> {
+struct HeldLanes<'a, const W: usize> {
     held: &'a [Held],
     first: usize,
-    thrust: F,
-    tau: V3,
-    cmd: V3,
-    drive: [F; MAX_NODES],
+    act: ActLanes<W>,
+    cmd: V3<W>,
+    inter_push: V3<W>,
+    modes: [VfMode; W],
+    /// some lane has Γ from outside ([`crate::sim::External::Gamma`])
+    external_gamma: bool,
     disturbed: bool,
 }
 
 /// The derivative of one block's state (`world::advance_agent`'s closure, lane-wise).
 #[inline(always)]
-fn derivative(cx: &Ctx<'_>, h: &HeldLanes<'_>, ts: f64, x: &[F], dx: &mut [F]) {
+fn derivative<const W: usize>(
+    cx: &Ctx<'_>,
+    h: &HeldLanes<'_, W>,
+    drive: &[F<W>],
+    ts: f64,
+    x: &[F<W>],
+    dx: &mut [F<W>],
+) {
     let (setup, l, kn) = (cx.setup, cx.layout, cx.kernel);
-    let nb = h.held.len();
-    let vel = V3::at(x, 3);
     let mut fe = V3::zero();
     if h.disturbed {
-        for lane in 0..nb {
+        let kl = kn.plant.kinematics(&x[..l.filter]);
+        for lane in 0..W {
             let d = &setup.agents[h.first + lane].disturbance;
             if !d.is_none() {
-                fe.set_lane(lane, &d.eval(ts, &kinematics(x, lane)));
+                fe.set_lane(lane, &d.eval(ts, &kl.lane(lane)));
             }
         }
     }
-    let acc = kn.plant.acceleration(&vel, &V3::at(x, 6), h.thrust, &fe);
-    vel.put(dx, 0);
-    acc.put(dx, 3);
-    V3::at(x, 9).put(dx, 6);
-    h.tau.put(dx, 9);
+    kn.plant
+        .derivative(&x[..l.filter], &h.act, &fe, &mut dx[..l.filter]);
     let xf = V3::at(x, l.filter);
     let vf = V3::at(x, l.filter + 3);
     vf.put(dx, l.filter);
     filter_accel(kn.omega, &h.cmd, &xf, &vf).put(dx, l.filter + 3);
     match &setup.planner {
         Some(apf) => {
-            let (mut pv, mut pa) = (V3::zero(), V3::zero());
-            for lane in 0..L {
-                let a = if lane < nb { lane } else { 0 };
-                let held = &h.held[a];
-                let agent = &setup.agents[h.first + a];
-                let p = V3::at(x, l.plan).lane(lane);
-                let v = V3::at(x, l.plan + 3).lane(lane);
-                let acc = held.gamma.unwrap_or_else(|| {
-                    apf.acceleration(&p, &v, &agent.reference_at(ts), &held.inter_push, held.mode)
-                });
-                pv.set_lane(lane, &v);
-                pa.set_lane(lane, &acc);
+            let p = V3::at(x, l.plan);
+            let v = V3::at(x, l.plan + 3);
+            let (mut rp, mut rv) = (V3::zero(), V3::zero());
+            for lane in 0..W {
+                let r = setup.agents[h.first + lane].reference_at(ts);
+                rp.set_lane(lane, &r.p);
+                rv.set_lane(lane, &r.v);
             }
-            pv.put(dx, l.plan);
-            pa.put(dx, l.plan + 3);
+            let mut g = planner::gamma(apf, &p, &v, &rp, &rv, &h.inter_push, &h.modes);
+            if h.external_gamma {
+                for lane in 0..W {
+                    if let Some(e) = h.held[lane].gamma {
+                        g.set_lane(lane, &e);
+                    }
+                }
+            }
+            v.put(dx, l.plan);
+            g.put(dx, l.plan + 3);
         }
         None => dx[l.plan..l.plan + 6].fill(F::zero()),
     }
     if let Some(net) = &kn.rbf {
-        net.weight_rate(&h.drive, &x[l.weights..l.dim], &mut dx[l.weights..l.dim]);
+        net.weight_rate(drive, &x[l.weights..l.dim], &mut dx[l.weights..l.dim]);
     }
 }
 
-/// One RK4 step of one block (`world::advance_agent` with `rk4::rk4_step`, lane-wise).
+/// One RK4 step of one block of `W` agents (`world::advance_agent` with
+/// `rk4::rk4_step`, lane-wise).
 #[inline(always)]
-pub(in crate::sim) fn advance_block(
+pub(super) fn advance_block<const W: usize>(
     cx: &Ctx<'_>,
-    buf: &mut Buffers,
+    buf: &mut Stage<W>,
     first: usize,
     xs: &mut [f64],
     held: &[Held],
     drive: &[f64],
 ) {
     let setup = cx.setup;
-    let nb = held.len();
+    debug_assert_eq!(held.len(), W);
     let dim = cx.layout.dim;
     let stride = cx.nodes.max(1);
     let mut h = HeldLanes {
         held,
         first,
-        thrust: F::zero(),
-        tau: V3::zero(),
+        act: ActLanes::gather(|k| held[k].act),
         cmd: V3::zero(),
-        drive: [F::zero(); MAX_NODES],
-        disturbed: (0..nb).any(|a| !setup.agents[first + a].disturbance.is_none()),
+        inter_push: V3::zero(),
+        modes: std::array::from_fn(|k| held[k].mode),
+        external_gamma: held.iter().any(|h| h.gamma.is_some()),
+        disturbed: (0..W).any(|a| !setup.agents[first + a].disturbance.is_none()),
     };
-    for lane in 0..L {
-        let a = if lane < nb { lane } else { 0 };
-        let hl = &held[a];
-        h.thrust.0[lane] = hl.act.thrust;
-        h.tau.set_lane(lane, &hl.act.tau);
+    for (lane, hl) in held.iter().enumerate() {
         h.cmd.set_lane(lane, &hl.attitude_cmd);
-        for (j, d) in h.drive.iter_mut().enumerate().take(cx.nodes) {
-            d.0[lane] = drive[a * stride + j];
+        h.inter_push.set_lane(lane, &hl.inter_push);
+    }
+    buf.load(xs, dim);
+    let Stage {
+        x,
+        k,
+        tmp,
+        drive: d,
+    } = buf;
+    for (j, d) in d.iter_mut().enumerate() {
+        for lane in 0..W {
+            d.0[lane] = drive[lane * stride + j];
         }
     }
-    let Buffers { x, k, tmp } = buf;
     let [k1, k2, k3, k4] = k;
-    for lane in 0..L {
-        let a = if lane < nb { lane } else { 0 };
-        for (k, v) in xs[a * dim..(a + 1) * dim].iter().enumerate() {
-            x[k].0[lane] = *v;
-        }
-    }
     // rk4::rk4_step, lane-wise
     let dt = setup.dt;
     let t = cx.t;
     let h2 = dt / 2.0;
-    derivative(cx, &h, t, x, k1);
+    derivative(cx, &h, d, t, x, k1);
     for i in 0..dim {
         tmp[i] = x[i] + h2 * k1[i];
     }
-    derivative(cx, &h, t + h2, tmp, k2);
+    derivative(cx, &h, d, t + h2, tmp, k2);
     for i in 0..dim {
         tmp[i] = x[i] + h2 * k2[i];
     }
-    derivative(cx, &h, t + h2, tmp, k3);
+    derivative(cx, &h, d, t + h2, tmp, k3);
     for i in 0..dim {
         tmp[i] = x[i] + dt * k3[i];
     }
-    derivative(cx, &h, t + dt, tmp, k4);
+    derivative(cx, &h, d, t + dt, tmp, k4);
     for i in 0..dim {
         x[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
-    for lane in 0..nb {
-        for (k, v) in xs[lane * dim..(lane + 1) * dim].iter_mut().enumerate() {
-            *v = x[k].0[lane];
+    for (k, x) in x.iter().enumerate() {
+        for lane in 0..W {
+            xs[lane * dim + k] = x.0[lane];
         }
     }
 }

@@ -11,7 +11,7 @@
 // lane loops index several arrays at once, the form the vectoriser takes whole
 #![allow(clippy::needless_range_loop)]
 
-use super::lanes::{F, L};
+use super::lanes::F;
 
 const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1; // 0x3fe62e42_fee00000: 21 trailing zeros
 const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
@@ -21,7 +21,7 @@ const MAGIC: f64 = 6_755_399_441_055_744.0;
 const MAGIC_BITS: u64 = 0x4338_0000_0000_0000;
 
 // Each function is written for one lane, branch-free (conditions are selects), and
-// applied to the eight lanes by a loop that the compiler vectorises whole.
+// applied to the W lanes by a loop that the compiler vectorises whole.
 
 /// `if c { a } else { b }` written as a select.
 #[inline(always)]
@@ -180,9 +180,9 @@ fn pow1(x: f64, y: f64) -> f64 {
 
 /// e^x.
 #[inline(always)]
-pub fn exp(x: F) -> F {
-    let mut o = [0.0; L];
-    for i in 0..L {
+pub fn exp<const W: usize>(x: F<W>) -> F<W> {
+    let mut o = [0.0; W];
+    for i in 0..W {
         o[i] = exp_dd(x.0[i], 0.0);
     }
     F(o)
@@ -190,9 +190,9 @@ pub fn exp(x: F) -> F {
 
 /// ln x for x ≥ 0 (ln 0 = −∞, ln ∞ = ∞; negative or NaN give NaN).
 #[inline(always)]
-pub fn ln(x: F) -> F {
-    let mut o = [0.0; L];
-    for i in 0..L {
+pub fn ln<const W: usize>(x: F<W>) -> F<W> {
+    let mut o = [0.0; W];
+    for i in 0..W {
         o[i] = ln1(x.0[i]);
     }
     F(o)
@@ -201,9 +201,9 @@ pub fn ln(x: F) -> F {
 /// x^y for x ≥ 0 and finite y: e^{y ln x} with ln x and the product in double-double.
 /// 0^y = 0 for y > 0, ∞ for y < 0, 1 for y = 0 (as `f64::powf`); x = 1 gives 1 exactly.
 #[inline(always)]
-pub fn pow(x: F, y: F) -> F {
-    let mut o = [0.0; L];
-    for i in 0..L {
+pub fn pow<const W: usize>(x: F<W>, y: F<W>) -> F<W> {
+    let mut o = [0.0; W];
+    for i in 0..W {
         o[i] = pow1(x.0[i], y.0[i]);
     }
     F(o)
@@ -211,9 +211,9 @@ pub fn pow(x: F, y: F) -> F {
 
 /// x^y for one exponent.
 #[inline(always)]
-pub fn powf(x: F, y: f64) -> F {
-    let mut o = [0.0; L];
-    for i in 0..L {
+pub fn powf<const W: usize>(x: F<W>, y: f64) -> F<W> {
+    let mut o = [0.0; W];
+    for i in 0..W {
         o[i] = pow1(x.0[i], y);
     }
     F(o)
@@ -263,15 +263,15 @@ fn sin_cos1(x: f64) -> (f64, f64) {
 /// (sin x, cos x) for |x| ≤ [`SIN_COS_MAX`]; larger or non-finite lanes are computed by
 /// glibc (`f64::sin_cos`) lane by lane.
 #[inline(always)]
-pub fn sin_cos(x: F) -> (F, F) {
-    let (mut sn, mut cs) = ([0.0; L], [0.0; L]);
+pub fn sin_cos<const W: usize>(x: F<W>) -> (F<W>, F<W>) {
+    let (mut sn, mut cs) = ([0.0; W], [0.0; W]);
     let mut wide = false;
-    for i in 0..L {
+    for i in 0..W {
         (sn[i], cs[i]) = sin_cos1(x.0[i]);
         wide |= x.0[i].abs() > SIN_COS_MAX || x.0[i].is_nan();
     }
     if wide {
-        for i in 0..L {
+        for i in 0..W {
             if x.0[i].abs() > SIN_COS_MAX || x.0[i].is_nan() {
                 (sn[i], cs[i]) = x.0[i].sin_cos();
             }
@@ -282,6 +282,7 @@ pub fn sin_cos(x: F) -> (F, F) {
 
 #[cfg(test)]
 mod tests {
+    use super::super::lanes::L;
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -313,7 +314,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (mut max, mut at) = (0.0f64, 0.0);
         for _ in 0..n / L {
-            let x = F(std::array::from_fn(|_| draw(&mut rng)));
+            let x: F = F(std::array::from_fn(|_| draw(&mut rng)));
             let y = ours(x);
             for i in 0..L {
                 let u = ulp(y.0[i], glibc(x.0[i]));
@@ -379,8 +380,8 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(30);
         let mut max = 0.0f64;
         for _ in 0..N / L {
-            let x = F(std::array::from_fn(|_| log_uniform(1e-12, 1e3)(&mut rng)));
-            let y = F(std::array::from_fn(|_| rng.random_range(-3.0..3.0)));
+            let x: F = F(std::array::from_fn(|_| log_uniform(1e-12, 1e3)(&mut rng)));
+            let y: F = F(std::array::from_fn(|_| rng.random_range(-3.0..3.0)));
             let r = pow(x, y);
             for i in 0..L {
                 max = max.max(ulp(r.0[i], x.0[i].powf(y.0[i])));
