@@ -164,6 +164,8 @@ impl PaperPlant {
     /// [Ṗ, P̈, Ȧ, τ] (eq 7, 9–10).
     #[inline(always)]
     fn derivative<const W: usize>(&self, x: &[F<W>], u: &ActLanes<W>, f: &V3<W>, dx: &mut [F<W>]) {
+        let x: &[F<W>; 12] = x.try_into().expect("the paper plant has 12 states");
+        let dx: &mut [F<W>; 12] = dx.try_into().expect("the paper plant has 12 states");
         let vel = V3::at(x, 3);
         let acc = self.acceleration(&vel, &V3::at(x, 6), u.thrust, f);
         vel.put(dx, 0);

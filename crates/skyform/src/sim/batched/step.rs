@@ -63,9 +63,9 @@ impl<const W: usize> Stage<W> {
     /// Loads the block's states (`W` agents of `dim` entries, one after the other).
     #[inline(always)]
     fn load(&mut self, xs: &[f64], dim: usize) {
-        for (k, x) in self.x.iter_mut().enumerate() {
-            for lane in 0..W {
-                x.0[lane] = xs[lane * dim + k];
+        for (lane, xa) in xs.chunks_exact(dim).enumerate() {
+            for (x, v) in self.x.iter_mut().zip(xa) {
+                x.0[lane] = *v;
             }
         }
     }
@@ -268,6 +268,8 @@ struct HeldLanes<'a, const W: usize> {
 }
 
 /// The derivative of one block's state (`world::advance_agent`'s closure, lane-wise).
+/// The filter and plan parts are read as fixed-size arrays, so their offsets cost no
+/// bounds checks.
 #[inline(always)]
 fn derivative<const W: usize>(
     cx: &Ctx<'_>,
@@ -278,9 +280,15 @@ fn derivative<const W: usize>(
     dx: &mut [F<W>],
 ) {
     let (setup, l, kn) = (cx.setup, cx.layout, cx.kernel);
+    let (xp, xr) = x.split_at(l.filter);
+    let (dxp, dxr) = dx.split_at_mut(l.filter);
+    let (xc, xw) = xr.split_at(12);
+    let (dxc, dxw) = dxr.split_at_mut(12);
+    let xc: &[F<W>; 12] = xc.try_into().expect("filter and plan: 12 entries");
+    let dxc: &mut [F<W>; 12] = dxc.try_into().expect("filter and plan: 12 entries");
     let mut fe = V3::zero();
     if h.disturbed {
-        let kl = kn.plant.kinematics(&x[..l.filter]);
+        let kl = kn.plant.kinematics(xp);
         for lane in 0..W {
             let d = &setup.agents[h.first + lane].disturbance;
             if !d.is_none() {
@@ -288,16 +296,15 @@ fn derivative<const W: usize>(
             }
         }
     }
-    kn.plant
-        .derivative(&x[..l.filter], &h.act, &fe, &mut dx[..l.filter]);
-    let xf = V3::at(x, l.filter);
-    let vf = V3::at(x, l.filter + 3);
-    vf.put(dx, l.filter);
-    filter_accel(kn.omega, &h.cmd, &xf, &vf).put(dx, l.filter + 3);
+    kn.plant.derivative(xp, &h.act, &fe, dxp);
+    let xf = V3::at(xc, 0);
+    let vf = V3::at(xc, 3);
+    vf.put(dxc, 0);
+    filter_accel(kn.omega, &h.cmd, &xf, &vf).put(dxc, 3);
     match &setup.planner {
         Some(apf) => {
-            let p = V3::at(x, l.plan);
-            let v = V3::at(x, l.plan + 3);
+            let p = V3::at(xc, 6);
+            let v = V3::at(xc, 9);
             let (mut rp, mut rv) = (V3::zero(), V3::zero());
             for lane in 0..W {
                 let r = setup.agents[h.first + lane].reference_at(ts);
@@ -312,13 +319,13 @@ fn derivative<const W: usize>(
                     }
                 }
             }
-            v.put(dx, l.plan);
-            g.put(dx, l.plan + 3);
+            v.put(dxc, 6);
+            g.put(dxc, 9);
         }
-        None => dx[l.plan..l.plan + 6].fill(F::zero()),
+        None => dxc[6..].fill(F::zero()),
     }
     if let Some(net) = &kn.rbf {
-        net.weight_rate(drive, &x[l.weights..l.dim], &mut dx[l.weights..l.dim]);
+        net.weight_rate(drive, xw, dxw);
     }
 }
 
@@ -368,25 +375,29 @@ pub(super) fn advance_block<const W: usize>(
     let dt = setup.dt;
     let t = cx.t;
     let h2 = dt / 2.0;
+    let stage = |tmp: &mut [F<W>], h: f64, k: &[F<W>]| {
+        for ((t, x), k) in tmp.iter_mut().zip(x.iter()).zip(k) {
+            *t = *x + h * *k;
+        }
+    };
     derivative(cx, &h, d, t, x, k1);
-    for i in 0..dim {
-        tmp[i] = x[i] + h2 * k1[i];
-    }
+    stage(tmp, h2, k1);
     derivative(cx, &h, d, t + h2, tmp, k2);
-    for i in 0..dim {
-        tmp[i] = x[i] + h2 * k2[i];
-    }
+    stage(tmp, h2, k2);
     derivative(cx, &h, d, t + h2, tmp, k3);
-    for i in 0..dim {
-        tmp[i] = x[i] + dt * k3[i];
-    }
+    stage(tmp, dt, k3);
     derivative(cx, &h, d, t + dt, tmp, k4);
-    for i in 0..dim {
-        x[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    for (((x, k1), (k2, k3)), k4) in x
+        .iter_mut()
+        .zip(k1.iter())
+        .zip(k2.iter().zip(k3.iter()))
+        .zip(k4.iter())
+    {
+        *x = *x + dt / 6.0 * (*k1 + 2.0 * *k2 + 2.0 * *k3 + *k4);
     }
-    for (k, x) in x.iter().enumerate() {
-        for lane in 0..W {
-            xs[lane * dim + k] = x.0[lane];
+    for (lane, xa) in xs.chunks_exact_mut(dim).enumerate() {
+        for (v, x) in xa.iter_mut().zip(x.iter()) {
+            *v = x.0[lane];
         }
     }
 }
