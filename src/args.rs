@@ -61,6 +61,22 @@ pub enum Command {
         #[arg(long, value_name = "README.md")]
         readme: Option<PathBuf>,
     },
+    /// Fly the shipped encounter benchmark (scenarios/encounter-*.toml) under every planner
+    /// rule and print its table (docs/encounters.md).
+    Encounters {
+        /// Output options.
+        #[command(flatten)]
+        output: OutputArgs,
+        /// Also rewrite the blocks between `<!-- skyform encounters: NAME -->` and
+        /// `<!-- /skyform encounters: NAME -->` (NAME: table, failures) of this file
+        /// (repeatable: README.md, docs/encounters.md).
+        #[arg(long, value_name = "FILE")]
+        readme: Vec<PathBuf>,
+        /// Also fly keep-right's ingredients (and detour with a 5 m attraction limit), one
+        /// change from a rule each: block `ingredients`.
+        #[arg(long)]
+        ingredients: bool,
+    },
     /// Redraw figures from the files of output folders (runs, variants, sweeps, paper).
     Plot {
         /// Output folders of `skyform run`, `sweep`, `montecarlo` or `paper`.

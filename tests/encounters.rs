@@ -386,3 +386,121 @@ fn the_issues_two_cases_pass_with_the_default_rule() {
         );
     }
 }
+
+/// `n` agents on straight references (start, velocity), keep-right (the default), 60 s.
+fn agents(refs: &[Agent]) -> String {
+    let v = |x: [f64; 3]| format!("[{:?}, {:?}, {:?}]", x[0], x[1], x[2]);
+    let rest: Vec<String> = refs[1..]
+        .iter()
+        .map(|r| {
+            format!(
+                "{{ kind = \"line\", start = {}, velocity = {} }}",
+                v(r.0),
+                v(r.1)
+            )
+        })
+        .collect();
+    format!(
+        "[simulation]\nduration = 60.0\n[reference]\nkind = \"line\"\nstart = {}\nvelocity = {}\n\
+         [formation]\noffsets = [{}]\nreferences = [{}]\n[initial]\nfrom_reference = true\n[planner]\n",
+        v(refs[0].0),
+        v(refs[0].1),
+        vec!["[0.0, 0.0, 0.0]"; refs.len() - 1].join(", "),
+        rest.join(", ")
+    )
+}
+
+/// Per agent (stuck, captured, closest neighbour, longest stall), sorted (labels dropped),
+/// and the run's closest separation.
+fn metrics_of(refs: &[Agent]) -> (Vec<(bool, bool, f64, f64)>, f64) {
+    let s = Scenario::from_toml(&agents(refs)).expect("valid");
+    let r = simulate(&s.variants[0].file).1;
+    assert_eq!(r.avoidance_failure(), None);
+    let mut m: Vec<(bool, bool, f64, f64)> = r
+        .agents
+        .iter()
+        .map(|a| {
+            let f = a.formation.as_ref().unwrap();
+            (
+                f.stuck,
+                f.captured,
+                f.min_agent_distance.unwrap(),
+                f.longest_stall,
+            )
+        })
+        .collect();
+    m.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let closest = m.iter().map(|x| x.2).fold(f64::INFINITY, f64::min);
+    (m, closest)
+}
+
+#[test]
+fn mirror_symmetric_scenes_give_the_same_metrics_and_an_asymmetric_one_shows_the_handedness() {
+    let mirror_y = |g: &Agent| ([g.0[0], -g.0[1], g.0[2]], [g.1[0], -g.1[1], g.1[2]]);
+    let mirror_x = |g: &Agent| ([-g.0[0], g.0[1], g.0[2]], [-g.1[0], g.1[1], g.1[2]]);
+    let circle = |n: usize| -> Vec<Agent> {
+        (0..n)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / n as f64;
+                let (c, s) = (t.cos(), t.sin());
+                ([20.0 * c, 20.0 * s, 10.0], [-c, -s, 0.0])
+            })
+            .collect()
+    };
+    // mirror-symmetric scenes: the mirror maps the scene onto itself with the agents
+    // relabelled (the head-on swap under x → −x: the two agents trade places; circles
+    // under y → −y: agent k becomes agent n − k), so keep-right's handedness cannot show
+    // and the metrics agree: the flags exactly, distances to 5 mm (the mirrored
+    // coordinates differ from the relabelled ones in the last bits, sin(−θ) vs sin(2π − θ),
+    // and the crowd at the centre amplifies that: measured 0.6 mm for N = 4, the PTSMC
+    // limit cycle's scale; passing on the other side would differ by metres)
+    let swap: Vec<Agent> = vec![
+        ([-20.0, 0.0, 10.0], [1.0, 0.0, 0.0]),
+        ([20.0, 0.0, 10.0], [-1.0, 0.0, 0.0]),
+    ];
+    let cases: Vec<(&str, Vec<Agent>, Vec<Agent>)> = vec![
+        (
+            "swap, x → −x",
+            swap.clone(),
+            swap.iter().map(mirror_x).collect(),
+        ),
+        (
+            "circle 3, y → −y",
+            circle(3),
+            circle(3).iter().map(mirror_y).collect(),
+        ),
+        (
+            "circle 4, y → −y",
+            circle(4),
+            circle(4).iter().map(mirror_y).collect(),
+        ),
+    ];
+    for (what, scene, mirrored) in cases {
+        let (a, da) = metrics_of(&scene);
+        let (b, db) = metrics_of(&mirrored);
+        assert!(da > 1.0, "{what}: they pass ({da} m)");
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!((x.0, x.1), (y.0, y.1), "{what}");
+            assert!(
+                (x.2 - y.2).abs() < 5e-3 && (x.3 - y.3).abs() < 0.1,
+                "{what}: {x:?} {y:?}"
+            );
+        }
+        assert!((da - db).abs() < 5e-3, "{what}: {da} vs {db}");
+    }
+    // an asymmetric scene: head-on with the second path 0.5 m to the first agent's left.
+    // Passing on the right widens that offset; the mirror image (0.5 m to the right) makes
+    // the pair cross over to pass on the right, so it passes closer. Both pass; the
+    // mirrored scene flies like the original would under a pass-on-the-left convention
+    // (not implemented), not like the original (docs/encounters.md)
+    let left: Vec<Agent> = vec![
+        ([-20.0, 0.0, 10.0], [1.0, 0.0, 0.0]),
+        ([20.0, 0.5, 10.0], [-1.0, 0.0, 0.0]),
+    ];
+    let (_, d_left) = metrics_of(&left);
+    let (_, d_right) = metrics_of(&left.iter().map(mirror_y).collect::<Vec<_>>());
+    assert!(
+        d_left > d_right + 0.1,
+        "offset to the left {d_left} m, mirrored {d_right} m"
+    );
+}

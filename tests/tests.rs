@@ -5,6 +5,7 @@ mod batched;
 mod cli;
 mod common;
 mod crosscheck;
+mod encounter_table;
 mod encounters;
 mod everyday;
 mod flight;

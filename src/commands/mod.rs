@@ -1,5 +1,6 @@
 //! The subcommands. Each composes the library's executor with observers from `output`.
 
+pub mod encounters;
 pub mod montecarlo;
 pub mod paper;
 pub mod plot;
@@ -36,6 +37,15 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             set_threads(output.threads)?;
             set_progress(&output)?;
             paper::paper(output.out, output.force, readme.as_deref())
+        }
+        Command::Encounters {
+            output,
+            readme,
+            ingredients,
+        } => {
+            set_threads(output.threads)?;
+            set_progress(&output)?;
+            encounters::encounters(output.out, output.force, &readme, ingredients)
         }
         Command::Sweep {
             scenario,

@@ -4,19 +4,29 @@
 
 use anyhow::{anyhow, Result};
 
-fn open(name: &str) -> String {
-    format!("<!-- skyform paper: {name} -->")
+/// The opening marker of block `name` of command `tag` ("paper", "encounters").
+pub fn open_tagged(tag: &str, name: &str) -> String {
+    format!("<!-- skyform {tag}: {name} -->")
 }
 
+fn close_tagged(tag: &str, name: &str) -> String {
+    format!("<!-- /skyform {tag}: {name} -->")
+}
+
+fn open(name: &str) -> String {
+    open_tagged("paper", name)
+}
+
+#[cfg(test)]
 fn close(name: &str) -> String {
-    format!("<!-- /skyform paper: {name} -->")
+    close_tagged("paper", name)
 }
 
 /// Every block with its markers (what `skyform paper` writes to `readme.md`).
 pub fn render(blocks: &[(&str, String)]) -> String {
     blocks
         .iter()
-        .map(|(name, body)| format!("{}\n{}{}\n", open(name), body, close(name)))
+        .map(|(name, body)| format!("{}\n{}{}\n", open(name), body, close_tagged("paper", name)))
         .collect::<Vec<_>>()
         .join("\n")
 }
@@ -32,9 +42,14 @@ fn block<'a>(text: &'a str, name: &str) -> Option<&'a str> {
 
 /// `text` with each block's body replaced; every block must already be marked in it.
 pub fn splice(text: &str, blocks: &[(&str, String)]) -> Result<String> {
+    splice_tagged(text, "paper", blocks)
+}
+
+/// [`splice`] for the blocks of command `tag`.
+pub fn splice_tagged(text: &str, tag: &str, blocks: &[(&str, String)]) -> Result<String> {
     let mut out = text.to_string();
     for (name, body) in blocks {
-        let (o, c) = (open(name), close(name));
+        let (o, c) = (open_tagged(tag, name), close_tagged(tag, name));
         let start = out
             .find(&o)
             .ok_or_else(|| anyhow!("the README has no `{o}` marker"))?

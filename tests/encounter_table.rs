@@ -1,0 +1,99 @@
+//! `skyform encounters`: the README's encounter tables are those of a fresh run (the five
+//! rules over the 27 shipped encounters, ≈ 2 CPU-min), and what they report holds.
+
+use crate::cli::{skyform, text};
+
+fn block<'a>(text: &'a str, name: &str) -> &'a str {
+    let (o, c) = (
+        format!("<!-- skyform encounters: {name} -->"),
+        format!("<!-- /skyform encounters: {name} -->"),
+    );
+    let start = text.find(&o).unwrap_or_else(|| panic!("no {o}")) + o.len();
+    let end = start + text[start..].find(&c).unwrap_or_else(|| panic!("no {c}"));
+    &text[start..end]
+}
+
+#[test]
+fn readme_encounter_tables_match_a_fresh_run() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let copy = dir.path().join("README.md");
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).expect("README");
+    std::fs::write(&copy, &readme).unwrap();
+    let out = dir.path().join("enc");
+    let o = skyform(
+        &[
+            "encounters",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+            "--readme",
+            copy.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let fresh = std::fs::read_to_string(&copy).unwrap();
+    for name in ["table", "failures"] {
+        assert_eq!(
+            block(&readme, name),
+            block(&fresh, name),
+            "README's `{name}` block differs from a fresh run \
+             (run `cargo run --release -- encounters --readme README.md`)"
+        );
+    }
+    assert_eq!(readme.len(), fresh.len(), "only the blocks are rewritten");
+    // what the README says of the table: keep-right (the default) is the only rule with no
+    // deadlock, capture or violation over the 27 runs; head-on (the default before) has
+    // 5 deadlock runs and 3 capture runs
+    let rows: Vec<serde_json::Value> = serde_json::from_str(
+        &std::fs::read_to_string(out.join("encounters.json")).expect("encounters.json"),
+    )
+    .unwrap();
+    let fails = |r: &serde_json::Value| {
+        r["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|x| {
+                x["status"] != "completed"
+                    || x["deadlocked"].as_u64() > Some(0)
+                    || x["captured"].as_u64() > Some(0)
+                    || x["violations"].as_u64() > Some(0)
+            })
+            .count()
+    };
+    let passing: Vec<&str> = rows
+        .iter()
+        .filter(|r| r["runs"].as_array().unwrap().len() == 27 && fails(r) == 0)
+        .map(|r| r["rule"].as_str().unwrap())
+        .collect();
+    assert_eq!(passing, ["keep-right (default)"]);
+    assert!(block(&fresh, "table").contains("| head-on | 27 | 5 | 3 | 0 |"));
+    assert!(block(&fresh, "failures").contains("- `keep-right (default)`: none"));
+}
+
+#[test]
+fn a_readme_without_encounter_blocks_is_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("notes.md");
+    std::fs::write(&file, "no blocks\n").unwrap();
+    let broken = dir.path().join("broken.md");
+    std::fs::write(&broken, "<!-- skyform encounters: table -->\nno end\n").unwrap();
+    for f in [&file, &broken] {
+        let out = dir.path().join("enc");
+        let o = skyform(
+            &[
+                "encounters",
+                "--out",
+                out.to_str().unwrap(),
+                "--readme",
+                f.to_str().unwrap(),
+            ],
+            dir.path(),
+        );
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(text(&o).contains(f.to_str().unwrap()), "{}", text(&o));
+        assert!(!out.exists(), "nothing written");
+    }
+}
