@@ -666,7 +666,7 @@ pub(super) fn report_md(
         env!("SKYFORM_COMMIT"),
         env!("SKYFORM_COMMIT_DATE"),
     );
-    s.push_str("*Faithful* is the paper as written (no command guard; the paper's virtual-force trigger; Γ = 1); *robust* is skyform's defaults (u_z floor of 1 m/s²; the head-on trigger; Γ = 1); *beyond* is a setup of skyform's own where the robust one fails a claim (§4.3: the `detour` virtual force with a 5 m attraction limit, `scenarios/paper-4.3-detour.toml`; not the paper's method). Every number below is read from the `summary.json` named in `claims.json`. The margin is the distance from the claim's threshold, positive where the claim holds. A verdict that changes when one of our [choice]s is changed (see Sensitivity) reads \"depends on …\".\n\n## Claims\n\n");
+    s.push_str("*Faithful* is the paper as written (no command guard; the paper's virtual-force trigger; Γ = 1); *robust* is skyform's defaults (u_z floor of 1 m/s²; Γ = 1) with the spec's head-on trigger (skyform's default rule before issue 18; the paper's runs name their rule); *beyond* is a setup of skyform's own where the robust one fails a claim (§4.3: the `detour` virtual force with a 5 m attraction limit, `scenarios/paper-4.3-detour.toml`; not the paper's method). Every number below is read from the `summary.json` named in `claims.json`. The margin is the distance from the claim's threshold, positive where the claim holds. A verdict that changes when one of our [choice]s is changed (see Sensitivity) reads \"depends on …\".\n\n## Claims\n\n");
     s.push_str(&claims_table(claims));
     s.push_str("\n## Criteria\n\n");
     for c in claims {
