@@ -111,6 +111,13 @@ fn batched_reproduces_scalar_on_43() {
 }
 
 #[test]
+fn batched_reproduces_scalar_on_the_rigid_body() {
+    // every variant of rigid-4.1: the paper model, the ideal rigid body, motor lag, rotor
+    // limits and a realistic J (most diverge: the same time, agent and quantity)
+    agrees("rigid-4.1.toml", 20.0);
+}
+
+#[test]
 fn batched_reproduces_scalar_on_the_swarm_over_5_s() {
     agrees("swarm-1000.toml", 5.0);
 }
@@ -164,9 +171,12 @@ fn batched_bits_do_not_depend_on_block_width() {
     // computed on its own, so an agent's bits do not depend on its block's width
     let mut swarm = scenario("swarm-1000.toml").variants[0].file.clone();
     swarm.formation.lattice.as_mut().expect("a lattice").count = [10, 1, 10];
+    let rigid = scenario("rigid-4.1.toml").variants[1].file.clone();
+    assert_eq!(rigid.vehicle.model, skyform::plant::PlantModel::RigidBody);
     for (file, seconds) in [
         (scenario("paper-4.3.toml").variants[0].file.clone(), 3.0),
         (swarm, 1.0),
+        (rigid, 3.0),
     ] {
         let (o, reference) = fly_width(&file, Kernel::Batched, false, None, 8, seconds);
         assert!(matches!(o, Outcome::Completed { .. }));

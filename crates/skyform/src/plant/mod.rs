@@ -270,8 +270,13 @@ pub trait Plant: Send + Sync {
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]);
     /// What a controller is allowed to know about this plant.
     fn nominal(&self) -> NominalModel;
-    /// This plant as the paper's model, if it is one (the batched kernel steps only it).
+    /// This plant as the paper's model, if it is one (the batched kernel steps it).
     fn as_paper(&self) -> Option<&PaperQuadrotor> {
+        None
+    }
+    /// This plant as the rigid body with thrust rotors, if it is one (the batched kernel
+    /// steps it too).
+    fn as_rigid(&self) -> Option<&RigidQuadrotor> {
         None
     }
 }

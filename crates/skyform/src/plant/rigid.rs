@@ -124,7 +124,7 @@ pub(crate) fn euler_to_body_rate(a: &Vec3, ad: &Vec3) -> Matrix3<f64> {
 }
 
 /// Kinematics of a state `[P, Ṗ, q(w, x, y, z), ω, …]` (the rigid-body layout).
-pub(super) fn body_kinematics(x: &[f64]) -> Kinematics {
+pub(crate) fn body_kinematics(x: &[f64]) -> Kinematics {
     let (roll, pitch, yaw) = RigidQuadrotor::attitude(x).euler_angles();
     let attitude = Vec3::new(roll, pitch, yaw);
     let w = euler_to_body(&attitude);
@@ -265,6 +265,10 @@ impl Plant for RigidQuadrotor {
 
     fn nominal(&self) -> NominalModel {
         self.known
+    }
+
+    fn as_rigid(&self) -> Option<&RigidQuadrotor> {
+        Some(self)
     }
 }
 

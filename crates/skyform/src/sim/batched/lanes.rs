@@ -325,6 +325,20 @@ impl<const W: usize> V3<W> {
     pub fn cmul(&self, o: &Self) -> Self {
         Self::new(self.x * o.x, self.y * o.y, self.z * o.z)
     }
+    /// Component-wise quotient.
+    #[inline(always)]
+    pub fn cdiv(&self, o: &Self) -> Self {
+        Self::new(self.x / o.x, self.y / o.y, self.z / o.z)
+    }
+    /// Cross product, as nalgebra's `a.cross(&b)`.
+    #[inline(always)]
+    pub fn cross(&self, o: &Self) -> Self {
+        Self::new(
+            self.y * o.z - self.z * o.y,
+            self.z * o.x - self.x * o.z,
+            self.x * o.y - self.y * o.x,
+        )
+    }
     /// Negation.
     #[inline(always)]
     pub fn negate(&self) -> Self {

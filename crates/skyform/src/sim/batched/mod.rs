@@ -12,7 +12,8 @@
 //! only through [`vmath`]'s `powf`/`exp`/`sin_cos` (≤ 1 ulp from glibc, tested), which
 //! moves positions by ≤ 1e-9 m over the paper's runs (tests/batched.rs).
 //!
-//! Supported: the paper plant, RK4, PTSMC position and attitude laws, with or without the
+//! Supported: the paper plant and the rigid body with thrust rotors ([`rigid`]), RK4,
+//! PTSMC position and attitude laws, with or without the
 //! RBF estimator and the planner, any disturbance, guard and filter start. Anything else
 //! — and any step with commands from outside ([`super::External`]) — runs on the scalar
 //! kernel; [`super::World::kernel`] says which kernel runs and why.
@@ -21,6 +22,7 @@ pub mod lanes;
 mod laws;
 mod planner;
 pub mod plant;
+pub mod rigid;
 mod step;
 pub mod vmath;
 

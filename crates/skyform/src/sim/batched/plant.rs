@@ -5,6 +5,7 @@
 //! two methods.
 
 use super::lanes::{F, V3};
+use super::rigid::RigidPlant;
 use super::vmath;
 use crate::math::Vec3;
 use crate::plant::{Actuation, Kinematics, Plant, VehicleParams};
@@ -72,14 +73,19 @@ impl<const W: usize> ActLanes<W> {
 pub enum LanePlant {
     /// The paper's model (eq 7–10), state `[P, Ṗ, A, Ȧ]`.
     Paper(PaperPlant),
+    /// The rigid body with thrust rotors (spec §2), state `[P, Ṗ, q, ω, f]`.
+    Rigid(RigidPlant),
 }
 
 impl LanePlant {
     /// The lane-wise form of `plant`, or why there is none.
     pub fn new(plant: &dyn Plant) -> Result<Self, &'static str> {
-        match plant.as_paper() {
-            Some(p) => Ok(Self::Paper(PaperPlant::new(&p.params))),
-            None => Err("the batched kernel steps the paper plant only"),
+        if let Some(p) = plant.as_paper() {
+            Ok(Self::Paper(PaperPlant::new(&p.params)))
+        } else if let Some(b) = plant.as_rigid() {
+            Ok(Self::Rigid(RigidPlant::new(b)))
+        } else {
+            Err("the batched kernel steps the paper plant and the rigid body only")
         }
     }
 
@@ -93,6 +99,7 @@ impl LanePlant {
                 attitude: V3::at(x, 6),
                 attitude_rate: V3::at(x, 9),
             },
+            Self::Rigid(b) => b.kinematics(x),
         }
     }
 
@@ -108,6 +115,7 @@ impl LanePlant {
     ) {
         match self {
             Self::Paper(p) => p.derivative(x, u, f, dx),
+            Self::Rigid(b) => b.derivative(x, u, f, dx),
         }
     }
 }
@@ -115,9 +123,7 @@ impl LanePlant {
 /// R(A)e₃ for ZYX Euler angles (`plant::thrust_direction`, eq 12).
 #[inline(always)]
 pub fn thrust_direction<const W: usize>(a: &V3<W>) -> V3<W> {
-    let (sphi, cphi) = vmath::sin_cos(a.x);
-    let (sth, cth) = vmath::sin_cos(a.y);
-    let (spsi, cpsi) = vmath::sin_cos(a.z);
+    let ([sphi, sth, spsi], [cphi, cth, cpsi]) = vmath::sin_cos3([a.x, a.y, a.z]);
     V3::new(
         cpsi * sth * cphi + spsi * sphi,
         spsi * sth * cphi - cpsi * sphi,
