@@ -1,6 +1,8 @@
 //! The batched kernel against the scalar reference: the paper's runs agree to ≤ 1e-9 m
 //! in position at every step, the instruction sets give identical bits, and thread
-//! counts do not change a bit.
+//! counts do not change a bit. The paper's worlds have fewer than eight agents, which the
+//! batched kernel steps through the scalar code (the same bits, tested); to test the lane
+//! code on them, [`Lanes::All`] puts every agent in lanes (blocks of 4, 2, 1).
 
 use crate::common::scenario;
 use skyform::math::Vec3;
@@ -20,7 +22,17 @@ impl Observer for Track {
     }
 }
 
-/// Flies `file` for at most `seconds` on `kernel` (on `isa` when given).
+/// Which agents the batched kernel steps in lanes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Lanes {
+    /// Full blocks of eight; the rest through the scalar code (the default).
+    Full,
+    /// Every agent, in blocks of at most this many lanes.
+    All(usize),
+}
+
+/// Flies `file` for at most `seconds` on `kernel` (on `isa` when given), every agent in
+/// lanes.
 fn fly(
     file: &ScenarioFile,
     kernel: Kernel,
@@ -28,16 +40,16 @@ fn fly(
     isa: Option<Isa>,
     seconds: f64,
 ) -> (Outcome, Track) {
-    fly_width(file, kernel, parallel, isa, 8, seconds)
+    fly_width(file, kernel, parallel, isa, Lanes::All(8), seconds)
 }
 
-/// [`fly`] in blocks of at most `width` lanes.
+/// [`fly`] with `lanes`.
 fn fly_width(
     file: &ScenarioFile,
     kernel: Kernel,
     parallel: bool,
     isa: Option<Isa>,
-    width: usize,
+    lanes: Lanes,
     seconds: f64,
 ) -> (Outcome, Track) {
     let mut f = file.clone();
@@ -48,7 +60,7 @@ fn fly_width(
     if let Some(isa) = isa {
         assert!(world.set_isa(isa), "{isa:?} unavailable");
     }
-    if kernel == Kernel::Batched {
+    if let (Kernel::Batched, Lanes::All(width)) = (kernel, lanes) {
         assert!(world.set_block_width(width), "width {width}");
     }
     let steps = f.steps().min((seconds / f.simulation.dt).round() as u64);
@@ -66,12 +78,18 @@ fn gap(a: &Track, b: &Track) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Scalar and batched runs of every variant of `name`: outcomes equal (time, agent and
-/// quantity of a divergence; its value within the tolerance) and positions ≤ 1e-9 m apart.
+/// Scalar and batched runs (every agent in lanes) of every variant of `name`: outcomes
+/// equal (time, agent and quantity of a divergence; its value within the tolerance) and
+/// positions ≤ 1e-9 m apart. With the default lanes, a world of fewer than eight agents
+/// gets the scalar kernel's bits.
 fn agrees(name: &str, seconds: f64) {
     for v in &scenario(name).variants {
         let (o1, t1) = fly(&v.file, Kernel::Scalar, true, None, seconds);
         let (o2, t2) = fly(&v.file, Kernel::Batched, true, None, seconds);
+        if v.file.world_setup().agents.len() < 8 {
+            let (o3, t3) = fly_width(&v.file, Kernel::Batched, true, None, Lanes::Full, seconds);
+            assert!(o3 == o1 && same_bits(&t1, &t3), "{name}/{}", v.name);
+        }
         let g = gap(&t1, &t2);
         match (&o1, &o2) {
             (Outcome::Diverged(a), Outcome::Diverged(b)) => {
@@ -165,6 +183,35 @@ fn batched_bits_do_not_depend_on_instruction_set_or_threads() {
 }
 
 #[test]
+fn agents_outside_full_blocks_get_the_scalar_kernels_bits() {
+    // §4.2's RBF-PTSMC agent 13 times (no planner: the copies do not interact): one block
+    // of 8 in lanes, 5 through the scalar code
+    let file = &scenario("paper-4.2.toml").variants[1].file;
+    let fly13 = |kernel: Kernel| {
+        let mut f = file.clone();
+        f.simulation.kernel = kernel;
+        let mut setup = f.world_setup();
+        setup.agents = vec![setup.agents[0].clone(); 13];
+        let mut world = World::new(setup);
+        assert_eq!(world.kernel().0, kernel);
+        let mut track = Track::default();
+        let outcome = run(&mut world, 20_000, &mut [&mut track]).expect("runs");
+        assert!(matches!(outcome, Outcome::Completed { .. }));
+        track
+    };
+    let (scalar, batched) = (fly13(Kernel::Scalar), fly13(Kernel::Batched));
+    let agents = |t: &Track, r: std::ops::Range<usize>| {
+        Track(t.0.iter().map(|s| s[r.clone()].to_vec()).collect())
+    };
+    assert!(same_bits(&agents(&scalar, 8..13), &agents(&batched, 8..13)));
+    let g = gap(&agents(&scalar, 0..8), &agents(&batched, 0..8));
+    assert!(
+        g > 0.0 && g <= 1e-9,
+        "the block of 8 runs the lane code: {g:e} m"
+    );
+}
+
+#[test]
 fn batched_bits_do_not_depend_on_block_width() {
     // 100 swarm agents (12 blocks of 8 and one of 4 at full width) and §4.3 (3 agents: a
     // block of 2 and one of 1) in blocks of at most 8, 4, 2 and 1 lanes: every lane is
@@ -178,10 +225,17 @@ fn batched_bits_do_not_depend_on_block_width() {
         (swarm, 1.0),
         (rigid, 3.0),
     ] {
-        let (o, reference) = fly_width(&file, Kernel::Batched, false, None, 8, seconds);
+        let (o, reference) = fly_width(&file, Kernel::Batched, false, None, Lanes::All(8), seconds);
         assert!(matches!(o, Outcome::Completed { .. }));
         for width in [4, 2, 1] {
-            let (_, t) = fly_width(&file, Kernel::Batched, false, None, width, seconds);
+            let (_, t) = fly_width(
+                &file,
+                Kernel::Batched,
+                false,
+                None,
+                Lanes::All(width),
+                seconds,
+            );
             assert!(
                 same_bits(&reference, &t),
                 "blocks of {width} differ from blocks of 8"

@@ -17,7 +17,7 @@ use anyhow::{anyhow, Context};
 use serde::Serialize;
 use skyform::metrics::{MetricsObserver, RunSummary};
 use skyform::scenario::{Scenario, ScenarioFile, Variant};
-use skyform::sim::{run as execute, Kernel, Observer, Outcome, SimError, World};
+use skyform::sim::{run as execute, Observer, Outcome, SimError, World};
 use std::path::{Path, PathBuf};
 
 /// Runs the parsed command; returns the exit code.
@@ -201,12 +201,6 @@ pub fn run_variant_with(
 ) -> Result<RunSummary, Failure> {
     let steps = file.steps();
     let mut world = World::new(file.world_setup());
-    if let (Kernel::Batched, (Kernel::Scalar, Some(why))) = (file.simulation.kernel, world.kernel())
-    {
-        eprintln!(
-            "note: {label}: simulation.kernel = \"batched\" runs on the scalar kernel: {why}"
-        );
-    }
     let obstacles = file.planner.map(|_| file.obstacles.clone());
     let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles);
     let mut progress = if show_progress {

@@ -153,10 +153,11 @@ impl Integrator {
 #[serde(rename_all = "kebab-case")]
 pub enum Kernel {
     /// Agent by agent: the reference implementation.
-    #[default]
     Scalar,
-    /// Blocks of eight agents in SIMD lanes ([`batched`]); configurations it does not
-    /// support run on the scalar kernel ([`World::kernel`] says which ran and why).
+    /// The default: blocks of eight agents in SIMD lanes ([`batched`]), the agents left
+    /// over through the scalar code; configurations it does not support run on the
+    /// scalar kernel ([`World::kernel`] says which ran and why).
+    #[default]
     Batched,
 }
 

@@ -175,9 +175,19 @@ impl World {
         self.batched.as_mut().is_ok_and(|b| b.set_isa(isa))
     }
 
-    /// Runs the batched kernel in blocks of at most `w` lanes (8, 4, 2 or 1) from now on
-    /// (tests, benchmarks): false for another `w` or when the scalar kernel runs. Results
-    /// are the same bits at every width.
+    /// Steps the agents outside full blocks of eight in lanes too (blocks of 4, 2, 1)
+    /// rather than through the scalar kernel's code (tests, benchmarks of the lane code):
+    /// false when the scalar kernel runs.
+    pub fn set_narrow_blocks(&mut self, on: bool) -> bool {
+        self.batched
+            .as_mut()
+            .map(|b| b.set_narrow_blocks(on))
+            .is_ok()
+    }
+
+    /// Steps every agent in lanes, in blocks of at most `w` lanes (8, 4, 2 or 1), from now
+    /// on (tests, benchmarks): false for another `w` or when the scalar kernel runs.
+    /// Results are the same bits at every width.
     pub fn set_block_width(&mut self, w: usize) -> bool {
         self.batched.as_mut().is_ok_and(|b| b.set_max_width(w))
     }
@@ -543,7 +553,7 @@ pub(super) fn plan_agent(
 }
 
 #[allow(clippy::too_many_arguments)]
-fn evaluate_agent(
+pub(super) fn evaluate_agent(
     setup: &WorldSetup,
     l: Layout,
     nb: &Neighbours<'_>,
@@ -697,7 +707,7 @@ fn evaluate_agent(
 }
 
 #[allow(clippy::too_many_arguments)]
-fn advance_agent(
+pub(super) fn advance_agent(
     setup: &WorldSetup,
     l: Layout,
     i: usize,

@@ -218,19 +218,14 @@ impl Rbf {
                 RbfInput::Sz => s.s.z,
             };
         }
-        // the exponents first, into `drive`, then e^· of all of them in one packed call
-        for (j, d) in drive.iter_mut().enumerate().take(self.nodes) {
+        let mut f = F::zero();
+        for j in 0..self.nodes {
             let c = &self.centers[j * m..(j + 1) * m];
             let mut d2 = (input[0] - c[0]) * (input[0] - c[0]);
             for (k, ck) in c.iter().enumerate().skip(1) {
                 d2 = d2 + (input[k] - *ck) * (input[k] - *ck);
             }
-            *d = -d2 * self.inv_two_b2;
-        }
-        vmath::exp_each(&mut drive[..self.nodes]);
-        let mut f = F::zero();
-        for j in 0..self.nodes {
-            let h = drive[j];
+            let h = vmath::exp(-d2 * self.inv_two_b2);
             f = if j == 0 { w[0] * h } else { f + w[j] * h };
             drive[j] = self.gamma * h * s.s.z;
         }
@@ -240,13 +235,8 @@ impl Rbf {
     /// Ŵ̇ = drive − c_w sig(Ŵ)^{1+η₂} − α₂υŴ (eq 35), `RbfNetwork::weight_rate`.
     #[inline(always)]
     pub fn weight_rate<const W: usize>(&self, drive: &[F<W>], w: &[F<W>], dw: &mut [F<W>]) {
-        // |Ŵ|^{1+η₂} of all weights in one packed call, in `dw`
         for j in 0..self.nodes {
-            dw[j] = w[j].abs();
-        }
-        vmath::powf_each(&mut dw[..self.nodes], self.power);
-        for j in 0..self.nodes {
-            let sig = dw[j] * w[j].sign();
+            let sig = vmath::powf(w[j].abs(), self.power) * w[j].sign();
             dw[j] = drive[j] - self.c_w * sig - self.leak * w[j];
         }
     }

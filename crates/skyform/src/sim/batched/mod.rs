@@ -1,16 +1,18 @@
-//! The batched kernel (`simulation.kernel = "batched"`): agents in blocks of [`L`] = 8
-//! lanes (the agents a count leaves over in blocks of 4, 2 and 1), structure of arrays,
-//! evaluated lane-wise — the PTSMC position and attitude laws, the RBF estimator, the
+//! The batched kernel (`simulation.kernel = "batched"`, the default): agents in blocks of
+//! [`L`] = 8 lanes, structure of arrays, evaluated lane-wise — the PTSMC position and attitude laws, the RBF estimator, the
 //! command filter, the plant ([`plant::LanePlant`]), the planner's Γ at each stage and
 //! the RK4 stages; the reference, the planner's neighbour sums, the disturbance, thrust
-//! extraction and checks run per lane through the scalar code.
+//! extraction and checks run per lane through the scalar code. The agents a world's
+//! count leaves over (all of them in a world of fewer than eight) step through the scalar
+//! kernel's own per-agent code, so they get its bits: one agent in a vector block costs
+//! what eight do, and its transcendentals' latency is not hidden by the other lanes.
 //!
 //! The same source is compiled three times — for AVX-512, for AVX2 and for the baseline
 //! (SSE2 on x86-64) — and the fastest the CPU has is chosen at run time. Every operation is
 //! lane-wise IEEE arithmetic without fused multiply-add, so the three give identical bits
 //! (tested): outputs do not depend on the machine. They differ from the scalar kernel's
 //! only through [`vmath`]'s `powf`/`exp`/`sin_cos` (≤ 1 ulp from glibc, tested), which
-//! moves positions by ≤ 1e-9 m over the paper's runs (tests/batched.rs).
+//! moves positions by ≤ 1e-9 m over the paper's and the swarm's runs (tests/batched.rs).
 //!
 //! Supported: the paper plant and the rigid body with thrust rotors ([`rigid`]), RK4,
 //! PTSMC position and attitude laws, with or without the
@@ -30,7 +32,7 @@ pub use lanes::L;
 
 use crate::control::{AttitudeLaw, PositionLaw, PtsmcPosition};
 use crate::plant::NominalModel;
-use crate::sim::world::Held;
+use crate::sim::world::{advance_agent, evaluate_agent, Held};
 use crate::sim::{Divergence, IntegratorKind, WorldSetup};
 use laws::{Manifold, Rbf};
 use plant::LanePlant;
@@ -96,6 +98,9 @@ pub struct Batched {
     omega: f64,
     rbf: Option<Rbf>,
     isa: Isa,
+    /// the agents outside full blocks run in lanes too (blocks of 4, 2, 1), not through
+    /// the scalar code (tests and benchmarks)
+    narrow: bool,
     /// the widest block used (8 unless a test narrows it)
     max_width: usize,
 }
@@ -129,6 +134,7 @@ impl Batched {
             omega: c.filter.omega,
             rbf: c.estimator.as_ref().map(Rbf::new),
             isa: Isa::detect(),
+            narrow: false,
             max_width: L,
         })
     }
@@ -138,12 +144,21 @@ impl Batched {
         self.isa
     }
 
-    /// Uses blocks of at most `w` lanes (8, 4, 2 or 1) from now on (for tests and
-    /// benchmarks: results are the same bits at every width); refused for other `w`.
+    /// Steps the agents outside full blocks in lanes too, in blocks of 4, 2 and 1, rather
+    /// than through the scalar kernel's code (for tests and benchmarks of the lane code:
+    /// an agent's bits are then the same in a block of any width).
+    pub fn set_narrow_blocks(&mut self, on: bool) {
+        self.narrow = on;
+    }
+
+    /// Steps every agent in lanes, in blocks of at most `w` lanes (8, 4, 2 or 1), from now
+    /// on (for tests and benchmarks: results are the same bits at every width); refused
+    /// for other `w`.
     pub fn set_max_width(&mut self, w: usize) -> bool {
         let ok = matches!(w, 1 | 2 | 4 | 8);
         if ok {
             self.max_width = w;
+            self.narrow = true;
         }
         ok
     }
@@ -162,7 +177,7 @@ macro_rules! dispatched {
     ($name:ident => $body:ident ($cx:ident: $cxt:ty $(, $arg:ident: $ty:ty)*) -> $ret:ty) => {
         #[inline]
         #[allow(unsafe_code)]
-        pub(super) fn $name($cx: $cxt $(, $arg: $ty)*) -> $ret {
+        fn $name($cx: $cxt $(, $arg: $ty)*) -> $ret {
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
             fn avx512($cx: $cxt $(, $arg: $ty)*) -> $ret {
@@ -188,6 +203,76 @@ macro_rules! dispatched {
     };
 }
 
+/// The control chain of up to [`L`] agents: a full block lane-wise, fewer per agent
+/// through the scalar kernel's own code (`world::evaluate_agent`) — a vector block costs
+/// as much for one agent as for eight, and glibc's transcendentals have the shorter
+/// latency (measured: docs/performance.md). Returns the divergence of the lowest agent.
+#[inline(always)]
+pub(super) fn evaluate(
+    cx: &Ctx<'_>,
+    buf: &mut Buffers,
+    nbr: &crate::planner::Neighbours<'_>,
+    b: EvalBlock<'_>,
+) -> Option<Divergence> {
+    if b.held.len() == L || cx.kernel.narrow {
+        return evaluate_lanes(cx, buf, nbr, b);
+    }
+    let (dim, stride) = (cx.layout.dim, cx.nodes.max(1));
+    let mut first_dead = None;
+    for (k, ((x, held), (drive, sample))) in
+        b.xs.chunks(dim)
+            .zip(b.held.iter_mut())
+            .zip(b.drive.chunks_mut(stride).zip(b.samples.iter_mut()))
+            .enumerate()
+    {
+        let dead = evaluate_agent(
+            cx.setup,
+            cx.layout,
+            nbr,
+            b.first + k,
+            cx.t,
+            x,
+            held,
+            &mut drive[..cx.nodes],
+            sample,
+            None,
+        );
+        first_dead = first_dead.or(dead);
+    }
+    first_dead
+}
+
+/// One RK4 step of up to [`L`] agents: a full block lane-wise, fewer per agent through
+/// the scalar kernel's own code (`world::advance_agent`), as [`evaluate`].
+#[inline(always)]
+pub(super) fn advance(
+    cx: &Ctx<'_>,
+    buf: &mut Buffers,
+    first: usize,
+    xs: &mut [f64],
+    held: &[Held],
+    drive: &[f64],
+) {
+    if held.len() == L || cx.kernel.narrow {
+        return advance_lanes(cx, buf, first, xs, held, drive);
+    }
+    let (dim, stride) = (cx.layout.dim, cx.nodes.max(1));
+    for (k, x) in xs.chunks_mut(dim).enumerate() {
+        let d = &drive[k * stride..k * stride + cx.nodes];
+        let i = first + k;
+        advance_agent(
+            cx.setup,
+            cx.layout,
+            i,
+            cx.t,
+            x,
+            &held[k],
+            d,
+            &mut buf.scratch,
+        );
+    }
+}
+
 /// The width of the next block of `n` agents: 8, else the largest of 4, 2, 1 that fits
 /// (at most `max`).
 #[inline(always)]
@@ -200,8 +285,7 @@ fn width(n: usize, max: usize) -> usize {
     }
 }
 
-/// The control chain of up to [`L`] agents, in blocks of the widths [`width`] gives.
-/// Returns the divergence of the lowest agent, if any.
+/// Up to [`L`] agents in lanes, in blocks of the widths [`width`] gives.
 #[inline(always)]
 fn evaluate_blocks(
     cx: &Ctx<'_>,
@@ -234,7 +318,7 @@ fn evaluate_blocks(
     first_dead
 }
 
-/// One RK4 step of up to [`L`] agents, in blocks of the widths [`width`] gives.
+/// One RK4 step of up to [`L`] agents in lanes, in blocks of the widths [`width`] gives.
 #[inline(always)]
 fn advance_blocks(
     cx: &Ctx<'_>,
@@ -262,14 +346,14 @@ fn advance_blocks(
     }
 }
 
-dispatched!(evaluate => evaluate_blocks(
+dispatched!(evaluate_lanes => evaluate_blocks(
     cx: &Ctx<'_>,
     buf: &mut Buffers,
     nbr: &crate::planner::Neighbours<'_>,
     b: EvalBlock<'_>
 ) -> Option<Divergence>);
 
-dispatched!(advance => advance_blocks(
+dispatched!(advance_lanes => advance_blocks(
     cx: &Ctx<'_>,
     buf: &mut Buffers,
     first: usize,

@@ -123,7 +123,9 @@ impl LanePlant {
 /// R(A)e₃ for ZYX Euler angles (`plant::thrust_direction`, eq 12).
 #[inline(always)]
 pub fn thrust_direction<const W: usize>(a: &V3<W>) -> V3<W> {
-    let ([sphi, sth, spsi], [cphi, cth, cpsi]) = vmath::sin_cos3([a.x, a.y, a.z]);
+    let (sphi, cphi) = vmath::sin_cos(a.x);
+    let (sth, cth) = vmath::sin_cos(a.y);
+    let (spsi, cpsi) = vmath::sin_cos(a.z);
     V3::new(
         cpsi * sth * cphi + spsi * sphi,
         spsi * sth * cphi - cpsi * sphi,

@@ -1,6 +1,7 @@
-//! One block of `W` agents (W = 8, or 4, 2, 1 for the agents a world's count leaves
-//! over): the control chain ([`evaluate_block`]) and one RK4 step ([`advance_block`]) in
-//! structure-of-arrays lanes. Every lane is computed on its own, so an agent's bits do
+//! One block of `W` agents (W = 8; 4, 2, 1 only for the agents a world's count leaves
+//! over when [`super::Batched::set_narrow_blocks`] asks for lanes there too): the control
+//! chain ([`evaluate_block`]) and one RK4 step ([`advance_block`]) in structure-of-arrays
+//! lanes. Every lane is computed on its own, so an agent's bits do
 //! not depend on the block it is in. What is not lane-wise — the reference, the
 //! planner's neighbour sums, the disturbance, thrust extraction (asin, atan2), the
 //! divergence checks and the samples — runs per lane through the scalar code itself, so
@@ -71,12 +72,14 @@ impl<const W: usize> Stage<W> {
     }
 }
 
-/// Stage buffers for every block width.
+/// A thread's buffers: the stage buffers of every block width, and the scalar kernel's
+/// scratch for the agents outside full blocks.
 pub(in crate::sim) struct Buffers {
     pub(super) w8: Stage<8>,
     pub(super) w4: Stage<4>,
     pub(super) w2: Stage<2>,
     pub(super) w1: Stage<1>,
+    pub(super) scratch: crate::sim::Scratch,
 }
 
 impl Buffers {
@@ -87,6 +90,7 @@ impl Buffers {
             w4: Stage::new(dim, nodes),
             w2: Stage::new(dim, nodes),
             w1: Stage::new(dim, nodes),
+            scratch: crate::sim::Scratch::new(dim),
         }
     }
 }

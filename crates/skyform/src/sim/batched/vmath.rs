@@ -11,7 +11,7 @@
 // lane loops index several arrays at once, the form the vectoriser takes whole
 #![allow(clippy::needless_range_loop)]
 
-use super::lanes::{F, L};
+use super::lanes::F;
 
 const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1; // 0x3fe62e42_fee00000: 21 trailing zeros
 const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
@@ -219,75 +219,6 @@ pub fn powf<const W: usize>(x: F<W>, y: f64) -> F<W> {
     F(o)
 }
 
-/// Applies the 8-lane `f` to the `W·v.len()` values of `v` in place. A full block
-/// (`W` = 8) calls `f` once per entry; a narrower one packs its entries eight values to
-/// a call (the last call padded with `pad`), so one agent's five RBF powers are one
-/// vector call instead of five dependent one-lane chains. Every lane is computed on its
-/// own, so the bits are those of a call per entry.
-#[inline(always)]
-fn packed<const W: usize>(v: &mut [F<W>], pad: f64, f: impl Fn(F<L>) -> F<L>) {
-    if W == L {
-        for x in v.iter_mut() {
-            let r = f(F(std::array::from_fn(|i| x.0[i])));
-            x.0.copy_from_slice(&r.0[..W]);
-        }
-        return;
-    }
-    let n = v.len() * W;
-    let mut at = 0;
-    while at < n {
-        let m = L.min(n - at);
-        let mut p = F::<L>::splat(pad);
-        for k in 0..m {
-            p.0[k] = v[(at + k) / W].0[(at + k) % W];
-        }
-        let r = f(p);
-        for k in 0..m {
-            v[(at + k) / W].0[(at + k) % W] = r.0[k];
-        }
-        at += L;
-    }
-}
-
-/// `v[j] = v[j]^y` for every entry ([`powf`], packed eight values to a call).
-#[inline(always)]
-pub fn powf_each<const W: usize>(v: &mut [F<W>], y: f64) {
-    packed(v, 1.0, |x| powf(x, y));
-}
-
-/// `v[j] = e^{v[j]}` for every entry ([`exp`], packed eight values to a call).
-#[inline(always)]
-pub fn exp_each<const W: usize>(v: &mut [F<W>]) {
-    packed(v, 0.0, exp);
-}
-
-/// The sines and cosines of three lane vectors ([`sin_cos`], packed eight values to a
-/// call).
-#[inline(always)]
-pub fn sin_cos3<const W: usize>(x: [F<W>; 3]) -> ([F<W>; 3], [F<W>; 3]) {
-    if W == L {
-        let r = x.map(sin_cos);
-        return (r.map(|r| r.0), r.map(|r| r.1));
-    }
-    let (mut s, mut c) = (x, x);
-    let n = 3 * W;
-    let mut at = 0;
-    while at < n {
-        let m = L.min(n - at);
-        let mut p = F::<L>::zero();
-        for k in 0..m {
-            p.0[k] = x[(at + k) / W].0[(at + k) % W];
-        }
-        let (rs, rc) = sin_cos(p);
-        for k in 0..m {
-            s[(at + k) / W].0[(at + k) % W] = rs.0[k];
-            c[(at + k) / W].0[(at + k) % W] = rc.0[k];
-        }
-        at += L;
-    }
-    (s, c)
-}
-
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17; // first 33 bits of π/2
 const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11; // next 33 bits
 const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21; // next 33 bits
@@ -492,36 +423,5 @@ mod tests {
             assert_eq!((s.0[i], c.0[i]), x.0[i].sin_cos(), "lane {i}");
         }
         assert!(s.0[3].is_nan() && c.0[4].is_nan());
-    }
-
-    /// The packed calls give the bits of one call per entry, at every width and length.
-    fn packed_is_per_entry<const W: usize>(r: &mut ChaCha8Rng) {
-        for n in 1..=13 {
-            let v: Vec<F<W>> = (0..n)
-                .map(|_| F(std::array::from_fn(|_| r.random_range(1e-9..50.0))))
-                .collect();
-            let mut p = v.clone();
-            powf_each(&mut p, 1.35);
-            let mut e = v.clone();
-            exp_each(&mut e);
-            for j in 0..n {
-                assert_eq!(p[j], powf(v[j], 1.35), "pow, W = {W}, n = {n}, entry {j}");
-                assert_eq!(e[j], exp(v[j]), "exp, W = {W}, n = {n}, entry {j}");
-            }
-            let x = [v[0], v[n / 2], v[n - 1]].map(|a| F(a.0.map(|t| t - 25.0)));
-            let (s, c) = sin_cos3(x);
-            for k in 0..3 {
-                assert_eq!((s[k], c[k]), sin_cos(x[k]), "sin_cos, W = {W}");
-            }
-        }
-    }
-
-    #[test]
-    fn packed_calls_give_the_bits_of_one_call_per_entry() {
-        let mut r = ChaCha8Rng::seed_from_u64(50);
-        packed_is_per_entry::<1>(&mut r);
-        packed_is_per_entry::<2>(&mut r);
-        packed_is_per_entry::<4>(&mut r);
-        packed_is_per_entry::<8>(&mut r);
     }
 }
