@@ -331,7 +331,9 @@ mod tests {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SphereIndex {
     cell: f64,
-    cells: std::collections::HashMap<[i64; 3], Vec<u32>>,
+    /// FxHash: looked up by every agent at every step, where SipHash cost 5 % of a swarm
+    /// step (perf); only looked up, never iterated, so the hasher cannot change a result
+    cells: rustc_hash::FxHashMap<[i64; 3], Vec<u32>>,
 }
 
 impl SphereIndex {
@@ -343,8 +345,7 @@ impl SphereIndex {
             .map(|s| 2.0 * s.1)
             .fold(0.0f64, f64::max)
             .max(1e-9);
-        let mut cells: std::collections::HashMap<[i64; 3], Vec<u32>> =
-            std::collections::HashMap::new();
+        let mut cells = rustc_hash::FxHashMap::<[i64; 3], Vec<u32>>::default();
         for (k, (c, r)) in spheres.iter().enumerate() {
             let lo = (c - Vec3::repeat(*r)) / cell;
             let hi = (c + Vec3::repeat(*r)) / cell;

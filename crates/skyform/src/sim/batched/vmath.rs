@@ -90,24 +90,22 @@ fn exp_dd(hi: f64, lo: f64) -> f64 {
     let r = rh + rl;
     // e^r = 1 + r + r²q(r), q the Taylor series from 1/2 to r¹¹/13! (|r| ≤ 0.35: the
     // next term is < 5e-18), summed so that only the last addition rounds at 1
-    let mut q = 1.0 / 6_227_020_800.0;
-    for c in [
-        1.0 / 479_001_600.0,
-        1.0 / 39_916_800.0,
-        1.0 / 3_628_800.0,
-        1.0 / 362_880.0,
-        1.0 / 40_320.0,
-        1.0 / 5_040.0,
-        1.0 / 720.0,
-        1.0 / 120.0,
-        1.0 / 24.0,
-        1.0 / 6.0,
-        0.5,
-    ] {
-        q = q * r + c;
-    }
+    // Estrin's scheme (pairs, then r², r⁴, r⁸): a quarter of Horner's dependent chain
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p01 = 0.5 + r * (1.0 / 6.0);
+    let p23 = 1.0 / 24.0 + r * (1.0 / 120.0);
+    let p45 = 1.0 / 720.0 + r * (1.0 / 5_040.0);
+    let p67 = 1.0 / 40_320.0 + r * (1.0 / 362_880.0);
+    let p89 = 1.0 / 3_628_800.0 + r * (1.0 / 39_916_800.0);
+    let p1011 = 1.0 / 479_001_600.0 + r * (1.0 / 6_227_020_800.0);
+    let p03 = p01 + r2 * p23;
+    let p47 = p45 + r2 * p67;
+    let p811 = p89 + r2 * p1011;
+    let q = (p03 + r4 * p47) + r8 * p811;
     let (s, e) = fast_two_sum(1.0, rh);
-    let y = s + (e + (rl + r * r * q));
+    let y = s + (e + (rl + r2 * q));
     // 2^k in two factors so that neither leaves the normal range
     let k1 = ((ki as i64) >> 1) as u64;
     let k2 = ki.wrapping_sub(k1);
@@ -145,14 +143,13 @@ fn ln_dd(x: f64) -> (f64, f64) {
     let sl = (((f - p) - pe) - sh * vl) / vh;
     let z = sh * sh;
     // fdlibm e_log.c: R(z) ≈ 2/3 z + 2/5 z² + …, |2s + sR − ln m| < 2^−58.45
-    let r = z
-        * (6.666_666_666_666_735_130e-1
-            + z * (3.999_999_999_940_941_908e-1
-                + z * (2.857_142_874_366_239_149e-1
-                    + z * (2.222_219_843_214_978_396e-1
-                        + z * (1.818_357_216_161_805_012e-1
-                            + z * (1.531_383_769_920_937_332e-1
-                                + z * 1.479_819_860_511_658_591e-1))))));
+    // (Estrin's scheme: pairs, then z², z⁴)
+    let z2 = z * z;
+    let q12 = 6.666_666_666_666_735_130e-1 + z * 3.999_999_999_940_941_908e-1;
+    let q34 = 2.857_142_874_366_239_149e-1 + z * 2.222_219_843_214_978_396e-1;
+    let q56 = 1.818_357_216_161_805_012e-1 + z * 1.531_383_769_920_937_332e-1;
+    let q57 = q56 + z2 * 1.479_819_860_511_658_591e-1;
+    let r = z * ((q12 + z2 * q34) + (z2 * z2) * q57);
     let (h, hl) = two_sum(e * LN2_HI, sh + sh);
     let lo = hl + (e * LN2_LO + ((sl + sl) + sh * r));
     fast_two_sum(h, lo)
