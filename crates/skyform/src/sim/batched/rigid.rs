@@ -160,8 +160,8 @@ mod tests {
                 body.init(&kin, &mut xs[k]);
                 // a slightly denormalised quaternion and lagging rotors
                 xs[k][6] *= 1.0 + 1e-6;
-                for j in 13..DIM {
-                    xs[k][j] += v(1.0).x;
+                for f in &mut xs[k][13..] {
+                    *f += v(1.0).x;
                 }
                 held[k] = body.hold(&xs[k], &Actuation::new(12.0 + v(4.0).x, v(30.0)));
                 f.set_lane(k, &v(0.5));
