@@ -22,6 +22,10 @@ pub struct NeighbourGrid {
     cells: Vec<[i64; 3]>,
     /// slot of each point's cell (by point index; unused for non-finite points)
     slot_of: Vec<u32>,
+    /// the smallest and largest occupied cell index per axis: a query skips the cells
+    /// outside (a flat formation looks up 9 of its 27 cells, not 27)
+    lo: [i64; 3],
+    hi: [i64; 3],
 }
 
 /// One occupied cell: its key and its points `members[start..end]`. An empty slot has
@@ -128,6 +132,12 @@ impl NeighbourGrid {
                 [EMPTY; 3]
             }
         }));
+        (self.lo, self.hi) = ([i64::MAX; 3], [i64::MIN; 3]);
+        for c in self.cells.iter().filter(|c| c[0] != EMPTY) {
+            for ((lo, hi), &x) in self.lo.iter_mut().zip(&mut self.hi).zip(c) {
+                (*lo, *hi) = ((*lo).min(x), (*hi).max(x));
+            }
+        }
         self.slots.clear();
         self.slots.resize(size, FREE);
         self.slot_of.clear();
@@ -178,10 +188,11 @@ impl NeighbourGrid {
             axis_terms(c[2], PRIMES[2]),
         );
         let (p, r2) = (points[i], self.cell * self.cell);
-        for (x, hx) in (c[0] - 1..).zip(hx) {
-            for (y, hy) in (c[1] - 1..).zip(hy) {
+        let inside = |a: usize, v: i64| self.lo[a] <= v && v <= self.hi[a];
+        for (x, hx) in (c[0] - 1..).zip(hx).filter(|(x, _)| inside(0, *x)) {
+            for (y, hy) in (c[1] - 1..).zip(hy).filter(|(y, _)| inside(1, *y)) {
                 let hxy = hx ^ hy;
-                for (z, hz) in (c[2] - 1..).zip(hz) {
+                for (z, hz) in (c[2] - 1..).zip(hz).filter(|(z, _)| inside(2, *z)) {
                     let q = [x, y, z];
                     if let Some(slot) = self.find(self.home(hxy ^ hz), &q) {
                         self.visit(slot, points, &p, r2, i, 0, &mut f);
@@ -206,6 +217,9 @@ impl NeighbourGrid {
         self.visit(own, points, &p, r2, i, i + 1, &mut f);
         for d in &FORWARD {
             let q = [c[0] + d[0], c[1] + d[1], c[2] + d[2]];
+            if (0..3).any(|a| q[a] < self.lo[a] || q[a] > self.hi[a]) {
+                continue;
+            }
             if let Some(slot) = self.find(self.home_of(&q), &q) {
                 self.visit(slot, points, &p, r2, i, 0, &mut f);
             }

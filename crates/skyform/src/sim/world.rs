@@ -175,16 +175,6 @@ impl World {
         self.batched.as_mut().is_ok_and(|b| b.set_isa(isa))
     }
 
-    /// Steps the agents outside full blocks of eight in lanes too (blocks of 4, 2, 1)
-    /// rather than through the scalar kernel's code (tests, benchmarks of the lane code):
-    /// false when the scalar kernel runs.
-    pub fn set_narrow_blocks(&mut self, on: bool) -> bool {
-        self.batched
-            .as_mut()
-            .map(|b| b.set_narrow_blocks(on))
-            .is_ok()
-    }
-
     /// Steps every agent in lanes, in blocks of at most `w` lanes (8, 4, 2 or 1), from now
     /// on (tests, benchmarks): false for another `w` or when the scalar kernel runs.
     /// Results are the same bits at every width.

@@ -144,13 +144,6 @@ impl Batched {
         self.isa
     }
 
-    /// Steps the agents outside full blocks in lanes too, in blocks of 4, 2 and 1, rather
-    /// than through the scalar kernel's code (for tests and benchmarks of the lane code:
-    /// an agent's bits are then the same in a block of any width).
-    pub fn set_narrow_blocks(&mut self, on: bool) {
-        self.narrow = on;
-    }
-
     /// Steps every agent in lanes, in blocks of at most `w` lanes (8, 4, 2 or 1), from now
     /// on (for tests and benchmarks: results are the same bits at every width); refused
     /// for other `w`.

@@ -1,5 +1,5 @@
 //! One block of `W` agents (W = 8; 4, 2, 1 only for the agents a world's count leaves
-//! over when [`super::Batched::set_narrow_blocks`] asks for lanes there too): the control
+//! over when [`super::Batched::set_max_width`] asks for lanes there too): the control
 //! chain ([`evaluate_block`]) and one RK4 step ([`advance_block`]) in structure-of-arrays
 //! lanes. Every lane is computed on its own, so an agent's bits do
 //! not depend on the block it is in. What is not lane-wise — the reference, the
