@@ -5,6 +5,7 @@
 
 pub mod encounter;
 pub mod pairs;
+mod tracking;
 
 pub use encounter::{Encounter, ENCOUNTER_GAP};
 
@@ -13,6 +14,8 @@ use crate::planner::{Obstacle, SphereIndex};
 use crate::sim::{Divergence, Observer, Outcome, Sample, SimError, StepView};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+pub(crate) use tracking::ErrorAcc;
+use tracking::{StepCtx, TrackingLanes};
 
 /// Metric settings (scenario table `[metrics]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -85,49 +88,6 @@ pub struct ErrorStats {
     pub max_abs_after_bound: f64,
     /// RMS of e over the run.
     pub rms: f64,
-}
-
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct ErrorAcc {
-    last_exceed: Option<f64>,
-    exceeding_now: bool,
-    max_abs: f64,
-    max_after: f64,
-    sum_sq: f64,
-    n: u64,
-}
-
-impl ErrorAcc {
-    pub(crate) fn add(&mut self, t: f64, e: f64, tol: f64, bound: f64) {
-        let a = e.abs();
-        self.exceeding_now = a > tol;
-        if self.exceeding_now {
-            self.last_exceed = Some(t);
-        }
-        self.max_abs = self.max_abs.max(a);
-        if t > bound {
-            self.max_after = self.max_after.max(a);
-        }
-        self.sum_sq += e * e;
-        self.n += 1;
-    }
-
-    pub(crate) fn stats(&self) -> ErrorStats {
-        ErrorStats {
-            settling_time: if self.exceeding_now {
-                None
-            } else {
-                Some(self.last_exceed.unwrap_or(0.0))
-            },
-            max_abs: self.max_abs,
-            max_abs_after_bound: self.max_after,
-            rms: if self.n > 0 {
-                (self.sum_sq / self.n as f64).sqrt()
-            } else {
-                0.0
-            },
-        }
-    }
 }
 
 /// One stretch of time during which a virtual force was active.
@@ -321,24 +281,6 @@ fn worst<'a>(it: impl Iterator<Item = &'a ErrorStats>) -> Option<f64> {
 
 #[derive(Debug, Clone, Default)]
 struct AgentAcc {
-    pos: [ErrorAcc; 3],
-    att: [ErrorAcc; 3],
-    att_raw: [ErrorAcc; 3],
-    peak_thrust: f64,
-    peak_thrust_1s: f64,
-    max_tilt_after: f64,
-    peak_tau: [f64; 3],
-    peak_tau_after: f64,
-    tau_tv: [f64; 3],
-    last_tau: Option<Vec3>,
-    steady: Option<f64>,
-    fz_sq: f64,
-    n: u64,
-    max_w: f64,
-    guarded: u64,
-    infeasible: u64,
-    rotor_demand: f64,
-    rotor_clamped: u64,
     /// per obstacle: min centre distance, min surface distance, min planned surface
     /// distance (one array, so the per-obstacle loop indexes once)
     min_obstacle: Vec<[f64; 3]>,
@@ -370,6 +312,8 @@ pub struct MetricsObserver {
     obstacles: Option<Vec<Obstacle>>,
     obstacle_index: Option<SphereIndex>,
     agents: Vec<AgentAcc>,
+    /// tracking errors, effort and the estimator, eight agents to a block of lanes
+    tracking: TrackingLanes,
     activations: Vec<Activation>,
     t_first: f64,
     t_last: f64,
@@ -402,6 +346,7 @@ impl MetricsObserver {
             obstacles,
             obstacle_index,
             agents: Vec::new(),
+            tracking: TrackingLanes::default(),
             activations: Vec::new(),
             t_first: 0.0,
             t_last: 0.0,
@@ -428,29 +373,25 @@ impl MetricsObserver {
 
     fn agent_metrics(&self, i: usize, a: &AgentAcc) -> AgentMetrics {
         let duration = (self.t_last - self.t_first).max(self.dt);
-        let stats = |acc: &[ErrorAcc; 3]| [acc[0].stats(), acc[1].stats(), acc[2].stats()];
+        let tr = self.tracking.stats(i);
         AgentMetrics {
             agent: i,
-            position: stats(&a.pos),
-            attitude: stats(&a.att),
-            attitude_raw: stats(&a.att_raw),
-            max_tilt_after_bound: a.max_tilt_after,
-            peak_thrust: a.peak_thrust,
-            peak_thrust_after_1s: a.peak_thrust_1s,
-            peak_tau: a.peak_tau,
-            peak_tau_after_bound: a.peak_tau_after,
-            tau_variation_per_s: a.tau_tv.map(|v| v / duration),
-            steady_max_abs_ez: a.steady,
-            fz_estimate_rms_error: if a.n > 0 {
-                (a.fz_sq / a.n as f64).sqrt()
-            } else {
-                0.0
-            },
-            max_abs_weight: a.max_w,
-            guarded_steps: a.guarded,
-            infeasible_steps: a.infeasible,
-            peak_rotor_demand: a.rotor_demand,
-            rotor_clamped_steps: a.rotor_clamped,
+            position: tr.position,
+            attitude: tr.attitude,
+            attitude_raw: tr.attitude_raw,
+            max_tilt_after_bound: tr.max_tilt_after,
+            peak_thrust: tr.peak_thrust,
+            peak_thrust_after_1s: tr.peak_thrust_1s,
+            peak_tau: tr.peak_tau,
+            peak_tau_after_bound: tr.peak_tau_after,
+            tau_variation_per_s: tr.tau_tv.map(|v| v / duration),
+            steady_max_abs_ez: tr.steady,
+            fz_estimate_rms_error: tr.fz_rms,
+            max_abs_weight: tr.max_w,
+            guarded_steps: tr.guarded,
+            infeasible_steps: tr.infeasible,
+            peak_rotor_demand: tr.rotor_demand,
+            rotor_clamped_steps: tr.rotor_clamped,
             formation: self.obstacles.as_ref().map(|_| FormationMetrics {
                 min_obstacle_center_distance: a.min_obstacle.iter().map(|m| m[0]).collect(),
                 min_obstacle_surface_distance: a.min_obstacle.iter().map(|m| m[1]).collect(),
@@ -513,26 +454,26 @@ impl Observer for MetricsObserver {
             }
             None => None,
         };
-        // every agent's accumulator is touched by that agent only: the parallel loop
-        // gives the same numbers as the serial one
-        let work = |(i, (acc, s)): (usize, (&mut AgentAcc, &Sample))| {
-            if let Some(f) = &formation {
+        self.tracking.step(step.samples, &ctx);
+        if let Some(f) = &formation {
+            // every agent's accumulator is touched by that agent only: the parallel loop
+            // gives the same numbers as the serial one
+            let work = |(i, (acc, s)): (usize, (&mut AgentAcc, &Sample))| {
                 formation_step(acc, i, s, f, &ctx);
+            };
+            if step.samples.len() >= PARALLEL_MIN_AGENTS {
+                self.agents
+                    .par_iter_mut()
+                    .zip(step.samples.par_iter())
+                    .enumerate()
+                    .for_each(work);
+            } else {
+                self.agents
+                    .iter_mut()
+                    .zip(step.samples.iter())
+                    .enumerate()
+                    .for_each(work);
             }
-            error_step(acc, s, &ctx);
-        };
-        if step.samples.len() >= PARALLEL_MIN_AGENTS {
-            self.agents
-                .par_iter_mut()
-                .zip(step.samples.par_iter())
-                .enumerate()
-                .for_each(work);
-        } else {
-            self.agents
-                .iter_mut()
-                .zip(step.samples.iter())
-                .enumerate()
-                .for_each(work);
         }
         if self.obstacles.is_some() {
             self.tracks.clear();
@@ -593,14 +534,6 @@ impl Observer for MetricsObserver {
         });
         Ok(())
     }
-}
-
-/// What every agent's metrics step reads.
-struct StepCtx {
-    t: f64,
-    dt: f64,
-    cfg: MetricsConfig,
-    bounds: Bounds,
 }
 
 /// The formation context of one step (read-only, shared by the agents).
@@ -711,76 +644,6 @@ fn formation_step(acc: &mut AgentAcc, i: usize, s: &Sample, f: &Formation<'_>, c
     }
     if s.vf.any() {
         acc.vf_steps += 1;
-    }
-}
-
-/// Tracking errors, effort, chattering and the estimator.
-fn error_step(acc: &mut AgentAcc, s: &Sample, ctx: &StepCtx) {
-    let (t, cfg, b) = (ctx.t, &ctx.cfg, &ctx.bounds);
-    for k in 0..3 {
-        acc.pos[k].add(t, s.e[k], cfg.position_tol, b.position);
-        acc.att[k].add(t, s.attitude_err[k], cfg.attitude_tol, b.attitude);
-        acc.att_raw[k].add(
-            t,
-            s.kin.attitude[k] - s.attitude_cmd[k],
-            cfg.attitude_tol,
-            b.attitude,
-        );
-        acc.peak_tau[k] = acc.peak_tau[k].max(s.tau[k].abs());
-    }
-    if let Some(last) = acc.last_tau {
-        for k in 0..3 {
-            acc.tau_tv[k] += (s.tau[k] - last[k]).abs();
-        }
-    }
-    acc.last_tau = Some(s.tau);
-    acc.peak_thrust = acc.peak_thrust.max(s.thrust);
-    acc.rotor_demand = acc.rotor_demand.max(s.rotor_demand);
-    acc.rotor_clamped += u64::from(s.rotor_clamped);
-    if t > b.attitude {
-        acc.peak_tau_after = acc.peak_tau_after.max(s.tau.amax());
-    }
-    if t > b.position {
-        acc.max_tilt_after = acc
-            .max_tilt_after
-            .max(s.kin.attitude.x.abs().max(s.kin.attitude.y.abs()));
-    }
-    if t > 1.0 {
-        acc.peak_thrust_1s = acc.peak_thrust_1s.max(s.thrust);
-    }
-    if t >= cfg.steady_window[0] && t <= cfg.steady_window[1] {
-        acc.steady = Some(acc.steady.unwrap_or(0.0).max(s.e.z.abs()));
-    }
-    acc.fz_sq += (s.f_hat.z - s.disturbance.z).powi(2);
-    acc.n += 1;
-    acc.max_w = acc.max_w.max(s.weight_max);
-    acc.guarded += u64::from(s.guarded);
-    acc.infeasible += u64::from(s.infeasible);
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn settling_is_last_exceedance() {
-        let mut a = ErrorAcc::default();
-        for (k, e) in [0.5, 0.2, -0.02, 0.005, 0.011, 0.001, 0.0]
-            .iter()
-            .enumerate()
-        {
-            a.add(k as f64, *e, 0.01, 3.0);
-        }
-        let s = a.stats();
-        assert_eq!(s.settling_time, Some(4.0));
-        assert_eq!(s.max_abs, 0.5);
-        assert_eq!(s.max_abs_after_bound, 0.011);
-        let mut b = ErrorAcc::default();
-        b.add(0.0, 1.0, 0.01, 1.0);
-        assert_eq!(b.stats().settling_time, None);
-        let mut c = ErrorAcc::default();
-        c.add(0.0, 0.0, 0.01, 1.0);
-        assert_eq!(c.stats().settling_time, Some(0.0));
     }
 }
 

@@ -4,8 +4,9 @@
 //! Γ = c₁(ξ₁ʳ − ξ₁ᵈ) + c₂(ξ₂ʳ − ξ₂ᵈ) + ς + ς_o + ι + ι_o (eq 16).
 
 use super::cbf::{self, CbfParams};
-use super::grid::{NeighbourGrid, SphereIndex};
+use super::grid::NeighbourGrid;
 use super::keep_right::{self, Gate, ObstacleSlide};
+use super::spheres::SphereIndex;
 use crate::math::{angle_between, norm, Vec3};
 use crate::reference::RefPoint;
 use serde::{Deserialize, Serialize};

@@ -1,8 +1,12 @@
-//! Uniform neighbour grid: the occupied cells (edge = the search radius) are kept in an
-//! open-addressing table, each with the run of its points, ascending, built with a
-//! counting sort, so building is O(N) and a query looks up the 27 cells around a point.
-//! A query visits the cells in a fixed order and each cell's points in ascending index,
-//! so the visiting order — and every sum built from it — is deterministic.
+//! Uniform neighbour grid: the occupied cells (edge = the search radius), each with the
+//! run of its points, ascending, built with a counting sort, so building is O(N) and a
+//! query looks at the 27 cells around a point. A compact cloud (its box of cells at most
+//! [`DENSE_CELLS_PER_POINT`] cells per point, as a formation's) numbers every cell of its
+//! box, z fastest, so the three cells of a z-column are one run of points and a query
+//! reads 9 runs; a sparse one keeps its occupied cells in an open-addressing table. Either
+//! way a query visits the cells in the same fixed order and each cell's points in
+//! ascending index, so the visiting order — and every sum built from it — is
+//! deterministic and does not depend on the layout (tested).
 
 use crate::math::Vec3;
 
@@ -26,7 +30,16 @@ pub struct NeighbourGrid {
     /// outside (a flat formation looks up 9 of its 27 cells, not 27)
     lo: [i64; 3],
     hi: [i64; 3],
+    /// the dense layout: `runs[c]..runs[c + 1]` are the points of box cell c (numbered
+    /// x-major, z fastest) in `members`; empty when the table is used
+    runs: Vec<u32>,
+    /// the box's cells along y and z
+    extent: [i64; 2],
 }
+
+/// A cloud whose box of cells has at most this many cells per point (and at most 2²⁸) is
+/// laid out densely.
+pub const DENSE_CELLS_PER_POINT: usize = 4;
 
 /// One occupied cell: its key and its points `members[start..end]`. An empty slot has
 /// `key[0] == EMPTY`.
@@ -115,6 +128,11 @@ impl NeighbourGrid {
     /// Rebuilds the grid over `points` with cell edge `cell` (the search radius).
     /// Non-finite points are left out.
     pub fn build(&mut self, points: &[Vec3], cell: f64) {
+        self.build_layout(points, cell, true);
+    }
+
+    /// [`Self::build`], the dense layout only if `dense_allowed` (tests compare the two).
+    fn build_layout(&mut self, points: &[Vec3], cell: f64, dense_allowed: bool) {
         let n = points.len();
         self.cell = cell;
         let size = (2 * n).next_power_of_two().max(16);
@@ -137,6 +155,11 @@ impl NeighbourGrid {
             for ((lo, hi), &x) in self.lo.iter_mut().zip(&mut self.hi).zip(c) {
                 (*lo, *hi) = ((*lo).min(x), (*hi).max(x));
             }
+        }
+        self.runs.clear();
+        if let Some(cells) = self.dense_cells(n).filter(|_| dense_allowed) {
+            self.build_dense(cells);
+            return;
         }
         self.slots.clear();
         self.slots.resize(size, FREE);
@@ -175,11 +198,85 @@ impl NeighbourGrid {
         }
     }
 
+    /// The number of cells of the occupied box if `n` points are laid out densely.
+    fn dense_cells(&self, n: usize) -> Option<usize> {
+        if self.lo[0] > self.hi[0] {
+            return None; // no finite point
+        }
+        let side = |a: usize| usize::try_from(self.hi[a] - self.lo[a] + 1).ok();
+        let cells = side(0)?.checked_mul(side(1)?)?.checked_mul(side(2)?)?;
+        (cells <= DENSE_CELLS_PER_POINT * n.max(16) && cells < 1 << 28).then_some(cells)
+    }
+
+    /// The box-cell number of cell `c` (inside the box).
+    #[inline(always)]
+    fn box_index(&self, c: [i64; 3]) -> usize {
+        let [ey, ez] = self.extent;
+        (((c[0] - self.lo[0]) * ey + (c[1] - self.lo[1])) * ez + (c[2] - self.lo[2])) as usize
+    }
+
+    /// The dense layout over `cells` box cells: a counting sort of the points by box cell.
+    fn build_dense(&mut self, cells: usize) {
+        self.extent = [self.hi[1] - self.lo[1] + 1, self.hi[2] - self.lo[2] + 1];
+        self.slots.clear();
+        let mut runs = std::mem::take(&mut self.runs);
+        runs.resize(cells + 1, 0);
+        for c in self.cells.iter().filter(|c| c[0] != EMPTY) {
+            runs[self.box_index(*c) + 1] += 1;
+        }
+        for k in 1..runs.len() {
+            runs[k] += runs[k - 1];
+        }
+        self.members.clear();
+        self.members.resize(runs[cells] as usize, 0);
+        // each cell's points in index order; `runs[c]` advances to the cell's end, then
+        // the ends shift back into starts
+        for (i, c) in self.cells.iter().enumerate() {
+            if c[0] != EMPTY {
+                let k = self.box_index(*c);
+                self.members[runs[k] as usize] = i as u32;
+                runs[k] += 1;
+            }
+        }
+        runs.copy_within(0..cells, 1);
+        runs[0] = 0;
+        self.runs = runs;
+    }
+
+    /// Dense layout: the points of box cells `from..=to` (consecutive), with index ≥
+    /// `start`, as [`Self::visit`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn visit_run(
+        &self,
+        (from, to): (usize, usize),
+        points: &[Vec3],
+        p: &Vec3,
+        r2: f64,
+        i: usize,
+        start: usize,
+        f: &mut impl FnMut(usize),
+    ) {
+        let run = &self.members[self.runs[from] as usize..self.runs[to + 1] as usize];
+        visit_members(run, points, p, r2, i, start, f);
+    }
+
     /// Calls `f(j)` for every point j ≠ `i` with ‖p_j − p_i‖ < cell edge: the 27 cells
     /// around p_i in lexicographic (dx, dy, dz) order, ascending j within a cell.
     pub fn for_each_neighbour(&self, points: &[Vec3], i: usize, mut f: impl FnMut(usize)) {
         let c = self.cells[i];
         if c[0] == EMPTY {
+            return;
+        }
+        if !self.runs.is_empty() {
+            let (p, r2) = (points[i], self.cell * self.cell);
+            let (z0, z1) = ((c[2] - 1).max(self.lo[2]), (c[2] + 1).min(self.hi[2]));
+            for x in (c[0] - 1).max(self.lo[0])..=(c[0] + 1).min(self.hi[0]) {
+                for y in (c[1] - 1).max(self.lo[1])..=(c[1] + 1).min(self.hi[1]) {
+                    let cells = (self.box_index([x, y, z0]), self.box_index([x, y, z1]));
+                    self.visit_run(cells, points, &p, r2, i, 0, &mut f);
+                }
+            }
             return;
         }
         let (hx, hy, hz) = (
@@ -213,14 +310,23 @@ impl NeighbourGrid {
             return;
         }
         let (p, r2) = (points[i], self.cell * self.cell);
-        let own = &self.slots[self.slot_of[i] as usize];
-        self.visit(own, points, &p, r2, i, i + 1, &mut f);
+        let dense = !self.runs.is_empty();
+        if dense {
+            let k = self.box_index(c);
+            self.visit_run((k, k), points, &p, r2, i, i + 1, &mut f);
+        } else {
+            let own = &self.slots[self.slot_of[i] as usize];
+            self.visit(own, points, &p, r2, i, i + 1, &mut f);
+        }
         for d in &FORWARD {
             let q = [c[0] + d[0], c[1] + d[1], c[2] + d[2]];
             if (0..3).any(|a| q[a] < self.lo[a] || q[a] > self.hi[a]) {
                 continue;
             }
-            if let Some(slot) = self.find(self.home_of(&q), &q) {
+            if dense {
+                let k = self.box_index(q);
+                self.visit_run((k, k), points, &p, r2, i, 0, &mut f);
+            } else if let Some(slot) = self.find(self.home_of(&q), &q) {
                 self.visit(slot, points, &p, r2, i, 0, &mut f);
             }
         }
@@ -240,11 +346,27 @@ impl NeighbourGrid {
         from: usize,
         f: &mut impl FnMut(usize),
     ) {
-        for &j in &self.members[slot.start as usize..slot.end as usize] {
-            let j = j as usize;
-            if j != i && j >= from && (points[j] - p).norm_squared() < r2 {
-                f(j);
-            }
+        let run = &self.members[slot.start as usize..slot.end as usize];
+        visit_members(run, points, p, r2, i, from, f);
+    }
+}
+
+/// The points of `run` other than `i`, with index ≥ `from`, closer to `p` = p_i than
+/// √`r2`, in the run's order.
+#[inline(always)]
+fn visit_members(
+    run: &[u32],
+    points: &[Vec3],
+    p: &Vec3,
+    r2: f64,
+    i: usize,
+    from: usize,
+    f: &mut impl FnMut(usize),
+) {
+    for &j in run {
+        let j = j as usize;
+        if j != i && j >= from && (points[j] - p).norm_squared() < r2 {
+            f(j);
         }
     }
 }
@@ -256,7 +378,7 @@ impl NeighbourGrid {
 const MAX_CELL: f64 = 4_503_599_627_370_496.0;
 
 /// The grid cell of coordinate `x` for cell edge `cell`, saturated at ±`MAX_CELL`.
-fn cell_index(x: f64, cell: f64) -> i64 {
+pub(super) fn cell_index(x: f64, cell: f64) -> i64 {
     (x / cell).floor().clamp(-MAX_CELL, MAX_CELL) as i64
 }
 
@@ -298,10 +420,21 @@ mod tests {
             let points: Vec<Vec3> = pts.iter().map(|&(x, y, z)| Vec3::new(x, y, z)).collect();
             let mut g = NeighbourGrid::new();
             g.build(&points, radius);
+            // the table layout visits the same points in the same order
+            let mut table = NeighbourGrid::new();
+            table.build_layout(&points, radius, false);
+            prop_assert!(table.runs.is_empty());
             let mut pairs = Vec::new();
             for i in 0..points.len() {
                 let mut got = Vec::new();
                 g.for_each_neighbour(&points, i, |j| got.push(j));
+                let mut from_table = Vec::new();
+                table.for_each_neighbour(&points, i, |j| from_table.push(j));
+                prop_assert_eq!(&got, &from_table);
+                let (mut a, mut b) = (Vec::new(), Vec::new());
+                g.for_each_pair_from(&points, i, |j| a.push(j));
+                table.for_each_pair_from(&points, i, |j| b.push(j));
+                prop_assert_eq!(a, b);
                 // the visiting order the planner's sums depend on: by cell offset
                 // (lexicographic), then ascending index
                 let cell = |k: usize| points[k].map(|x| cell_index(x, radius));
@@ -324,6 +457,39 @@ mod tests {
     }
 
     #[test]
+    fn dense_and_table_layouts_visit_the_same_points_in_the_same_order() {
+        // a jittered 3-D lattice inside the repulsion range (a formation: dense) and the
+        // same with a far outlier (its box is sparse: the table)
+        let mut points: Vec<Vec3> = (0..1000)
+            .map(|k| {
+                let (a, b, c) = ((k % 10) as f64, ((k / 10) % 10) as f64, (k / 100) as f64);
+                let jitter = ((k * 7919) % 13) as f64 * 0.1;
+                Vec3::new(4.5 * a + jitter, 4.5 * b - jitter, 4.5 * c)
+            })
+            .collect();
+        for outlier in [false, true] {
+            if outlier {
+                points.push(Vec3::new(1e4, 0.0, 0.0));
+            }
+            let (mut g, mut table) = (NeighbourGrid::new(), NeighbourGrid::new());
+            g.build(&points, 5.0);
+            table.build_layout(&points, 5.0, false);
+            assert_eq!(g.runs.is_empty(), outlier, "layout");
+            let mut found = 0;
+            for i in 0..points.len() {
+                let (mut a, mut b, mut c, mut d) = (vec![], vec![], vec![], vec![]);
+                g.for_each_neighbour(&points, i, |j| a.push(j));
+                table.for_each_neighbour(&points, i, |j| b.push(j));
+                g.for_each_pair_from(&points, i, |j| c.push(j));
+                table.for_each_pair_from(&points, i, |j| d.push(j));
+                assert_eq!((&a, &c), (&b, &d), "point {i}");
+                found += a.len();
+            }
+            assert!(found > 4000, "{found} neighbours");
+        }
+    }
+
+    #[test]
     fn non_finite_points_are_skipped() {
         let pts = vec![
             Vec3::zeros(),
@@ -335,83 +501,5 @@ mod tests {
         let mut got = Vec::new();
         g.for_each_neighbour(&pts, 0, |j| got.push(j));
         assert_eq!(got, vec![2]);
-    }
-}
-
-/// A static index of spheres for "which spheres can influence this point": each sphere
-/// of influence radius r_k (obstacle radius + repulsion range) is listed in every cell
-/// it overlaps. A query returns one cell's list, in ascending obstacle index, so sums
-/// over it equal a linear scan's bit for bit.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct SphereIndex {
-    cell: f64,
-    /// FxHash: looked up by every agent at every step, where SipHash cost 5 % of a swarm
-    /// step (perf); only looked up, never iterated, so the hasher cannot change a result
-    cells: rustc_hash::FxHashMap<[i64; 3], Vec<u32>>,
-}
-
-impl SphereIndex {
-    /// Indexes spheres (`centre`, influence radius). The cell edge is the largest
-    /// influence diameter, so the largest sphere spans at most 2 × 2 × 2 cells.
-    pub fn new(spheres: &[(Vec3, f64)]) -> Self {
-        let cell = spheres
-            .iter()
-            .map(|s| 2.0 * s.1)
-            .fold(0.0f64, f64::max)
-            .max(1e-9);
-        let mut cells = rustc_hash::FxHashMap::<[i64; 3], Vec<u32>>::default();
-        for (k, (c, r)) in spheres.iter().enumerate() {
-            let lo = (c - Vec3::repeat(*r)) / cell;
-            let hi = (c + Vec3::repeat(*r)) / cell;
-            for i in lo.x.floor() as i64..=hi.x.floor() as i64 {
-                for j in lo.y.floor() as i64..=hi.y.floor() as i64 {
-                    for l in lo.z.floor() as i64..=hi.z.floor() as i64 {
-                        cells.entry([i, j, l]).or_default().push(k as u32);
-                    }
-                }
-            }
-        }
-        Self { cell, cells }
-    }
-
-    /// The spheres whose influence may reach `p` (a superset), ascending.
-    pub fn candidates(&self, p: &Vec3) -> &[u32] {
-        if !p.iter().all(|x| x.is_finite()) {
-            return &[];
-        }
-        let key = [
-            cell_index(p.x, self.cell),
-            cell_index(p.y, self.cell),
-            cell_index(p.z, self.cell),
-        ];
-        self.cells.get(&key).map_or(&[], Vec::as_slice)
-    }
-}
-
-#[cfg(test)]
-mod sphere_tests {
-    use super::*;
-    use proptest::prelude::*;
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(32))]
-        #[test]
-        fn candidates_contain_every_reaching_sphere(
-            spheres in proptest::collection::vec(((-50.0f64..50.0, -50.0f64..50.0, -50.0f64..50.0), 0.5f64..12.0), 1..80),
-            probes in proptest::collection::vec((-60.0f64..60.0, -60.0f64..60.0, -60.0f64..60.0), 1..50),
-        ) {
-            let s: Vec<(Vec3, f64)> = spheres.iter().map(|&((x, y, z), r)| (Vec3::new(x, y, z), r)).collect();
-            let idx = SphereIndex::new(&s);
-            for &(x, y, z) in &probes {
-                let p = Vec3::new(x, y, z);
-                let got = idx.candidates(&p);
-                prop_assert!(got.windows(2).all(|w| w[0] < w[1]), "ascending");
-                for (k, (c, r)) in s.iter().enumerate() {
-                    if (p - c).norm() < *r {
-                        prop_assert!(got.contains(&(k as u32)), "sphere {k} reaches {p:?} but is not listed");
-                    }
-                }
-            }
-        }
     }
 }

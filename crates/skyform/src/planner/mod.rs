@@ -5,8 +5,10 @@ pub mod apf;
 pub mod cbf;
 pub mod grid;
 pub mod keep_right;
+pub mod spheres;
 
 pub use apf::{Apf, ApfParams, Neighbours, Obstacle, VfMode, VirtualForce, VirtualForceRule};
 pub use cbf::CbfParams;
-pub use grid::{NeighbourGrid, SphereIndex};
+pub use grid::NeighbourGrid;
 pub use keep_right::{Gate, ObstacleSlide};
+pub use spheres::SphereIndex;

@@ -1,8 +1,10 @@
 //! The batched kernel (`simulation.kernel = "batched"`, the default): agents in blocks of
 //! [`L`] = 8 lanes, structure of arrays, evaluated lane-wise — the PTSMC position and attitude laws, the RBF estimator, the
-//! command filter, the plant ([`plant::LanePlant`]), the planner's Γ at each stage and
-//! the RK4 stages; the reference, the planner's neighbour sums, the disturbance, thrust
-//! extraction and checks run per lane through the scalar code. The agents a world's
+//! command filter, the plant ([`plant::LanePlant`]), the planner's held inter-agent term
+//! from the neighbour grid ([`neighbours`]; the CBF rule's per-agent QP excepted), its Γ
+//! at each stage and the RK4 stages; the neighbour-grid query itself, the reference, the
+//! disturbance, thrust extraction and checks run per lane through the scalar code (the
+//! metrics observer accumulates in lanes too: `metrics::tracking`). The agents a world's
 //! count leaves over (all of them in a world of fewer than eight) step through the scalar
 //! kernel's own per-agent code, so they get its bits: one agent in a vector block costs
 //! what eight do, and its transcendentals' latency is not hidden by the other lanes.
@@ -22,6 +24,7 @@
 
 pub mod lanes;
 mod laws;
+mod neighbours;
 mod planner;
 pub mod plant;
 pub mod rigid;

@@ -60,7 +60,7 @@ fn add_push<const W: usize>(apf: &Apf, o: &crate::planner::Obstacle, p: &V3<W>, 
 
 /// |φ′(X)| (`Apf::magnitude`) lane-wise.
 #[inline(always)]
-fn magnitude<const W: usize>(apf: &Apf, x: F<W>) -> F<W> {
+pub(super) fn magnitude<const W: usize>(apf: &Apf, x: F<W>) -> F<W> {
     let pr = &apf.params;
     let r = pr.range;
     let beyond = x.lt(F::splat(r)).or(x.is_nan()).invert();
@@ -70,7 +70,7 @@ fn magnitude<const W: usize>(apf: &Apf, x: F<W>) -> F<W> {
 }
 
 #[inline(always)]
-fn select3<const W: usize>(m: M<W>, a: &V3<W>, b: &V3<W>) -> V3<W> {
+pub(super) fn select3<const W: usize>(m: M<W>, a: &V3<W>, b: &V3<W>) -> V3<W> {
     V3::new(m.select(a.x, b.x), m.select(a.y, b.y), m.select(a.z, b.z))
 }
 

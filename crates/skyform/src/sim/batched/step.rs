@@ -3,15 +3,15 @@
 //! chain ([`evaluate_block`]) and one RK4 step ([`advance_block`]) in structure-of-arrays
 //! lanes. Every lane is computed on its own, so an agent's bits do
 //! not depend on the block it is in. What is not lane-wise — the reference, the
-//! planner's neighbour sums, the disturbance, thrust extraction (asin, atan2), the
-//! divergence checks and the samples — runs per lane through the scalar code itself, so
-//! both kernels share it.
+//! neighbour-grid query (its pair sums are lane-wise, [`super::neighbours`]), the CBF
+//! rule's QP, the disturbance, thrust extraction (asin, atan2), the divergence checks and
+//! the samples — runs per lane through the scalar code itself, so both kernels share it.
 
 use super::lanes::{F, V3};
 use super::laws::{attitude_control, filter_accel, position_control};
-use super::planner;
 use super::plant::ActLanes;
 use super::Batched;
+use super::{neighbours, planner};
 use crate::control::extract;
 use crate::math::Vec3;
 use crate::planner::VfMode;
@@ -48,6 +48,7 @@ pub(in crate::sim) struct Stage<const W: usize> {
     k: [Vec<F<W>>; 4],
     tmp: Vec<F<W>>,
     drive: Vec<F<W>>,
+    lists: neighbours::Lists,
 }
 
 impl<const W: usize> Stage<W> {
@@ -58,6 +59,7 @@ impl<const W: usize> Stage<W> {
             k: [v(dim), v(dim), v(dim), v(dim)],
             tmp: v(dim),
             drive: v(nodes),
+            lists: Default::default(),
         }
     }
 
@@ -108,7 +110,12 @@ pub(super) fn evaluate_block<const W: usize>(
     let c = &setup.controller;
     debug_assert_eq!(b.held.len(), W);
     buf.load(b.xs, l.dim);
-    let Stage { x, drive: drv, .. } = buf;
+    let Stage {
+        x,
+        drive: drv,
+        lists,
+        ..
+    } = buf;
     let x = &*x;
     let kl = kn.plant.kinematics(&x[..l.filter]);
     let mut dead: [Option<(&'static str, f64)>; W] = [None; W];
@@ -119,18 +126,47 @@ pub(super) fn evaluate_block<const W: usize>(
         a: Vec3::zeros(),
     }; W];
     let mut planned = [(reference[0], Vec3::zeros(), VfMode::default()); W];
-    let (mut dp, mut dv, mut da) = (V3::zero(), V3::zero(), V3::zero());
+    // the planner's neighbour sums in lanes (all rules but cbf), else per lane
+    let lane_planner = setup
+        .planner
+        .as_ref()
+        .filter(|apf| neighbours::lane_wise(apf));
     for lane in 0..W {
         let i = b.first + lane;
         kin[lane] = kl.lane(lane);
         dead[lane] = check_kinematics(&kin[lane]);
         if dead[lane].is_none() {
             reference[lane] = setup.agents[i].reference_at(cx.t);
-            let xi = &b.xs[lane * l.dim..(lane + 1) * l.dim];
-            planned[lane] = plan_agent(setup, l, nbr, i, xi, &reference[lane], None);
-            dead[lane] = check_desired(&planned[lane].0);
+            if lane_planner.is_none() {
+                let xi = &b.xs[lane * l.dim..(lane + 1) * l.dim];
+                planned[lane] = plan_agent(setup, l, nbr, i, xi, &reference[lane], None);
+                dead[lane] = check_desired(&planned[lane].0);
+            }
         }
-        let d = &planned[lane].0;
+    }
+    if let Some(apf) = lane_planner {
+        let live: [bool; W] = std::array::from_fn(|k| dead[k].is_none());
+        let (pp, pv) = (V3::at(x, l.plan), V3::at(x, l.plan + 3));
+        let (mut rp, mut rv) = (V3::zero(), V3::zero());
+        for (lane, r) in reference.iter().enumerate() {
+            rp.set_lane(lane, &r.p);
+            rv.set_lane(lane, &r.v);
+        }
+        let (term, modes) =
+            neighbours::interaction(apf, nbr, lists, b.first, &live, (&pp, &pv), (&rp, &rv));
+        let a = planner::gamma(apf, &pp, &pv, &rp, &rv, &term, &modes);
+        for lane in (0..W).filter(|&k| live[k]) {
+            let desired = RefPoint {
+                p: pp.lane(lane),
+                v: pv.lane(lane),
+                a: a.lane(lane),
+            };
+            planned[lane] = (desired, term.lane(lane), modes[lane]);
+            dead[lane] = check_desired(&desired);
+        }
+    }
+    let (mut dp, mut dv, mut da) = (V3::zero(), V3::zero(), V3::zero());
+    for (lane, (d, _, _)) in planned.iter().enumerate() {
         dp.set_lane(lane, &d.p);
         dv.set_lane(lane, &d.v);
         da.set_lane(lane, &d.a);
@@ -368,6 +404,7 @@ pub(super) fn advance_block<const W: usize>(
         k,
         tmp,
         drive: d,
+        ..
     } = buf;
     for (j, d) in d.iter_mut().enumerate() {
         for lane in 0..W {
