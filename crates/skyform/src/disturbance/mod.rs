@@ -218,6 +218,14 @@ impl Disturbance {
         self.terms.is_empty()
     }
 
+    /// Whether F depends on the state (quadratic drag), not on t alone: if not, [`Self::eval`]
+    /// ignores its kinematics.
+    pub fn reads_state(&self) -> bool {
+        self.terms
+            .iter()
+            .any(|t| matches!(t, Term::QuadraticDrag(..)))
+    }
+
     /// F(t, state) (m/s²).
     pub fn eval(&self, t: f64, k: &Kinematics) -> Vec3 {
         let mut f = Vec3::zeros();

@@ -234,6 +234,11 @@ impl Apf {
         self.index.as_ref().map(|idx| idx.candidates(p))
     }
 
+    /// The sphere index's cell edge (`None`: no index).
+    pub fn obstacle_cell(&self) -> Option<f64> {
+        self.index.as_ref().map(SphereIndex::cell_edge)
+    }
+
     /// Whether the rule suspends the attraction while a virtual force acts (eq 16) — all
     /// but `detour`, `keep-right` and `cbf`.
     pub fn suspends_attraction(&self) -> bool {

@@ -40,6 +40,12 @@ impl SphereIndex {
         Self { cell, cells }
     }
 
+    /// The cell edge: points whose coordinates divided by it have the same floors share
+    /// their candidates.
+    pub fn cell_edge(&self) -> f64 {
+        self.cell
+    }
+
     /// The spheres whose influence may reach `p` (a superset), ascending.
     pub fn candidates(&self, p: &Vec3) -> &[u32] {
         if !p.iter().all(|x| x.is_finite()) {

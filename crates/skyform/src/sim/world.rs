@@ -96,6 +96,11 @@ type BlockSlot<'a> = (
 /// Agents below this count are stepped on one thread (parallel overhead dominates).
 const PARALLEL_MIN_AGENTS: usize = 64;
 
+/// The fewest blocks of the batched kernel a parallel task takes: each task sets up its
+/// own stage buffers, which cost more than a block's step in a small world (measured: 100
+/// agents on 2 threads stepped at half the serial rate with one block per task).
+const MIN_BLOCKS_PER_TASK: usize = 4;
+
 impl World {
     /// Builds the world at t = 0: plants at their initial kinematics, the command filter at
     /// rest at A(0) (moved to A_d(0) by the first [`World::evaluate`] when
@@ -320,6 +325,7 @@ impl World {
                             .zip(self.samples.par_chunks_mut(L)),
                     )
                     .enumerate()
+                    .with_min_len(MIN_BLOCKS_PER_TASK)
                     .map_init(|| batched::Buffers::new(l.dim, nodes), work)
                     .flatten()
                     .min_by_key(|d| d.agent)
@@ -408,6 +414,7 @@ impl World {
                 self.state
                     .par_chunks_mut(L * l.dim)
                     .enumerate()
+                    .with_min_len(MIN_BLOCKS_PER_TASK)
                     .for_each_init(|| batched::Buffers::new(l.dim, nodes), work);
             } else {
                 let buf = &mut self.buffers;

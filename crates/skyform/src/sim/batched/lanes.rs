@@ -65,6 +65,11 @@ impl<const W: usize> F<W> {
     pub fn sqrt(self) -> Self {
         lanes!(F, |i| self.0[i].sqrt())
     }
+    /// ⌊x⌋ per lane.
+    #[inline(always)]
+    pub fn floor(self) -> Self {
+        lanes!(F, |i| self.0[i].floor())
+    }
     /// `f64::max` per lane.
     #[inline(always)]
     pub fn max(self, o: Self) -> Self {

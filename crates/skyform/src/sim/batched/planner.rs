@@ -14,26 +14,29 @@ use crate::planner::{Apf, VfMode};
 pub fn obstacle_push<const W: usize>(apf: &Apf, p: &V3<W>) -> V3<W> {
     let obstacles = apf.obstacles();
     let mut f = V3::zero();
-    match apf.obstacle_candidates(&p.lane(0)) {
+    match apf.obstacle_cell() {
         None => {
             for o in obstacles {
                 add_push(apf, o, p, &mut f);
             }
         }
-        Some(first) => {
-            // the lanes of a block are usually in one cell; otherwise lane by lane
-            let same = (1..W).all(|k| {
-                let c = apf.obstacle_candidates(&p.lane(k)).unwrap_or(&[]);
-                std::ptr::eq(c, first)
-            });
-            if same {
-                for &k in first {
-                    add_push(apf, &obstacles[k as usize], p, &mut f);
+        Some(edge) => {
+            // the lanes in one cell of the index (the same floors of p / edge: the same
+            // key, so the same list) walk their list together, masked to them; a block of
+            // a formation's row spans a few cells
+            let c = [p.x, p.y, p.z].map(|x| (x / edge).floor());
+            let mut done = M::from_fn(|_| false);
+            for k in 0..W {
+                if done.lane(k) {
+                    continue;
                 }
-            } else {
-                for k in 0..W {
-                    f.set_lane(k, &apf.obstacle_push(&p.lane(k)));
+                let group = M::from_fn(|j| (0..3).all(|a| c[a].0[j] == c[a].0[k]))
+                    .or(M::from_fn(|j| j == k));
+                let list = apf.obstacle_candidates(&p.lane(k)).unwrap_or(&[]);
+                for &o in list {
+                    add_masked_push(apf, &obstacles[o as usize], p, &mut f, group);
                 }
+                done = done.or(group);
             }
         }
     }
@@ -43,13 +46,29 @@ pub fn obstacle_push<const W: usize>(apf: &Apf, p: &V3<W>) -> V3<W> {
 /// `Apf::add_obstacle_push` lane-wise.
 #[inline(always)]
 fn add_push<const W: usize>(apf: &Apf, o: &crate::planner::Obstacle, p: &V3<W>, f: &mut V3<W>) {
+    add_masked_push(apf, o, p, f, M::from_fn(|_| true));
+}
+
+/// `Apf::add_obstacle_push` in the lanes of `lanes`.
+#[inline(always)]
+fn add_masked_push<const W: usize>(
+    apf: &Apf,
+    o: &crate::planner::Obstacle,
+    p: &V3<W>,
+    f: &mut V3<W>,
+    lanes: M<W>,
+) {
     let pr = &apf.params;
     let d = p.minus(&V3::splat(&Vec3::from(o.center)));
     let n2 = d.dot(&d);
     let reach = o.radius + pr.range;
     // the scalar code rejects n2 ≥ reach² and n2 = 0 (a NaN lane is not rejected)
     let reach2 = F::splat(reach * reach);
-    let keep = n2.lt(reach2).or(n2.is_nan()).and(n2.eq(F::zero()).invert());
+    let keep = n2
+        .lt(reach2)
+        .or(n2.is_nan())
+        .and(n2.eq(F::zero()).invert())
+        .and(lanes);
     if !keep.any() {
         return;
     }

@@ -9,7 +9,7 @@
 
 use super::lanes::{F, V3};
 use super::laws::{attitude_control, filter_accel, position_control};
-use super::plant::ActLanes;
+use super::plant::{ActLanes, LanePlant};
 use super::Batched;
 use super::{neighbours, planner};
 use crate::control::extract;
@@ -250,9 +250,12 @@ pub(super) fn evaluate_block<const W: usize>(
         }
         let xi = &b.xs[lane * l.dim..(lane + 1) * l.dim];
         let (desired, inter_push, mode) = planned[lane];
-        let act = setup
-            .plant
-            .hold(&xi[..l.filter], &Actuation::new(thrust, tau));
+        let command = Actuation::new(thrust, tau);
+        // the paper's model holds the command itself (`Plant::hold`'s default): no call
+        let act = match kn.plant {
+            LanePlant::Paper(_) => command,
+            LanePlant::Rigid(_) => setup.plant.hold(&xi[..l.filter], &command),
+        };
         b.held[lane] = Held {
             act,
             attitude_cmd: cmd.attitude,
@@ -305,6 +308,8 @@ struct HeldLanes<'a, const W: usize> {
     /// some lane has Γ from outside ([`crate::sim::External::Gamma`])
     external_gamma: bool,
     disturbed: bool,
+    /// some lane's disturbance depends on the state (quadratic drag), not on t alone
+    disturbance_reads_state: bool,
 }
 
 /// The derivative of one block's state (`world::advance_agent`'s closure, lane-wise).
@@ -328,11 +333,14 @@ fn derivative<const W: usize>(
     let dxc: &mut [F<W>; 12] = dxc.try_into().expect("filter and plan: 12 entries");
     let mut fe = V3::zero();
     if h.disturbed {
-        let kl = kn.plant.kinematics(xp);
+        // a disturbance of t alone ignores the kinematics: none are extracted for it
+        let kl = h.disturbance_reads_state.then(|| kn.plant.kinematics(xp));
+        let rest = Kinematics::at_rest(Vec3::zeros());
         for lane in 0..W {
             let d = &setup.agents[h.first + lane].disturbance;
             if !d.is_none() {
-                fe.set_lane(lane, &d.eval(ts, &kl.lane(lane)));
+                let k = kl.as_ref().map_or(rest, |kl| kl.lane(lane));
+                fe.set_lane(lane, &d.eval(ts, &k));
             }
         }
     }
@@ -393,6 +401,7 @@ pub(super) fn advance_block<const W: usize>(
         modes: std::array::from_fn(|k| held[k].mode),
         external_gamma: held.iter().any(|h| h.gamma.is_some()),
         disturbed: (0..W).any(|a| !setup.agents[first + a].disturbance.is_none()),
+        disturbance_reads_state: (0..W).any(|a| setup.agents[first + a].disturbance.reads_state()),
     };
     for (lane, hl) in held.iter().enumerate() {
         h.cmd.set_lane(lane, &hl.attitude_cmd);
