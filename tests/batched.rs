@@ -152,10 +152,10 @@ fn same_bits(a: &Track, b: &Track) -> bool {
 
 #[test]
 fn batched_bits_do_not_depend_on_instruction_set_or_threads() {
-    // §4.3 (planner, RBF, disturbances, 3 agents) and 100 swarm agents (13 blocks, the
-    // last one short; 2 threads above 64 agents) for 3 s
+    // §4.3 (planner, RBF, disturbances, 3 agents) and 300 swarm agents (37 blocks and 4
+    // agents on the scalar code; parallel from 256 agents) for 3 s
     let mut swarm = scenario("swarm-1000.toml").variants[0].file.clone();
-    swarm.formation.lattice.as_mut().expect("a lattice").count = [10, 1, 10];
+    swarm.formation.lattice.as_mut().expect("a lattice").count = [20, 1, 15];
     for file in [scenario("paper-4.3.toml").variants[0].file.clone(), swarm] {
         let (o, reference) = fly(&file, Kernel::Batched, false, Some(Isa::Portable), 3.0);
         assert!(matches!(o, Outcome::Completed { .. }));

@@ -647,6 +647,33 @@ fn formation_step(acc: &mut AgentAcc, i: usize, s: &Sample, f: &Formation<'_>, c
     }
 }
 
+/// Virtual-force activations with every on/off flicker shorter than `gap` (s) merged:
+/// two activations of one agent and kind, the second starting at most `gap` after the
+/// first ended, become one. Sorted by start, agent, kind (deterministic).
+pub fn merge_activations(list: &[Activation], gap: f64) -> Vec<Activation> {
+    let mut sorted = list.to_vec();
+    sorted.sort_by(|a, b| {
+        (a.agent, a.kind)
+            .cmp(&(b.agent, b.kind))
+            .then(a.start.total_cmp(&b.start))
+    });
+    let mut out: Vec<Activation> = Vec::with_capacity(sorted.len());
+    for a in sorted {
+        match out.last_mut() {
+            Some(p) if p.agent == a.agent && p.kind == a.kind && a.start - p.end <= gap => {
+                p.end = p.end.max(a.end);
+            }
+            _ => out.push(a),
+        }
+    }
+    out.sort_by(|a, b| {
+        a.start
+            .total_cmp(&b.start)
+            .then((a.agent, a.kind).cmp(&(b.agent, b.kind)))
+    });
+    out
+}
+
 #[cfg(test)]
 mod obstacle_field_tests {
     use super::*;
@@ -697,31 +724,4 @@ mod obstacle_field_tests {
             "far obstacle left unknown"
         );
     }
-}
-
-/// Virtual-force activations with every on/off flicker shorter than `gap` (s) merged:
-/// two activations of one agent and kind, the second starting at most `gap` after the
-/// first ended, become one. Sorted by start, agent, kind (deterministic).
-pub fn merge_activations(list: &[Activation], gap: f64) -> Vec<Activation> {
-    let mut sorted = list.to_vec();
-    sorted.sort_by(|a, b| {
-        (a.agent, a.kind)
-            .cmp(&(b.agent, b.kind))
-            .then(a.start.total_cmp(&b.start))
-    });
-    let mut out: Vec<Activation> = Vec::with_capacity(sorted.len());
-    for a in sorted {
-        match out.last_mut() {
-            Some(p) if p.agent == a.agent && p.kind == a.kind && a.start - p.end <= gap => {
-                p.end = p.end.max(a.end);
-            }
-            _ => out.push(a),
-        }
-    }
-    out.sort_by(|a, b| {
-        a.start
-            .total_cmp(&b.start)
-            .then((a.agent, a.kind).cmp(&(b.agent, b.kind)))
-    });
-    out
 }

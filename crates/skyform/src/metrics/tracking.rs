@@ -415,8 +415,6 @@ impl TrackingLanes {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plant::Kinematics;
-    use crate::reference::RefPoint;
     use crate::sim::Sample;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -474,30 +472,8 @@ mod tests {
                     .map(|i| {
                         let decay = (-(t * 40.0 * (i % 4) as f64)).exp();
                         let mut r = |s: f64| rng.random_range(-s..s) * decay;
-                        let z = Vec3::zeros();
-                        let rest = RefPoint { p: z, v: z, a: z };
-                        let mut s = Sample {
-                            agent: i,
-                            kin: Kinematics::at_rest(z),
-                            reference: rest,
-                            desired: rest,
-                            e: z,
-                            s: z,
-                            u: z,
-                            thrust: 0.0,
-                            attitude_cmd: z,
-                            attitude_ref: z,
-                            attitude_err: z,
-                            tau: z,
-                            disturbance: z,
-                            f_hat: z,
-                            weight_max: 0.0,
-                            guarded: false,
-                            infeasible: false,
-                            rotor_demand: 0.0,
-                            rotor_clamped: false,
-                            vf: Default::default(),
-                        };
+                        let mut s = crate::sim::blank_sample();
+                        s.agent = i;
                         s.e = Vec3::new(r(0.1), r(0.02), r(0.5));
                         s.attitude_err = Vec3::new(r(0.1), r(0.1), r(0.001));
                         s.kin.attitude = Vec3::new(r(0.3), r(0.3), r(0.3));

@@ -18,6 +18,8 @@ mod world;
 
 pub use executor::{run, Observer, Outcome, SimError, StepView};
 pub use external::External;
+#[cfg(test)]
+pub(crate) use world::blank_sample;
 pub use world::World;
 
 use crate::control::{AttitudeLaw, CommandFilter, CommandGuard, PositionLaw};

@@ -96,10 +96,10 @@ type BlockSlot<'a> = (
 /// Agents below this count are stepped on one thread (parallel overhead dominates).
 const PARALLEL_MIN_AGENTS: usize = 64;
 
-/// The fewest blocks of the batched kernel a parallel task takes: each task sets up its
-/// own stage buffers, which cost more than a block's step in a small world (measured: 100
-/// agents on 2 threads stepped at half the serial rate with one block per task).
-const MIN_BLOCKS_PER_TASK: usize = 4;
+/// Worlds below this count step on one thread on the batched kernel, whose blocks of
+/// eight leave too few tasks to share in a small world (measured, 2 threads against 1:
+/// 100 agents 0.56×, 1 024 agents 1.28×).
+const BATCHED_PARALLEL_MIN_AGENTS: usize = 256;
 
 impl World {
     /// Builds the world at t = 0: plants at their initial kinematics, the command filter at
@@ -297,6 +297,7 @@ impl World {
         let stride = nodes.max(1);
         let parallel = setup.parallel && n >= PARALLEL_MIN_AGENTS;
         if let (Ok(kernel), true) = (&self.batched, external.is_empty()) {
+            let parallel = setup.parallel && n >= BATCHED_PARALLEL_MIN_AGENTS;
             let cx = batched::Ctx {
                 kernel,
                 setup,
@@ -325,7 +326,6 @@ impl World {
                             .zip(self.samples.par_chunks_mut(L)),
                     )
                     .enumerate()
-                    .with_min_len(MIN_BLOCKS_PER_TASK)
                     .map_init(|| batched::Buffers::new(l.dim, nodes), work)
                     .flatten()
                     .min_by_key(|d| d.agent)
@@ -410,11 +410,10 @@ impl World {
                 let d = &drive[first * stride..(first + nb) * stride];
                 batched::advance(&cx, buf, first, xs, h, d);
             };
-            if setup.parallel && n >= PARALLEL_MIN_AGENTS {
+            if setup.parallel && n >= BATCHED_PARALLEL_MIN_AGENTS {
                 self.state
                     .par_chunks_mut(L * l.dim)
                     .enumerate()
-                    .with_min_len(MIN_BLOCKS_PER_TASK)
                     .for_each_init(|| batched::Buffers::new(l.dim, nodes), work);
             } else {
                 let buf = &mut self.buffers;
@@ -446,7 +445,8 @@ impl World {
     }
 }
 
-fn blank_sample() -> Sample {
+/// A sample of zeros (the buffers before the first evaluation; tests).
+pub(crate) fn blank_sample() -> Sample {
     let z = Vec3::zeros();
     let r = RefPoint { p: z, v: z, a: z };
     Sample {
