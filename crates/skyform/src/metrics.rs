@@ -4,6 +4,7 @@
 //! `summary.json` contains.
 
 pub mod encounter;
+mod formation;
 pub mod pairs;
 mod tracking;
 
@@ -12,6 +13,7 @@ pub use encounter::{Encounter, ENCOUNTER_GAP};
 use crate::math::Vec3;
 use crate::planner::{Obstacle, SphereIndex};
 use crate::sim::{Divergence, Observer, Outcome, Sample, SimError, StepView};
+use formation::{formation_block, formation_step, AgentAcc, Formation, B};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 pub(crate) use tracking::ErrorAcc;
@@ -279,27 +281,6 @@ fn worst<'a>(it: impl Iterator<Item = &'a ErrorStats>) -> Option<f64> {
         .try_fold(0.0f64, |m, s| s.map(|s| m.max(s)))
 }
 
-#[derive(Debug, Clone, Default)]
-struct AgentAcc {
-    /// per obstacle: min centre distance, min surface distance, min planned surface
-    /// distance (one array, so the per-obstacle loop indexes once)
-    min_obstacle: Vec<[f64; 3]>,
-    min_agent: Option<f64>,
-    max_gamma: f64,
-    final_offset: f64,
-    max_offset: f64,
-    stall: f64,
-    longest_stall: f64,
-    vf_steps: u64,
-    vf_open: [Option<f64>; 2],
-    activations: Vec<Activation>,
-    capture: encounter::CaptureClock,
-    track: encounter::Track,
-    path: f64,
-    ref_path: f64,
-    last_p: Option<(Vec3, Vec3)>,
-}
-
 /// Above this many obstacles the per-obstacle minima are tracked only while an agent is
 /// within `pair_range` of the sphere (the others stay `null`), so metrics cost does not
 /// grow with the size of the obstacle field.
@@ -457,22 +438,30 @@ impl Observer for MetricsObserver {
         self.tracking.step(step.samples, &ctx);
         if let Some(f) = &formation {
             // every agent's accumulator is touched by that agent only: the parallel loop
-            // gives the same numbers as the serial one
-            let work = |(i, (acc, s)): (usize, (&mut AgentAcc, &Sample))| {
-                formation_step(acc, i, s, f, &ctx);
+            // gives the same numbers as the serial one; eight agents to a block of lanes,
+            // the agents after the last full block one by one (the same bits)
+            let n = step.samples.len();
+            let full = n / B * B;
+            let (blocks, rest) = self.agents.split_at_mut(full);
+            let (block_samples, rest_samples) = step.samples.split_at(full);
+            let work = |(b, (accs, s)): (usize, (&mut [AgentAcc], &[Sample]))| {
+                formation_block(accs, b * B, s, f, &ctx);
             };
-            if step.samples.len() >= PARALLEL_MIN_AGENTS {
-                self.agents
-                    .par_iter_mut()
-                    .zip(step.samples.par_iter())
+            if n >= PARALLEL_MIN_AGENTS {
+                blocks
+                    .par_chunks_mut(B)
+                    .zip(block_samples.par_chunks(B))
                     .enumerate()
                     .for_each(work);
             } else {
-                self.agents
-                    .iter_mut()
-                    .zip(step.samples.iter())
+                blocks
+                    .chunks_mut(B)
+                    .zip(block_samples.chunks(B))
                     .enumerate()
                     .for_each(work);
+            }
+            for (k, (acc, s)) in rest.iter_mut().zip(rest_samples).enumerate() {
+                formation_step(acc, full + k, s, f, &ctx);
             }
         }
         if self.obstacles.is_some() {
@@ -536,116 +525,8 @@ impl Observer for MetricsObserver {
     }
 }
 
-/// The formation context of one step (read-only, shared by the agents).
-struct Formation<'a> {
-    obstacles: &'a [Obstacle],
-    index: Option<&'a SphereIndex>,
-    positions: &'a [Vec3],
-}
-
 /// Agents below this count are accumulated on one thread.
 const PARALLEL_MIN_AGENTS: usize = 64;
-
-/// Distances to obstacles (those to other agents are `observe`'s), planned acceleration,
-/// progress along the reference and virtual-force activations.
-fn formation_step(acc: &mut AgentAcc, i: usize, s: &Sample, f: &Formation<'_>, ctx: &StepCtx) {
-    let p = f.positions[i];
-    let mut near_obstacle = false;
-    let mut visit = |k: usize| {
-        let o = &f.obstacles[k];
-        let c = Vec3::from(o.center);
-        let d = (p - c).norm();
-        let planned = (s.desired.p - c).norm() - o.radius;
-        let m = &mut acc.min_obstacle[k];
-        m[0] = m[0].min(d);
-        m[1] = m[1].min(d - o.radius);
-        m[2] = m[2].min(planned);
-        near_obstacle |= planned < ctx.cfg.pair_range;
-    };
-    match f.index {
-        // many obstacles: only those whose sphere is within `pair_range` of the flown or
-        // the planned position (the two ascending candidate lists, merged)
-        Some(idx) => {
-            let (a, b) = (idx.candidates(&p), idx.candidates(&s.desired.p));
-            let (mut x, mut y) = (0, 0);
-            while x < a.len() || y < b.len() {
-                let k = match (a.get(x), b.get(y)) {
-                    (Some(u), Some(v)) if u == v => {
-                        x += 1;
-                        y += 1;
-                        *u
-                    }
-                    (Some(u), Some(v)) if u < v => {
-                        x += 1;
-                        *u
-                    }
-                    (Some(u), None) => {
-                        x += 1;
-                        *u
-                    }
-                    (_, Some(v)) => {
-                        y += 1;
-                        *v
-                    }
-                    (None, None) => break,
-                };
-                visit(k as usize);
-            }
-        }
-        None => (0..f.obstacles.len()).for_each(&mut visit),
-    }
-    acc.max_gamma = acc.max_gamma.max(s.desired.a.norm());
-    let offset = (s.desired.p - s.reference.p).norm();
-    acc.final_offset = offset;
-    acc.max_offset = acc.max_offset.max(offset);
-    let speed = s.reference.v.norm();
-    // along-track: a plan waiting *ahead* of its reference is not stuck
-    let stalled = speed > 0.0
-        && s.desired.v.dot(&s.reference.v) / speed < ctx.cfg.stall_fraction * speed
-        && (s.reference.p - s.desired.p).dot(&s.reference.v) / speed > ctx.cfg.stall_lag;
-    if stalled {
-        acc.stall += ctx.dt;
-        acc.longest_stall = acc.longest_stall.max(acc.stall);
-    } else {
-        acc.stall = 0.0;
-    }
-    let away = offset > ctx.cfg.capture_distance && !stalled && !near_obstacle;
-    acc.capture.step(away, ctx.dt);
-    acc.track = encounter::Track {
-        lag: if speed > 0.0 {
-            (s.reference.p - s.desired.p).dot(&s.reference.v) / speed
-        } else {
-            0.0
-        },
-        speed,
-    };
-    if let Some((lp, lr)) = acc.last_p {
-        acc.path += (p - lp).norm();
-        acc.ref_path += (s.reference.p - lr).norm();
-    }
-    acc.last_p = Some((p, s.reference.p));
-    for (slot, (on, kind)) in [(s.vf.inter, "inter-agent"), (s.vf.obstacle, "obstacle")]
-        .into_iter()
-        .enumerate()
-    {
-        match (on, acc.vf_open[slot]) {
-            (true, None) => acc.vf_open[slot] = Some(ctx.t),
-            (false, Some(start)) => {
-                acc.activations.push(Activation {
-                    agent: i,
-                    kind,
-                    start,
-                    end: ctx.t,
-                });
-                acc.vf_open[slot] = None;
-            }
-            _ => {}
-        }
-    }
-    if s.vf.any() {
-        acc.vf_steps += 1;
-    }
-}
 
 /// Virtual-force activations with every on/off flicker shorter than `gap` (s) merged:
 /// two activations of one agent and kind, the second starting at most `gap` after the
