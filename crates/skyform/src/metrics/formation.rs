@@ -80,14 +80,7 @@ pub(super) fn formation_step(
         None => {
             let mut near = false;
             for (k, o) in f.obstacles.iter().enumerate() {
-                let c = Vec3::from(o.center);
-                let d = (p - c).norm();
-                let planned = (s.desired.p - c).norm() - o.radius;
-                let m = &mut acc.min_obstacle[k];
-                m[0] = m[0].min(d);
-                m[1] = m[1].min(d - o.radius);
-                m[2] = m[2].min(planned);
-                near |= planned < ctx.cfg.pair_range;
+                near |= visit_obstacle(&mut acc.min_obstacle[k], o, &p, &s.desired.p, ctx);
             }
             near
         }
@@ -121,15 +114,13 @@ fn indexed_obstacles(
 ) -> bool {
     let mut near = false;
     let mut visit = |k: usize| {
-        let o = &obstacles[k];
-        let c = Vec3::from(o.center);
-        let d = (p - c).norm();
-        let planned = (s.desired.p - c).norm() - o.radius;
-        let m = &mut acc.min_obstacle[k];
-        m[0] = m[0].min(d);
-        m[1] = m[1].min(d - o.radius);
-        m[2] = m[2].min(planned);
-        near |= planned < ctx.cfg.pair_range;
+        near |= visit_obstacle(
+            &mut acc.min_obstacle[k],
+            &obstacles[k],
+            p,
+            &s.desired.p,
+            ctx,
+        );
     };
     let (a, b) = (idx.candidates(p), idx.candidates(&s.desired.p));
     let (mut x, mut y) = (0, 0);
@@ -157,6 +148,24 @@ fn indexed_obstacles(
         visit(k as usize);
     }
     near
+}
+
+/// One obstacle's minima `m` (centre, surface, planned surface distance) from the flown
+/// position `p` and the plan `planned_p`; whether the plan is within `pair_range`.
+fn visit_obstacle(
+    m: &mut [f64; 3],
+    o: &Obstacle,
+    p: &Vec3,
+    planned_p: &Vec3,
+    ctx: &StepCtx,
+) -> bool {
+    let c = Vec3::from(o.center);
+    let d = (p - c).norm();
+    let planned = (planned_p - c).norm() - o.radius;
+    m[0] = m[0].min(d);
+    m[1] = m[1].min(d - o.radius);
+    m[2] = m[2].min(planned);
+    planned < ctx.cfg.pair_range
 }
 
 /// The clocks, offsets, path and activations of one agent from its measures.
