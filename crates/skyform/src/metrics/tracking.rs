@@ -5,13 +5,12 @@
 //! operation is the scalar operation on that lane (max, abs, IEEE add and multiply,
 //! selects for the branches), so the two give the same bits (tested).
 
-use super::{Bounds, ErrorStats, MetricsConfig};
+use super::{Bounds, ErrorStats, MetricsConfig, PARALLEL_MIN_AGENTS};
 use crate::math::Vec3;
 use crate::sim::batched::lanes::{F, M};
 use crate::sim::Sample;
 
-/// Agents per block of lanes.
-const B: usize = 8;
+use super::formation::B;
 
 /// The per-step context both accumulators read.
 #[derive(Debug, Clone, Copy)]
@@ -347,9 +346,6 @@ pub(super) struct TrackingLanes {
     /// some step fell in the steady-state window
     steady_seen: bool,
 }
-
-/// Worlds from this many agents accumulate their blocks in parallel.
-const PARALLEL_MIN_AGENTS: usize = 64;
 
 impl TrackingLanes {
     /// Adds one step's samples (agent i's at index i, the same agents every step).
