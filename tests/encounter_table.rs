@@ -1,4 +1,4 @@
-//! `skyform encounters`: the README's encounter tables are those of a fresh run (the five
+//! `skyform encounters`: docs/results.md's encounter tables are those of a fresh run (the five
 //! rules over the 27 shipped encounters, ≈ 2 CPU-min), and what they report holds.
 
 use crate::cli::{skyform, text};
@@ -14,11 +14,11 @@ fn block<'a>(text: &'a str, name: &str) -> &'a str {
 }
 
 #[test]
-fn readme_encounter_tables_match_a_fresh_run() {
+fn results_encounter_tables_match_a_fresh_run() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let copy = dir.path().join("README.md");
-    let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).expect("README");
+    let copy = dir.path().join("results.md");
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md"))
+        .expect("docs/results.md");
     std::fs::write(&copy, &readme).unwrap();
     let out = dir.path().join("enc");
     let o = skyform(
@@ -38,8 +38,8 @@ fn readme_encounter_tables_match_a_fresh_run() {
         assert_eq!(
             block(&readme, name),
             block(&fresh, name),
-            "README's `{name}` block differs from a fresh run \
-             (run `cargo run --release -- encounters --readme README.md`)"
+            "docs/results.md's `{name}` block differs from a fresh run \
+             (run `cargo run --release -- encounters --readme docs/results.md`)"
         );
     }
     assert_eq!(readme.len(), fresh.len(), "only the blocks are rewritten");

@@ -28,8 +28,8 @@ fn pointer(root: &Path, file: &str, ptr: &str) -> f64 {
 fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("paper");
-    let copy = dir.path().join("README.md");
-    std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"), &copy).expect("copy");
+    let copy = dir.path().join("results.md");
+    std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md"), &copy).expect("copy");
     let o = Command::new(env!("CARGO_BIN_EXE_skyform"))
         .args(["paper", "--out", out.to_str().unwrap(), "--readme"])
         .arg(&copy)
@@ -151,9 +151,9 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
     }
     pinned(claims);
 
-    // the README's generated tables are those of this fresh run
-    let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).expect("README");
+    // docs/results.md's generated tables are those of this fresh run
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md"))
+        .expect("docs/results.md");
     let fresh = std::fs::read_to_string(&copy).expect("rewritten copy");
     if fresh != readme {
         let diff: Vec<String> = readme
@@ -161,11 +161,11 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
             .zip(fresh.lines())
             .filter(|(a, b)| a != b)
             .take(3)
-            .map(|(a, b)| format!("README: {a}\nfresh:  {b}"))
+            .map(|(a, b)| format!("docs/results.md: {a}\nfresh:  {b}"))
             .collect();
         panic!(
-            "README.md's generated tables differ from a fresh `skyform paper` \
-             (run `cargo run --release -- paper --readme README.md`):\n{}",
+            "docs/results.md's generated tables differ from a fresh `skyform paper` \
+             (run `cargo run --release -- paper --readme docs/results.md`):\n{}",
             diff.join("\n")
         );
     }
@@ -185,7 +185,7 @@ fn value(claims: &[serde_json::Value], id: &str, setup: &str) -> (f64, String, S
     )
 }
 
-/// Every number the README's claims table quotes, with its verdict, pinned. Tolerances:
+/// Every number docs/results.md's claims table quotes, with its verdict, pinned. Tolerances:
 /// settling times are read at the 1 ms step, so ±2 ms allows a reordering of floating-point
 /// operations to move the last crossing by a step or two; continuous numbers ±0.1 %, far
 /// below the smallest behaviour change a review tried (the RBF leakage ×2 moves the §4.2

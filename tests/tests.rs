@@ -9,6 +9,7 @@ mod encounter_table;
 mod encounters;
 mod everyday;
 mod flight;
+mod golden;
 mod montecarlo;
 mod paper;
 mod paper41;

@@ -13,7 +13,7 @@ pub use encounter::{Encounter, ENCOUNTER_GAP};
 use crate::math::Vec3;
 use crate::planner::{Obstacle, SphereIndex};
 use crate::sim::{Divergence, Observer, Outcome, Sample, SimError, StepView};
-use formation::{formation_block, formation_step, AgentAcc, Formation, B};
+use formation::{formation_step, AgentAcc, Formation};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 pub(crate) use tracking::ErrorAcc;
@@ -438,30 +438,22 @@ impl Observer for MetricsObserver {
         self.tracking.step(step.samples, &ctx);
         if let Some(f) = &formation {
             // every agent's accumulator is touched by that agent only: the parallel loop
-            // gives the same numbers as the serial one; eight agents to a block of lanes,
-            // the agents after the last full block one by one (the same bits)
-            let n = step.samples.len();
-            let full = n / B * B;
-            let (blocks, rest) = self.agents.split_at_mut(full);
-            let (block_samples, rest_samples) = step.samples.split_at(full);
-            let work = |(b, (accs, s)): (usize, (&mut [AgentAcc], &[Sample]))| {
-                formation_block(accs, b * B, s, f, &ctx);
+            // gives the same numbers as the serial one
+            let work = |(i, (acc, s)): (usize, (&mut AgentAcc, &Sample))| {
+                formation_step(acc, i, s, f, &ctx);
             };
-            if n >= PARALLEL_MIN_AGENTS {
-                blocks
-                    .par_chunks_mut(B)
-                    .zip(block_samples.par_chunks(B))
+            if step.samples.len() >= PARALLEL_MIN_AGENTS {
+                self.agents
+                    .par_iter_mut()
+                    .zip(step.samples.par_iter())
                     .enumerate()
                     .for_each(work);
             } else {
-                blocks
-                    .chunks_mut(B)
-                    .zip(block_samples.chunks(B))
+                self.agents
+                    .iter_mut()
+                    .zip(step.samples.iter())
                     .enumerate()
                     .for_each(work);
-            }
-            for (k, (acc, s)) in rest.iter_mut().zip(rest_samples).enumerate() {
-                formation_step(acc, full + k, s, f, &ctx);
             }
         }
         if self.obstacles.is_some() {

@@ -1,7 +1,7 @@
 //! The second-order command filter that supplies A_d, Ȧ_d and Ä_d to the attitude loop
-//! (spec §5): ẍ_f = ω_f²(A_d − x_f) − 2ω_f ẋ_f, critically damped.
+//! (docs/model.md): ẍ_f = ω_f²(A_d − x_f) − 2ω_f ẋ_f, critically damped.
 
-use crate::math::Vec3;
+use crate::math::{Real, Vec3, V3};
 use serde::{Deserialize, Serialize};
 
 /// Where the filter starts at t = 0. [choice]
@@ -11,7 +11,7 @@ pub enum FilterStart {
     /// At rest at the vehicle's attitude A(0) (skyform's default).
     #[default]
     Attitude,
-    /// At rest at the first command A_d(0) (spec §5: x_f(0) = A_d(0)).
+    /// At rest at the first command A_d(0) (x_f(0) = A_d(0)).
     Command,
 }
 
@@ -38,8 +38,17 @@ impl CommandFilter {
     /// ẍ_f for input `input`, filter position `x` and rate `v`.
     #[inline]
     pub fn accel(&self, input: &Vec3, x: &Vec3, v: &Vec3) -> Vec3 {
-        (input - x) * (self.omega * self.omega) - v * (2.0 * self.omega)
+        accel(self.omega, &(*input).into(), &(*x).into(), &(*v).into()).into()
     }
+}
+
+/// ẍ_f = ω_f²(input − x) − 2ω_f v, for one agent or a block.
+#[inline(always)]
+pub fn accel<R: Real>(omega: f64, input: &V3<R>, x: &V3<R>, v: &V3<R>) -> V3<R> {
+    input
+        .minus(x)
+        .scale1(omega * omega)
+        .minus(&v.scale1(2.0 * omega))
 }
 
 #[cfg(test)]

@@ -5,7 +5,6 @@
 //! estimator reads) and the *control* (which uses the estimate), so that one controller
 //! serves with and without an estimator.
 
-pub mod allocation;
 pub mod command;
 pub mod filter;
 pub mod ftsmc;

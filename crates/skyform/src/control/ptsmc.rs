@@ -1,15 +1,23 @@
-//! Predefined-time sliding-mode control (spec §4 and §6, eq 24–30 and 46–53).
+//! Predefined-time sliding-mode control (eq 24–30 and 46–53; docs/model.md), written once
+//! for any [`Real`]: at `f64` for one agent, at [`crate::math::lanes::F`] for a block of
+//! agents in the batched kernel.
 
 use super::{AttitudeControl, AttitudeTarget, PositionControl, Surface};
-use crate::math::{norm, switch3, Vec3};
+use crate::math::{Mask, Real, Vec3, V3};
 use crate::plant::{Kinematics, NominalModel};
 use crate::reference::RefPoint;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// Default ε_sing: negative powers of ‖E‖ that multiply anything but E itself are
-/// evaluated at max(‖E‖, ε_sing) (spec §4).
+/// evaluated at max(‖E‖, ε_sing) (docs/model.md).
 pub const EPS_SING: f64 = 1e-6;
+
+/// k = π / (2 η T √(αβ)): the gain of a predefined-time term that converges within T
+/// (Lemma 1; eq 25, 30, 47, 53).
+pub fn predefined_gain(tc: f64, alpha: f64, beta: f64, eta: f64) -> f64 {
+    PI / (2.0 * eta * tc * (alpha * beta).sqrt())
+}
 
 /// The predefined-time manifold Ψ(E) = k (α V^{−η/2} + β V^{η/2}) E with V = ½‖E‖²
 /// and k = π / (2 η T_c √(αβ)) (eq 25, Lemma 1): Ė = −Ψ(E) reaches 0 within T_c.
@@ -27,11 +35,26 @@ pub struct PredefinedTime {
     pub eps: f64,
 }
 
+/// One loop's errors and sliding variable, with what Ψ̇ reuses of them.
+#[derive(Debug, Clone, Copy)]
+pub struct Sliding<R> {
+    /// E.
+    pub e: V3<R>,
+    /// Ė.
+    pub e_dot: V3<R>,
+    /// S = Ė + Ψ(E) (eq 28 / 47).
+    pub s: V3<R>,
+    /// ‖E‖ (`math::norm`).
+    n: R,
+    /// V^{η/2} at max(‖E‖, ε_sing).
+    p: R,
+}
+
 impl PredefinedTime {
     /// The manifold whose reduced dynamics converge within `tc` seconds.
     pub fn new(tc: f64, alpha: f64, beta: f64, eta: f64, eps: f64) -> Self {
         Self {
-            k: PI / (2.0 * eta * tc * (alpha * beta).sqrt()),
+            k: predefined_gain(tc, alpha, beta, eta),
             alpha,
             beta,
             eta,
@@ -50,43 +73,179 @@ impl PredefinedTime {
     /// assert!(m.psi(&Vec3::new(0.1, 0.0, 0.0)).x > 0.0);
     /// ```
     pub fn psi(&self, e: &Vec3) -> Vec3 {
-        e * (self.k * power_gain(norm(e), self.alpha, self.beta, self.eta))
+        let e = V3::from(*e);
+        e.scale(power_gain(e.norm(), self.alpha, self.beta, self.eta) * self.k)
+            .into()
     }
 
-    /// Ψ̇ = k [g′(V)(EᵀĖ) E + g(V) Ė] with V evaluated at max(‖E‖, ε_sing) (spec §4),
+    /// Ψ̇ = k [g′(V)(EᵀĖ) E + g(V) Ė] with V evaluated at max(‖E‖, ε_sing),
     /// g(V) = αV^{−η/2} + βV^{η/2}, g′(V) = (η/2)(βV^{η/2−1} − αV^{−η/2−1}). One `powf`.
     pub fn psi_dot(&self, e: &Vec3, e_dot: &Vec3) -> Vec3 {
-        let n = norm(e).max(self.eps);
-        let v = 0.5 * n * n;
+        let (e, e_dot) = (V3::from(*e), V3::from(*e_dot));
+        let n = e.norm();
+        let p = self.power_at(n);
+        self.rate(&e, &e_dot, n, p).into()
+    }
+
+    /// E, Ė, S = Ė + Ψ(E) (eq 28 / 47) and the power Ψ̇ reuses.
+    #[inline(always)]
+    pub fn sliding<R: Real>(&self, e: V3<R>, e_dot: V3<R>) -> Sliding<R> {
+        let n = e.norm();
+        let psi = e.scale(power_gain(n, self.alpha, self.beta, self.eta) * self.k);
+        Sliding {
+            e,
+            e_dot,
+            s: e_dot.plus(&psi),
+            n,
+            p: self.power_at(n),
+        }
+    }
+
+    /// Ψ̇ of a loop's errors.
+    #[inline(always)]
+    pub fn psi_dot_of<R: Real>(&self, s: &Sliding<R>) -> V3<R> {
+        self.rate(&s.e, &s.e_dot, s.n, s.p)
+    }
+
+    /// V^{η/2} with V = ½ max(n, ε_sing)²; below ε_sing the constant by glibc.
+    #[inline(always)]
+    fn power_at<R: Real>(&self, n: R) -> R {
         let h = self.eta / 2.0;
-        let p = v.powf(h); // V^{η/2}
-        let g = self.alpha / p + self.beta * p;
-        let gp = h * (self.beta * p - self.alpha / p) / v;
-        (e * (gp * e.dot(e_dot)) + e_dot * g) * self.k
+        let eps = R::splat(self.eps);
+        let small = n.lt(eps).or(n.is_nan());
+        if small.any() {
+            let nn = n.max(eps);
+            let p = (R::splat(0.5) * nn * nn).powf(h);
+            let p_eps = (0.5 * self.eps * self.eps).powf(h);
+            R::select(n.lt(eps), R::splat(p_eps), p)
+        } else {
+            (R::splat(0.5) * n * n).powf(h)
+        }
+    }
+
+    /// k [g′(V)(EᵀĖ) E + g(V) Ė] given ‖E‖ and V^{η/2} at max(‖E‖, ε_sing).
+    #[inline(always)]
+    fn rate<R: Real>(&self, e: &V3<R>, e_dot: &V3<R>, n: R, p: R) -> V3<R> {
+        let n = n.max(R::splat(self.eps));
+        let v = R::splat(0.5) * n * n;
+        let h = self.eta / 2.0;
+        let g = R::splat(self.alpha) / p + p * self.beta;
+        let gp = (p * self.beta - R::splat(self.alpha) / p) * h / v;
+        e.scale(gp * e.dot(e_dot))
+            .plus(&e_dot.scale(g))
+            .scale1(self.k)
     }
 }
 
 /// α V^{−η/2} + β V^{η/2} with V = ½n², written so that it never overflows: the caller
 /// multiplies it by a vector of norm n, and n·V^{−η/2} ~ n^{1−η} → 0 as n → 0.
-/// Returns 0 at n = 0 (the product's limit).
-#[inline]
-fn power_gain(n: f64, alpha: f64, beta: f64, eta: f64) -> f64 {
-    if n == 0.0 {
-        return 0.0;
-    }
+/// 0 at n = 0 (the product's limit); below n = 1e-150, where V underflows,
+/// V^{±η/2} = 2^{∓η/2} n^{±η} by glibc.
+#[inline(always)]
+fn power_gain<R: Real>(n: R, alpha: f64, beta: f64, eta: f64) -> R {
     let h = eta / 2.0;
-    if n < 1e-150 {
-        // V would underflow: use V^{±η/2} = 2^{∓η/2} n^{±η}
-        return alpha * 2f64.powf(h) * n.powf(-eta) + beta * 2f64.powf(-h) * n.powf(eta);
+    let p = (R::splat(0.5) * n * n).powf(h);
+    let mut g = R::splat(alpha) / p + p * beta;
+    let tiny = n.lt(R::splat(1e-150));
+    if tiny.any() {
+        let below = n.map(|n| {
+            alpha * 2f64.powf(h) * n.powf(-eta) + beta * 2f64.powf(-h) * n.powf(eta)
+        });
+        g = R::select(tiny, below, g);
     }
-    let p = (0.5 * n * n).powf(h);
-    alpha / p + beta * p
+    R::select(n.eq(R::zero()), R::zero(), g)
 }
 
 /// The predefined-time reaching term k′(α V^{−η/2} + c β V^{η/2}) S with V = ½‖S‖²
 /// (eq 30 with c = 2^{η/2}; eq 53 with c = 1). Continuous and 0 at S = 0.
-fn reaching(s: &Vec3, k: f64, alpha: f64, beta: f64, eta: f64, c: f64) -> Vec3 {
-    s * (k * power_gain(norm(s), alpha, c * beta, eta))
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reaching {
+    /// k′ = π / (2 η T √(αβ)).
+    pub k: f64,
+    /// α.
+    pub alpha: f64,
+    /// c β.
+    pub c_beta: f64,
+    /// η.
+    pub eta: f64,
+}
+
+impl Reaching {
+    /// The term of predefined time `tc`, with c multiplying β.
+    pub fn new(tc: f64, alpha: f64, beta: f64, eta: f64, c: f64) -> Self {
+        Self {
+            k: predefined_gain(tc, alpha, beta, eta),
+            alpha,
+            c_beta: c * beta,
+            eta,
+        }
+    }
+
+    /// k′(α V^{−η/2} + c β V^{η/2}) S.
+    #[inline(always)]
+    pub fn term<R: Real>(&self, s: &V3<R>) -> V3<R> {
+        s.scale(power_gain(s.norm(), self.alpha, self.c_beta, self.eta) * self.k)
+    }
+}
+
+/// The position law's constants (eq 25, 30), computed once per world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionPtsmcLaw {
+    /// Ψ₁ (eq 25).
+    pub manifold: PredefinedTime,
+    /// The reaching term of eq 30.
+    pub reaching: Reaching,
+    /// ε_N.
+    pub epsilon_n: f64,
+    /// δ of `sat(S/δ)`, or exact `sign`.
+    pub boundary_layer: Option<f64>,
+}
+
+impl PositionPtsmcLaw {
+    /// U = −k′(…)S + ξ̈_d + K Ṗ + g e₃ − Ψ̇₁ − f̂ − ε_N sign(S) (eq 30, with the sign
+    /// of the switching term corrected: docs/errata.md).
+    #[inline(always)]
+    pub fn control<R: Real>(
+        &self,
+        model: &NominalModel,
+        s: &Sliding<R>,
+        vel: &V3<R>,
+        a_d: &V3<R>,
+        f_hat: &V3<R>,
+    ) -> V3<R> {
+        let sw = match self.boundary_layer {
+            None => s.s.map(R::sign),
+            Some(d) => s.s.map(|x| x.sat(d)),
+        };
+        self.reaching
+            .term(&s.s)
+            .negate()
+            .plus(a_d)
+            .plus(&V3::splat(&model.drag_per_mass).cmul(vel))
+            .plus(&V3::splat(&model.gravity_vector()))
+            .minus(&self.manifold.psi_dot_of(s))
+            .minus(f_hat)
+            .minus(&sw.scale1(self.epsilon_n))
+    }
+}
+
+/// The attitude law's constants (eq 47, 53).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudePtsmcLaw {
+    /// Ψ_A (eq 47).
+    pub manifold: PredefinedTime,
+    /// The reaching term of eq 53.
+    pub reaching: Reaching,
+}
+
+impl AttitudePtsmcLaw {
+    /// τ = Ä_d − Ψ̇_A − k₄′(…)S_A (eq 53 with F_A = 0 for the paper model).
+    #[inline(always)]
+    pub fn control<R: Real>(&self, s: &Sliding<R>, a_ddot: &V3<R>) -> V3<R> {
+        a_ddot
+            .minus(&self.manifold.psi_dot_of(s))
+            .minus(&self.reaching.term(&s.s))
+    }
 }
 
 /// Position-loop PTSMC gains (paper §4.1 values by default).
@@ -143,7 +302,18 @@ impl PtsmcPosition {
 
     /// k₂′ = π / (2 η₂ T_c2 √(α₂β₂)) (eq 30).
     pub fn k2_prime(&self) -> f64 {
-        PI / (2.0 * self.eta2 * self.tc2 * (self.alpha2 * self.beta2).sqrt())
+        self.law().reaching.k
+    }
+
+    /// The law's constants.
+    pub fn law(&self) -> PositionPtsmcLaw {
+        let c = 2f64.powf(self.eta2 / 2.0);
+        PositionPtsmcLaw {
+            manifold: self.manifold(),
+            reaching: Reaching::new(self.tc2, self.alpha2, self.beta2, self.eta2, c),
+            epsilon_n: self.epsilon_n,
+            boundary_layer: self.boundary_layer,
+        }
     }
 }
 
@@ -163,13 +333,17 @@ impl PositionControl for PtsmcPosition {
         d: &RefPoint,
         f_hat: &Vec3,
     ) -> Vec3 {
-        let c = 2f64.powf(self.eta2 / 2.0);
-        let reach = reaching(&s.s, self.k2_prime(), self.alpha2, self.beta2, self.eta2, c);
-        // eq 30 (with the sign of the switching term corrected, errata 1)
-        -reach + d.a + model.drag_per_mass.component_mul(&k.velocity) + model.gravity_vector()
-            - self.manifold().psi_dot(&s.e, &s.e_dot)
-            - f_hat
-            - switch3(&s.s, self.boundary_layer) * self.epsilon_n
+        let law = self.law();
+        let sl = law.manifold.sliding(V3::from(s.e), V3::from(s.e_dot));
+        let sl = Sliding { s: s.s.into(), ..sl };
+        law.control(
+            model,
+            &sl,
+            &k.velocity.into(),
+            &d.a.into(),
+            &(*f_hat).into(),
+        )
+        .into()
     }
 
     fn settling_bound(&self) -> f64 {
@@ -225,7 +399,15 @@ impl PtsmcAttitude {
 
     /// k₄′ = π / (2 η₄ T_c4 √(α₄β₄)) (eq 53).
     pub fn k4_prime(&self) -> f64 {
-        PI / (2.0 * self.eta4 * self.tc4 * (self.alpha4 * self.beta4).sqrt())
+        self.law().reaching.k
+    }
+
+    /// The law's constants.
+    pub fn law(&self) -> AttitudePtsmcLaw {
+        AttitudePtsmcLaw {
+            manifold: self.manifold(),
+            reaching: Reaching::new(self.tc4, self.alpha4, self.beta4, self.eta4, 1.0),
+        }
     }
 }
 
@@ -238,16 +420,10 @@ impl AttitudeControl for PtsmcAttitude {
     }
 
     fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
-        let reach = reaching(
-            &s.s,
-            self.k4_prime(),
-            self.alpha4,
-            self.beta4,
-            self.eta4,
-            1.0,
-        );
-        // eq 53 with F_A = 0 for the paper model
-        r.a_ddot - self.manifold().psi_dot(&s.e, &s.e_dot) - reach
+        let law = self.law();
+        let sl = law.manifold.sliding(V3::from(s.e), V3::from(s.e_dot));
+        let sl = Sliding { s: s.s.into(), ..sl };
+        law.control(&sl, &r.a_ddot.into()).into()
     }
 
     fn settling_bound(&self) -> f64 {
@@ -258,6 +434,7 @@ impl AttitudeControl for PtsmcAttitude {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::norm;
     use crate::plant::VehicleParams;
     use proptest::prelude::*;
 

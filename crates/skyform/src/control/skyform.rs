@@ -14,7 +14,7 @@
 //!   J ω̇_d + ω × Jω and the command filter is not used.
 //!
 //! The reference governor ([`super::governor`]) and prioritised allocation
-//! ([`super::allocation`]) are its other ingredients, set in the scenario.
+//! ([`crate::plant::allocation`]) are its other ingredients, set in the scenario.
 
 use super::se3::Geometric;
 use super::{AttitudeControl, AttitudeTarget, PositionControl, PredefinedTime, Surface};
@@ -23,7 +23,6 @@ use crate::plant::{Kinematics, NominalModel};
 use crate::reference::RefPoint;
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
-use std::f64::consts::PI;
 
 /// A predefined-time manifold Ψ (eq 25) made linear inside the ball ‖E‖ < r: there
 /// Ψ(E) = λ E with λ = Ψ(r)/r, the slope at the radius, so Ψ is continuous, its gain never
@@ -132,7 +131,7 @@ impl Default for SkyformPosition {
 fn reaching(tc: f64, alpha: f64, beta: f64, eta: f64, c: f64, radius: f64) -> Practical {
     Practical {
         m: PredefinedTime {
-            k: PI / (2.0 * eta * tc * (alpha * beta).sqrt()),
+            k: super::ptsmc::predefined_gain(tc, alpha, beta, eta),
             alpha,
             beta: c * beta,
             eta,

@@ -6,7 +6,7 @@
 //! c_w = (½)^{1+η₂/2} k₂ 2^{η₂/2} β₂ C n^{η₂/2}.
 
 use crate::control::{PtsmcPosition, Surface};
-use crate::math::sig;
+use crate::math::{Real, V3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -209,9 +209,51 @@ impl RbfNetwork {
 
     /// Ŵ̇ = drive − c_w sig(Ŵ)^{1+η₂} − α₂υŴ (eq 35), written into `dw`.
     pub fn weight_rate(&self, drive: &[f64], w: &[f64], dw: &mut [f64]) {
-        for ((d, w), out) in drive.iter().zip(w).zip(dw.iter_mut()) {
-            *out = d - self.c_w * sig(*w, self.power) - self.leak * w;
+        self.weight_rate_of(drive, w, dw);
+    }
+
+    /// f̂ = Ŵᵀh(I) (eq 13–14) of one estimated axis, for one agent or a block, with
+    /// h_j = exp(−‖I − c_j‖²/(2b²)); the driving terms Γ h_j s of the axis's sliding
+    /// variable `s_axis` are written into `drive` (length n).
+    #[inline(always)]
+    pub fn estimate_of<R: Real>(&self, input: &[R; 3], s_axis: R, w: &[R], drive: &mut [R]) -> R {
+        let m = self.inputs.len();
+        let mut f = R::zero();
+        for j in 0..self.nodes {
+            let c = &self.centers[j * m..(j + 1) * m];
+            let mut d2 = (input[0] - c[0]) * (input[0] - c[0]);
+            for (k, ck) in c.iter().enumerate().skip(1) {
+                d2 = d2 + (input[k] - *ck) * (input[k] - *ck);
+            }
+            let h = (-d2 * self.inv_two_b2).exp();
+            f = if j == 0 { w[0] * h } else { f + w[j] * h };
+            drive[j] = h * self.gamma * s_axis;
         }
+        f
+    }
+
+    /// [`RbfNetwork::weight_rate`] for one agent or a block.
+    #[inline(always)]
+    pub fn weight_rate_of<R: Real>(&self, drive: &[R], w: &[R], dw: &mut [R]) {
+        for ((d, w), out) in drive.iter().zip(w).zip(dw.iter_mut()) {
+            let sig = w.abs().powf(self.power) * w.sign();
+            *out = *d - sig * self.c_w - *w * self.leak;
+        }
+    }
+
+    /// The input vector I of axis `axis` from a loop's errors (eq 13).
+    #[inline(always)]
+    pub fn input_of<R: Real>(&self, e: &V3<R>, e_dot: &V3<R>, s: &V3<R>, axis: usize) -> [R; 3] {
+        let pick = |v: &V3<R>| [v.x, v.y, v.z][axis];
+        let mut input = [R::zero(); 3];
+        for (k, inp) in self.inputs.iter().enumerate().take(3) {
+            input[k] = match inp {
+                RbfInput::Ez => pick(e),
+                RbfInput::EzDot => pick(e_dot),
+                RbfInput::Sz => pick(s),
+            };
+        }
+        input
     }
 }
 

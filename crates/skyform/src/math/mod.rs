@@ -1,5 +1,16 @@
-//! Small numeric helpers shared by every module: the vector type, `sig`, `sign`,
-//! the boundary-layer saturation and the singularity guards of spec §4.
+//! The numbers every module computes with: the vector type, `sig`, `sign`, the
+//! boundary-layer saturation and the singularity guards (docs/model.md), and the number
+//! types a law is written for ([`Real`]: `f64` for one agent, [`lanes::F`] for a block
+//! of agents in lanes, with [`V3`] the 3-vector of either).
+
+pub mod isa;
+pub mod lanes;
+pub mod real;
+pub mod v3;
+pub mod vmath;
+
+pub use real::{Mask, Real};
+pub use v3::V3;
 
 /// The 3-vector used throughout skyform (SI units, inertial frame, z up).
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -7,10 +7,10 @@
 
 use super::{Bounds, ErrorStats, MetricsConfig, PARALLEL_MIN_AGENTS};
 use crate::math::Vec3;
-use crate::sim::batched::lanes::{F, M};
+use crate::math::lanes::{F, M};
 use crate::sim::Sample;
 
-use super::formation::B;
+use crate::math::lanes::L as B;
 
 /// The per-step context both accumulators read.
 #[derive(Debug, Clone, Copy)]

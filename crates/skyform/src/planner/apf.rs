@@ -7,7 +7,7 @@ use super::cbf::{self, CbfParams};
 use super::grid::NeighbourGrid;
 use super::keep_right::{self, Gate, ObstacleSlide};
 use super::spheres::SphereIndex;
-use crate::math::{angle_between, norm, Vec3};
+use crate::math::{angle_between, norm, Vec3, V3};
 use crate::reference::RefPoint;
 use serde::{Deserialize, Serialize};
 
@@ -192,12 +192,7 @@ impl Apf {
 
     /// |φ′(X)| = k_ς (1/X − 1/R_ς)/X² for X ≤ R_ς, else 0 (eq 17, with its square, errata 3).
     pub fn magnitude(&self, x: f64) -> f64 {
-        let r = self.params.range;
-        if x >= r {
-            return 0.0;
-        }
-        let x = x.max(self.params.min_distance);
-        self.params.k_rep * (1.0 / x - 1.0 / r) / (x * x)
+        super::field::magnitude(self, x)
     }
 
     /// Push ς_i on an agent at `p` from a neighbour at `q` (eq 18–19).
@@ -212,20 +207,7 @@ impl Apf {
 
     /// ς_{i,o}: outward push from every obstacle whose sphere is within R_ς (eq 20–22).
     pub fn obstacle_push(&self, p: &Vec3) -> Vec3 {
-        let mut f = Vec3::zeros();
-        match &self.index {
-            Some(idx) => {
-                for &k in idx.candidates(p) {
-                    self.add_obstacle_push(&self.obstacles[k as usize], p, &mut f);
-                }
-            }
-            None => {
-                for o in &self.obstacles {
-                    self.add_obstacle_push(o, p, &mut f);
-                }
-            }
-        }
-        f
+        super::field::obstacle_push(self, &V3::from(*p)).into()
     }
 
     /// The obstacles whose field may reach `p`, ascending (`None`: no index, every
@@ -254,30 +236,11 @@ impl Apf {
         )
     }
 
-    #[inline]
-    fn add_obstacle_push(&self, o: &Obstacle, p: &Vec3, f: &mut Vec3) {
-        let d = p - Vec3::from(o.center);
-        let n2 = d.norm_squared();
-        let reach = o.radius + self.params.range;
-        // cheap rejection of obstacles whose field is out of reach
-        if n2 >= reach * reach || n2 == 0.0 {
-            return;
-        }
-        let n = n2.sqrt();
-        *f += d * (self.magnitude(n - o.radius) / n);
-    }
-
     /// The attraction c₁(ξʳ − ξᵈ) + c₂(ξ̇ʳ − ξ̇ᵈ) of eq 16, the position term capped at
     /// c₁·`attraction_limit` when that is set.
     pub fn attraction(&self, p: &Vec3, v: &Vec3, r: &RefPoint) -> Vec3 {
-        let mut e = r.p - p;
-        if let Some(limit) = self.params.attraction_limit {
-            let n = norm(&e);
-            if n > limit {
-                e *= limit / n;
-            }
-        }
-        e * self.params.c1 + (r.v - v) * self.params.c2
+        let (p, v, rp, rv) = (V3::from(*p), V3::from(*v), V3::from(r.p), V3::from(r.v));
+        super::field::attraction(self, &p, &v, &rp, &rv).into()
     }
 
     /// Whether the virtual force for repulsion `push` fires at planned velocity `v` with
@@ -426,21 +389,9 @@ impl Apf {
         inter_push: &Vec3,
         mode: VfMode,
     ) -> Vec3 {
-        let obs = self.obstacle_push(p);
-        let mut g = inter_push + obs;
-        // keep-right's ι is in the held term already; cbf has none
-        if mode.inter && self.adds_inter_iota() {
-            g += self.virtual_force(inter_push, &r.v, false);
-        }
-        if mode.obstacle {
-            g += self.virtual_force(&obs, &r.v, true);
-        }
-        // the paper's rules suspend the attraction (c₁ = c₂ = 0) while ι acts; detour,
-        // keep-right and cbf keep it
-        if !mode.any() || !self.suspends_attraction() {
-            g += self.attraction(p, v, r);
-        }
-        g
+        let (p, v, rp, rv) = (V3::from(*p), V3::from(*v), V3::from(r.p), V3::from(r.v));
+        let push = V3::from(*inter_push);
+        super::field::gamma(self, (&p, &v), (&rp, &rv), &push, &[mode]).into()
     }
 }
 

@@ -1,8 +1,9 @@
-//! Formation planning: the artificial potential field with the virtual force (spec §3)
-//! and the uniform grid used to find neighbours.
+//! Formation planning: the artificial potential field with the virtual force
+//! (docs/model.md) and the uniform grid used to find neighbours.
 
 pub mod apf;
 pub mod cbf;
+pub mod field;
 pub mod grid;
 pub mod keep_right;
 pub mod spheres;

@@ -4,6 +4,8 @@
 //! (P, Ṗ, A, Ȧ). Controllers never see the state layout, so a second plant (for example a
 //! rigid body with quaternion attitude) can be added without touching them.
 
+pub mod allocation;
+pub mod body;
 pub mod paper;
 pub mod presets;
 pub mod rigid;
@@ -14,7 +16,7 @@ pub use presets::Preset;
 pub use rigid::{RigidQuadrotor, RotorParams};
 pub use rotor::RotorSpeedQuadrotor;
 
-use crate::math::Vec3;
+use crate::math::{Real, Vec3, V3};
 use serde::{Deserialize, Serialize};
 
 /// What a controller measures: position, velocity, Euler attitude `[φ, θ, ψ]` (ZYX) and its rate.
@@ -279,15 +281,26 @@ pub trait Plant: Send + Sync {
     fn as_rigid(&self) -> Option<&RigidQuadrotor> {
         None
     }
+    /// The rigid-body derivative of this plant, if it is a rigid body (thrust rotors or
+    /// rotor speeds): the batched kernel steps it in lanes.
+    fn body(&self) -> Option<body::BodyDynamics> {
+        None
+    }
 }
 
 /// Direction of the thrust in the inertial frame, R(A)·e₃ for ZYX Euler angles (eq 12).
 #[inline]
 pub fn thrust_direction(attitude: &Vec3) -> Vec3 {
-    let (sphi, cphi) = attitude.x.sin_cos();
-    let (sth, cth) = attitude.y.sin_cos();
-    let (spsi, cpsi) = attitude.z.sin_cos();
-    Vec3::new(
+    thrust_direction_of(&V3::from(*attitude)).into()
+}
+
+/// R(A)e₃ for ZYX Euler angles (eq 12), for one agent or a block.
+#[inline(always)]
+pub fn thrust_direction_of<R: Real>(a: &V3<R>) -> V3<R> {
+    let (sphi, cphi) = a.x.sin_cos();
+    let (sth, cth) = a.y.sin_cos();
+    let (spsi, cpsi) = a.z.sin_cos();
+    V3::new(
         cpsi * sth * cphi + spsi * sphi,
         spsi * sth * cphi - cpsi * sphi,
         cth * cphi,

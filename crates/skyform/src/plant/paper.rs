@@ -1,8 +1,8 @@
 //! The paper's model (eq 7–10): translational dynamics with linear drag and an unknown
 //! z force; the attitude loop is a double integrator Ä = τ.
 
-use super::{thrust_direction, Actuation, Kinematics, NominalModel, Plant, VehicleParams};
-use crate::math::Vec3;
+use super::{thrust_direction_of, Actuation, Kinematics, NominalModel, Plant, VehicleParams};
+use crate::math::{Real, Vec3, V3};
 
 /// The quadrotor of the paper. State layout: `[P(3), Ṗ(3), A(3), Ȧ(3)]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,19 +54,13 @@ impl Plant for PaperQuadrotor {
     }
 
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]) {
-        let p = &self.params;
-        let vel = v3(x, 3);
-        let att = v3(x, 6);
-        let g = Vec3::new(0.0, 0.0, p.gravity);
-        // eq 7: P̈ = −G + U − K∘Ṗ + F with U = (T/m) R(A) e₃ (eq 12)
-        let acc = -g + thrust_direction(&att) * (u.thrust / p.mass)
-            - p.drag_per_mass().component_mul(&vel)
-            + f_ext;
-        put(dx, 0, &vel);
-        put(dx, 3, &acc);
-        dx[6..9].copy_from_slice(&x[9..12]);
-        // eq 9–10: Ä = τ
-        put(dx, 9, &u.tau);
+        PaperDynamics::new(&self.params).derivative(
+            x,
+            u.thrust,
+            &u.tau.into(),
+            &(*f_ext).into(),
+            dx,
+        );
     }
 
     fn nominal(&self) -> NominalModel {
@@ -75,6 +69,50 @@ impl Plant for PaperQuadrotor {
 
     fn as_paper(&self) -> Option<&PaperQuadrotor> {
         Some(self)
+    }
+}
+
+/// The flown paper plant's constants (eq 7–10), for one agent or a block.
+#[derive(Debug, Clone, Copy)]
+pub struct PaperDynamics {
+    /// m of the flown vehicle.
+    pub mass: f64,
+    /// G = [0, 0, g].
+    pub g: Vec3,
+    /// K = k/m.
+    pub k: Vec3,
+}
+
+impl PaperDynamics {
+    /// From the flown parameters.
+    pub fn new(p: &VehicleParams) -> Self {
+        Self {
+            mass: p.mass,
+            g: Vec3::new(0.0, 0.0, p.gravity),
+            k: p.drag_per_mass(),
+        }
+    }
+
+    /// P̈ = −G + (T/m) R(A)e₃ − K∘Ṗ + F (eq 7, with U = (T/m) R(A)e₃ of eq 12).
+    #[inline(always)]
+    pub fn acceleration<R: Real>(&self, vel: &V3<R>, att: &V3<R>, thrust: R, f: &V3<R>) -> V3<R> {
+        V3::splat(&-self.g)
+            .plus(&thrust_direction_of(att).scale(thrust / self.mass))
+            .minus(&V3::splat(&self.k).cmul(vel))
+            .plus(f)
+    }
+
+    /// [Ṗ, P̈, Ȧ, τ] of the state `[P, Ṗ, A, Ȧ]` (eq 7, 9–10: Ä = τ).
+    #[inline(always)]
+    pub fn derivative<R: Real>(&self, x: &[R], thrust: R, tau: &V3<R>, f: &V3<R>, dx: &mut [R]) {
+        let x: &[R; 12] = x.try_into().expect("the paper plant has 12 states");
+        let dx: &mut [R; 12] = dx.try_into().expect("the paper plant has 12 states");
+        let vel = V3::at(x, 3);
+        let acc = self.acceleration(&vel, &V3::at(x, 6), thrust, f);
+        vel.put(dx, 0);
+        acc.put(dx, 3);
+        V3::at(x, 9).put(dx, 6);
+        tau.put(dx, 9);
     }
 }
 

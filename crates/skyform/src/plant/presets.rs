@@ -6,7 +6,7 @@
 //! preset is the base the `[vehicle]` table is merged over.
 
 use super::{PlantModel, RotorParams, VehicleParams};
-use crate::control::allocation::AllocationMode;
+use crate::plant::allocation::AllocationMode;
 use serde::{Deserialize, Serialize};
 
 /// A published airframe.

@@ -10,6 +10,7 @@
 //! this reproduces the paper's Ä = τ up to the hold; lag, limits and a realistic J are what
 //! the paper's controller does not model.
 
+use super::body::{BodyDynamics, Rotors};
 use super::{Actuation, Kinematics, NominalModel, Plant, VehicleParams};
 use crate::math::Vec3;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
@@ -48,7 +49,7 @@ pub struct RotorParams {
     pub directions: [f64; 4],
     /// Allocation of the rotor-speed model: `"plain"` (A⁻¹ then clip each rotor, as
     /// RotorPy) or `"prioritised"` (roll/pitch, then collective, then yaw). [choice] plain.
-    pub allocation: crate::control::allocation::AllocationMode,
+    pub allocation: crate::plant::allocation::AllocationMode,
 }
 
 impl Default for RotorParams {
@@ -164,8 +165,15 @@ impl RigidQuadrotor {
         &self.params.rotors
     }
 
-    fn inertia(&self) -> Vec3 {
-        Vec3::from(self.params.inertia)
+    /// The flown body's derivative (thrust rotors).
+    pub fn dynamics(&self) -> BodyDynamics {
+        BodyDynamics::new(
+            &self.params,
+            Rotors::Thrust {
+                arm: self.params.arm,
+                yaw_coefficient: self.rotors().yaw_coefficient,
+            },
+        )
     }
 
     pub(super) fn attitude(x: &[f64]) -> UnitQuaternion<f64> {
@@ -230,37 +238,8 @@ impl Plant for RigidQuadrotor {
     }
 
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]) {
-        let p = &self.params;
-        let vel = v3(x, 3);
-        let q = Self::attitude(x);
-        let omega = v3(x, 10);
-        let f: [f64; 4] = if self.rotors().time_constant > 0.0 {
-            [x[13], x[14], x[15], x[16]]
-        } else {
-            u.rotors
-        };
-        let (thrust, tau_b) = self.mix(&f);
-        let g = Vec3::new(0.0, 0.0, p.gravity);
-        // eq 7 with the rigid body's own thrust direction R(q)e₃
-        let acc =
-            -g + q * Vec3::z() * (thrust / p.mass) - p.drag_per_mass().component_mul(&vel) + f_ext;
-        put(dx, 0, &vel);
-        put(dx, 3, &acc);
-        // q̇ = ½ q ⊗ (0, ω), on the stored (not renormalised) quaternion
-        let qs = Quaternion::new(x[6], x[7], x[8], x[9]);
-        let qd = qs * Quaternion::new(0.0, omega.x, omega.y, omega.z) * 0.5;
-        dx[6..10].copy_from_slice(&[qd.w, qd.i, qd.j, qd.k]);
-        // J ω̇ = τ_b − ω × Jω
-        let j = self.inertia();
-        let wdot = (tau_b - omega.cross(&j.component_mul(&omega))).component_div(&j);
-        put(dx, 10, &wdot);
-        if self.rotors().time_constant > 0.0 {
-            for r in 0..4 {
-                dx[13 + r] = (u.rotors[r] - x[13 + r]) / self.rotors().time_constant;
-            }
-        } else {
-            dx[13..17].fill(0.0);
-        }
+        self.dynamics()
+            .derivative(x, &u.rotors, &(*f_ext).into(), dx);
     }
 
     fn nominal(&self) -> NominalModel {
@@ -269,6 +248,10 @@ impl Plant for RigidQuadrotor {
 
     fn as_rigid(&self) -> Option<&RigidQuadrotor> {
         Some(self)
+    }
+
+    fn body(&self) -> Option<BodyDynamics> {
+        Some(self.dynamics())
     }
 }
 

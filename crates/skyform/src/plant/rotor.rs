@@ -2,18 +2,18 @@
 //! 3.0.0's `Multirotor` with its aerodynamic terms off — a first-order lag on each rotor
 //! *speed* toward its held, clipped command, ω̇_i = (ω_c,i − ω_i)/τ_m, thrust k_η ω_i²
 //! along +z_B and yaw moment d_i k_m ω_i² from the lagged speeds, rotors anywhere in the
-//! body x–y plane ([`crate::control::allocation::Mixer`]).
+//! body x–y plane ([`crate::plant::allocation::Mixer`]).
 //!
 //! Like [`super::RigidQuadrotor`], [`Plant::hold`] turns the controller's (T, τ) into a
 //! body torque with the nominal J, allocates rotor thrusts (plain A⁻¹ as RotorPy, or
 //! prioritised) and commands ω_c,i = sign(f_i)√(|f_i|/k_η) clipped to [ω_min, ω_max]
 //! (`multirotor.py:234`, `quadrotor_control.py:159-162`).
 
-use super::rigid::{body_kinematics, body_torque, put, v3, RigidQuadrotor};
+use super::body::{BodyDynamics, Rotors};
+use super::rigid::{body_kinematics, body_torque, RigidQuadrotor};
 use super::{Actuation, Kinematics, NominalModel, Plant, VehicleParams};
-use crate::control::allocation::{AllocationMode, Mixer};
+use crate::plant::allocation::{AllocationMode, Mixer};
 use crate::math::Vec3;
-use nalgebra::{Quaternion, UnitQuaternion};
 
 /// The rotor-speed quadrotor. State layout (17):
 /// `[P(3), Ṗ(3), q(4: w, x, y, z; body → inertial), ω(3, body), ω_1..ω_4 (rad/s)]`.
@@ -27,6 +27,8 @@ pub struct RotorSpeedQuadrotor {
     pub known_inertia: Vec3,
     /// The airframe's mixer (κ = k_m/k_η).
     pub mixer: Mixer,
+    /// The flown body's derivative (rotor speeds through the mixer).
+    pub body: BodyDynamics,
 }
 
 /// Rotor positions of `p` (explicit, or an X at radial distance `arm`).
@@ -52,11 +54,20 @@ impl RotorSpeedQuadrotor {
     /// mixer, positive k_η).
     pub fn new(params: VehicleParams) -> Self {
         let mixer = mixer_of(&params).expect("the rotor geometry is validated by the scenario");
+        let flown = params.actual();
+        let body = BodyDynamics::new(
+            &flown,
+            Rotors::Speed {
+                mixer,
+                thrust_coefficient: flown.rotors.thrust_coefficient,
+            },
+        );
         Self {
-            params: params.actual(),
+            params: flown,
             known: params.nominal(),
             known_inertia: Vec3::from(params.inertia),
             mixer,
+            body,
         }
     }
 
@@ -76,15 +87,6 @@ impl RotorSpeedQuadrotor {
     fn speed_command(&self, f: f64) -> f64 {
         let r = &self.params.rotors;
         (f.signum() * (f.abs() / r.thrust_coefficient).sqrt()).clamp(r.min_speed, r.max_speed)
-    }
-
-    /// Rotor speeds acting in state `x` under the held command `u`.
-    fn speeds(&self, x: &[f64], u: &Actuation) -> [f64; 4] {
-        if self.params.rotors.time_constant > 0.0 {
-            [x[13], x[14], x[15], x[16]]
-        } else {
-            u.rotors
-        }
     }
 }
 
@@ -148,39 +150,14 @@ impl Plant for RotorSpeedQuadrotor {
     }
 
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]) {
-        let p = &self.params;
-        let r = &p.rotors;
-        let vel = v3(x, 3);
-        let q = UnitQuaternion::from_quaternion(Quaternion::new(x[6], x[7], x[8], x[9]));
-        let omega = v3(x, 10);
-        let w = self.speeds(x, u);
-        // T_i = k_η ω_i², yaw moment d_i k_m ω_i² = κ d_i T_i (FLIGHT.md §1.2)
-        let (thrust, tau_b) = self.mixer.mix(&w.map(|w| r.thrust_coefficient * w * w));
-        let g = Vec3::new(0.0, 0.0, p.gravity);
-        // v̇ = −g e3 + R F_B/m (FLIGHT.md §1.3), plus the linear drag of eq 7 and F
-        let acc =
-            -g + q * Vec3::z() * (thrust / p.mass) - p.drag_per_mass().component_mul(&vel) + f_ext;
-        put(dx, 0, &vel);
-        put(dx, 3, &acc);
-        // q̇ = ½ q ⊗ (0, ω) on the stored quaternion (read normalised by the kinematics)
-        let qs = Quaternion::new(x[6], x[7], x[8], x[9]);
-        let qd = qs * Quaternion::new(0.0, omega.x, omega.y, omega.z) * 0.5;
-        dx[6..10].copy_from_slice(&[qd.w, qd.i, qd.j, qd.k]);
-        // J ω̇ = M_B − ω × Jω
-        let j = Vec3::from(p.inertia);
-        let wdot = (tau_b - omega.cross(&j.component_mul(&omega))).component_div(&j);
-        put(dx, 10, &wdot);
-        // ω̇_i = (ω_c,i − ω_i)/τ_m
-        if r.time_constant > 0.0 {
-            for i in 0..4 {
-                dx[13 + i] = (u.rotors[i] - x[13 + i]) / r.time_constant;
-            }
-        } else {
-            dx[13..17].fill(0.0);
-        }
+        self.body.derivative(x, &u.rotors, &(*f_ext).into(), dx);
     }
 
     fn nominal(&self) -> NominalModel {
         self.known
+    }
+
+    fn body(&self) -> Option<BodyDynamics> {
+        Some(self.body)
     }
 }

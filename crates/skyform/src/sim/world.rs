@@ -592,14 +592,13 @@ pub(super) fn evaluate_agent(
     let weights = &x[l.weights..l.dim];
     let mut f_hat = Vec3::zeros();
     if let Some(net) = &c.estimator {
-        let mut h = [0.0; MAX_NODES];
         let n = net.nodes();
-        let h = &mut h[..n];
+        let (e, e_dot, s) = (surface.e.into(), surface.e_dot.into(), surface.s.into());
         // one copy per estimated axis: z only in the paper (eq 13-14)
         for (j, &k) in net.axes().iter().enumerate() {
-            net.hidden(&net.input_on(&surface, k), h);
-            f_hat[k] = RbfNetwork::estimate(&weights[j * n..(j + 1) * n], h);
-            net.drive(h, surface.s[k], &mut drive[j * n..(j + 1) * n]);
+            let input = net.input_of(&e, &e_dot, &s, k);
+            let (w, d) = (&weights[j * n..(j + 1) * n], &mut drive[j * n..(j + 1) * n]);
+            f_hat[k] = net.estimate_of(&input, surface.s[k], w, d);
         }
     }
     let model = setup.plant.nominal();

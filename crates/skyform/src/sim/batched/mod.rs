@@ -13,7 +13,7 @@
 //! (SSE2 on x86-64) — and the fastest the CPU has is chosen at run time. Every operation is
 //! lane-wise IEEE arithmetic without fused multiply-add, so the three give identical bits
 //! (tested): outputs do not depend on the machine. They differ from the scalar kernel's
-//! only through [`vmath`]'s `powf`/`exp`/`sin_cos` (≤ 1 ulp from glibc, tested), which
+//! only through [`crate::math::vmath`]'s `powf`/`exp`/`sin_cos` (≤ 1 ulp from glibc, tested), which
 //! moves positions by ≤ 1e-9 m over the paper's and the swarm's runs (tests/batched.rs).
 //!
 //! Supported: the paper plant and the rigid body with thrust rotors ([`rigid`]), RK4,
@@ -22,84 +22,37 @@
 //! — and any step with commands from outside ([`super::External`]) — runs on the scalar
 //! kernel; [`super::World::kernel`] says which kernel runs and why.
 
-pub mod lanes;
-mod laws;
+
 mod neighbours;
 mod planner;
 pub mod plant;
 pub mod rigid;
 mod step;
-pub mod vmath;
 
-pub use lanes::L;
 
-use crate::control::{AttitudeLaw, PositionLaw, PtsmcPosition};
+pub use crate::math::lanes::L;
+
+use crate::control::ptsmc::{AttitudePtsmcLaw, PositionPtsmcLaw};
+use crate::control::{AttitudeLaw, PositionLaw};
 use crate::plant::NominalModel;
 use crate::sim::world::{advance_agent, evaluate_agent, Held};
 use crate::sim::{Divergence, IntegratorKind, WorldSetup};
-use laws::{Manifold, Rbf};
+use crate::estimator::RbfNetwork;
 use plant::LanePlant;
 use step::{advance_block, evaluate_block};
 pub(super) use step::{Buffers, Ctx, EvalBlock};
 
-/// The instruction set a batched kernel runs on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Isa {
-    /// AVX-512 F/DQ/VL: one block per register.
-    Avx512,
-    /// AVX2: two registers per block.
-    Avx2,
-    /// The build's baseline (SSE2 on x86-64).
-    Portable,
-}
-
-impl Isa {
-    /// The fastest this CPU has.
-    pub fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx512f")
-                && std::is_x86_feature_detected!("avx512dq")
-                && std::is_x86_feature_detected!("avx512vl")
-            {
-                return Isa::Avx512;
-            }
-            if std::is_x86_feature_detected!("avx2") {
-                return Isa::Avx2;
-            }
-        }
-        Isa::Portable
-    }
-
-    /// Whether this CPU can run it.
-    pub fn available(self) -> bool {
-        match self {
-            Isa::Portable => true,
-            Isa::Avx2 => Isa::detect() != Isa::Portable,
-            Isa::Avx512 => Isa::detect() == Isa::Avx512,
-        }
-    }
-
-    /// "avx512", "avx2" or "portable".
-    pub fn name(self) -> &'static str {
-        match self {
-            Isa::Avx512 => "avx512",
-            Isa::Avx2 => "avx2",
-            Isa::Portable => "portable",
-        }
-    }
-}
+pub use crate::math::isa::Isa;
 
 /// The batched kernel's constants for one world.
 #[derive(Debug, Clone)]
 pub struct Batched {
-    position: Manifold,
-    position_gains: PtsmcPosition,
-    attitude: Manifold,
+    position: PositionPtsmcLaw,
+    attitude: AttitudePtsmcLaw,
     model: NominalModel,
     plant: LanePlant,
     omega: f64,
-    rbf: Option<Rbf>,
+    rbf: Option<RbfNetwork>,
     isa: Isa,
     /// the agents outside full blocks run in lanes too (blocks of 4, 2, 1), not through
     /// the scalar code (tests and benchmarks)
@@ -129,13 +82,12 @@ impl Batched {
             return Err("the batched kernel has no reference governor");
         }
         Ok(Self {
-            position: Manifold::position(&position_gains),
-            position_gains,
-            attitude: Manifold::attitude(&attitude),
+            position: position_gains.law(),
+            attitude: attitude.law(),
             model: setup.plant.nominal(),
             plant,
             omega: c.filter.omega,
-            rbf: c.estimator.as_ref().map(Rbf::new),
+            rbf: c.estimator.clone(),
             isa: Isa::detect(),
             narrow: false,
             max_width: L,
@@ -168,33 +120,37 @@ impl Batched {
     }
 }
 
-/// Generates `$name`, which runs `$body` compiled for the instruction set of `cx.kernel`.
+/// Generates `$name`, which runs `$body` compiled for the instruction set of `cx.kernel`:
+/// the one place the batched kernel's code is instantiated per instruction set (a full
+/// block of [`L`] lanes; narrower blocks, which only tests ask for, run the baseline
+/// build, with the same bits). Unit tests build the baseline only.
 macro_rules! dispatched {
     ($name:ident => $body:ident ($cx:ident: $cxt:ty $(, $arg:ident: $ty:ty)*) -> $ret:ty) => {
         #[inline]
         #[allow(unsafe_code)]
         fn $name($cx: $cxt $(, $arg: $ty)*) -> $ret {
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", not(test)))]
             #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
             fn avx512($cx: $cxt $(, $arg: $ty)*) -> $ret {
                 $body($cx $(, $arg)*)
             }
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", not(test)))]
             #[target_feature(enable = "avx2")]
             fn avx2($cx: $cxt $(, $arg: $ty)*) -> $ret {
                 $body($cx $(, $arg)*)
             }
-            match $cx.kernel.isa {
+            let isa = $cx.kernel.isa;
+            crate::math::isa::with(isa, move || match isa {
                 // SAFETY: `Isa::Avx512` is only ever set by `Isa::detect` or by
                 // `Batched::set_isa` after `Isa::available`, both of which checked the
                 // CPU with `is_x86_feature_detected!` for every feature enabled above.
-                #[cfg(target_arch = "x86_64")]
+                #[cfg(all(target_arch = "x86_64", not(test)))]
                 Isa::Avx512 => unsafe { avx512($cx $(, $arg)*) },
                 // SAFETY: as above, for AVX2.
-                #[cfg(target_arch = "x86_64")]
+                #[cfg(all(target_arch = "x86_64", not(test)))]
                 Isa::Avx2 => unsafe { avx2($cx $(, $arg)*) },
                 _ => $body($cx $(, $arg)*),
-            }
+            })
         }
     };
 }
@@ -210,8 +166,11 @@ pub(super) fn evaluate(
     nbr: &crate::planner::Neighbours<'_>,
     b: EvalBlock<'_>,
 ) -> Option<Divergence> {
-    if b.held.len() == L || cx.kernel.narrow {
-        return evaluate_lanes(cx, buf, nbr, b);
+    if b.held.len() == L && cx.kernel.max_width == L {
+        return evaluate_full(cx, buf, nbr, b);
+    }
+    if cx.kernel.narrow {
+        return evaluate_blocks(cx, buf, nbr, b);
     }
     let (dim, stride) = (cx.layout.dim, cx.nodes.max(1));
     let mut first_dead = None;
@@ -249,8 +208,11 @@ pub(super) fn advance(
     held: &[Held],
     drive: &[f64],
 ) {
-    if held.len() == L || cx.kernel.narrow {
-        return advance_lanes(cx, buf, first, xs, held, drive);
+    if held.len() == L && cx.kernel.max_width == L {
+        return advance_full(cx, buf, first, xs, held, drive);
+    }
+    if cx.kernel.narrow {
+        return advance_blocks(cx, buf, first, xs, held, drive);
     }
     let (dim, stride) = (cx.layout.dim, cx.nodes.max(1));
     for (k, x) in xs.chunks_mut(dim).enumerate() {
@@ -269,20 +231,20 @@ pub(super) fn advance(
     }
 }
 
-/// The width of the next block of `n` agents: 8, else the largest of 4, 2, 1 that fits
-/// (at most `max`).
+/// The width of the next narrow block of `n` agents: the largest of 4, 2, 1 that
+/// fits (at most `max`).
 #[inline(always)]
 fn width(n: usize, max: usize) -> usize {
     match n.min(max) {
-        8.. => 8,
         4.. => 4,
         2.. => 2,
         _ => 1,
     }
 }
 
-/// Up to [`L`] agents in lanes, in blocks of the widths [`width`] gives.
-#[inline(always)]
+/// Up to [`L`] agents in lanes, in blocks of the widths [`width`] gives (the baseline
+/// build: only tests ask for narrow blocks).
+#[inline(never)]
 fn evaluate_blocks(
     cx: &Ctx<'_>,
     buf: &mut Buffers,
@@ -303,7 +265,6 @@ fn evaluate_blocks(
             samples: &mut b.samples[at..at + w],
         };
         let dead = match w {
-            8 => evaluate_block::<8>(cx, &mut buf.w8, nbr, sub),
             4 => evaluate_block::<4>(cx, &mut buf.w4, nbr, sub),
             2 => evaluate_block::<2>(cx, &mut buf.w2, nbr, sub),
             _ => evaluate_block::<1>(cx, &mut buf.w1, nbr, sub),
@@ -314,8 +275,9 @@ fn evaluate_blocks(
     first_dead
 }
 
-/// One RK4 step of up to [`L`] agents in lanes, in blocks of the widths [`width`] gives.
-#[inline(always)]
+/// One RK4 step of up to [`L`] agents in lanes, in blocks of the widths [`width`] gives
+/// (the baseline build).
+#[inline(never)]
 fn advance_blocks(
     cx: &Ctx<'_>,
     buf: &mut Buffers,
@@ -333,7 +295,6 @@ fn advance_blocks(
         let drive = &drive[at * stride..(at + w) * stride];
         let first = first + at;
         match w {
-            8 => advance_block::<8>(cx, &mut buf.w8, first, xs, held, drive),
             4 => advance_block::<4>(cx, &mut buf.w4, first, xs, held, drive),
             2 => advance_block::<2>(cx, &mut buf.w2, first, xs, held, drive),
             _ => advance_block::<1>(cx, &mut buf.w1, first, xs, held, drive),
@@ -342,14 +303,38 @@ fn advance_blocks(
     }
 }
 
-dispatched!(evaluate_lanes => evaluate_blocks(
+/// A full block of [`L`] agents in lanes.
+#[inline(always)]
+fn evaluate_l(
+    cx: &Ctx<'_>,
+    buf: &mut Buffers,
+    nbr: &crate::planner::Neighbours<'_>,
+    b: EvalBlock<'_>,
+) -> Option<Divergence> {
+    evaluate_block::<L>(cx, &mut buf.w8, nbr, b)
+}
+
+/// One RK4 step of a full block of [`L`] agents in lanes.
+#[inline(always)]
+fn advance_l(
+    cx: &Ctx<'_>,
+    buf: &mut Buffers,
+    first: usize,
+    xs: &mut [f64],
+    held: &[Held],
+    drive: &[f64],
+) {
+    advance_block::<L>(cx, &mut buf.w8, first, xs, held, drive)
+}
+
+dispatched!(evaluate_full => evaluate_l(
     cx: &Ctx<'_>,
     buf: &mut Buffers,
     nbr: &crate::planner::Neighbours<'_>,
     b: EvalBlock<'_>
 ) -> Option<Divergence>);
 
-dispatched!(advance_lanes => advance_blocks(
+dispatched!(advance_full => advance_l(
     cx: &Ctx<'_>,
     buf: &mut Buffers,
     first: usize,

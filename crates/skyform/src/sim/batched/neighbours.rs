@@ -6,8 +6,8 @@
 //! the scalar sum's operations in its order and gives its bits (tested). The CBF rule,
 //! whose correction is a per-agent quadratic programme, stays with the scalar code.
 
-use super::lanes::{F, M, V3};
-use super::planner::{attraction, magnitude, obstacle_push, select3};
+use crate::math::lanes::{F, M, V3};
+use crate::planner::field::{attraction, magnitude, obstacle_push};
 use crate::math::Vec3;
 use crate::planner::{Apf, Gate, Neighbours, VfMode, VirtualForceRule};
 
@@ -81,9 +81,9 @@ pub(super) fn interaction<const W: usize>(
             } else {
                 V3::zero()
             };
-            term = select3(on, &term.plus(&push.plus(&iota)), &term);
+            term = V3::select(on, &term.plus(&push.plus(&iota)), &term);
         } else {
-            term = select3(on, &term.plus(&push), &term);
+            term = V3::select(on, &term.plus(&push), &term);
         }
     }
 
@@ -121,7 +121,7 @@ fn pair_push<const W: usize>(apf: &Apf, p: &V3<W>, q: &V3<W>) -> V3<W> {
         .lt(F::splat(apf.params.range))
         .or(n.is_nan())
         .and(n.eq(F::zero()).invert());
-    select3(keep, &d.scale(magnitude(apf, n) / n), &V3::zero())
+    V3::select(keep, &d.scale(magnitude(apf, n) / n), &V3::zero())
 }
 
 /// nalgebra's `norm()`: √(x² + y² + z²), unscaled (`keep_right` uses it).
@@ -161,12 +161,12 @@ fn keep_right_lateral<const W: usize>(
     // K1 (`keep_right::right_of`): towards × ẑ, or towards × x̂ straight above or below
     let r = towards.cross(&V3::splat(&Vec3::z()));
     let use_z = plain_norm(&r).gt(F::splat(1e-9) * tn);
-    let right = select3(
+    let right = V3::select(
         use_z,
         &normalize(&r),
         &normalize(&towards.cross(&V3::splat(&Vec3::x()))),
     );
-    select3(none.invert().and(open), &right.scale(n), &V3::zero())
+    V3::select(none.invert().and(open), &right.scale(n), &V3::zero())
 }
 
 #[cfg(test)]

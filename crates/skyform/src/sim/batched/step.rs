@@ -7,11 +7,12 @@
 //! rule's QP, the disturbance, thrust extraction (asin, atan2), the divergence checks and
 //! the samples — runs per lane through the scalar code itself, so both kernels share it.
 
-use super::lanes::{F, V3};
-use super::laws::{attitude_control, filter_accel, position_control};
+use crate::math::lanes::{F, V3};
+use crate::control::filter;
 use super::plant::{ActLanes, LanePlant};
 use super::Batched;
-use super::{neighbours, planner};
+use super::neighbours;
+use crate::planner::field;
 use crate::control::extract;
 use crate::math::Vec3;
 use crate::planner::VfMode;
@@ -154,7 +155,7 @@ pub(super) fn evaluate_block<const W: usize>(
         }
         let (term, modes) =
             neighbours::interaction(apf, nbr, lists, b.first, &live, (&pp, &pv), (&rp, &rv));
-        let a = planner::gamma(apf, &pp, &pv, &rp, &rv, &term, &modes);
+        let a = field::gamma(apf, (&pp, &pv), (&rp, &rv), &term, &modes);
         for lane in (0..W).filter(|&k| live[k]) {
             let desired = RefPoint {
                 p: pp.lane(lane),
@@ -174,20 +175,19 @@ pub(super) fn evaluate_block<const W: usize>(
 
     // position loop + estimator (eq 24–35)
     let vel = kl.velocity;
-    let surface = kn.position.surface(kl.position.minus(&dp), vel.minus(&dv));
+    let surface = kn
+        .position
+        .manifold
+        .sliding(kl.position.minus(&dp), vel.minus(&dv));
     let f_hat = match &kn.rbf {
-        Some(net) => net.estimate(&surface, &x[l.weights..l.dim], drv),
+        Some(net) => {
+            let input = net.input_of(&surface.e, &surface.e_dot, &surface.s, 2);
+            net.estimate_of(&input, surface.s.z, &x[l.weights..l.dim], drv)
+        }
         None => F::zero(),
     };
-    let u = position_control(
-        &kn.position,
-        &kn.position_gains,
-        &kn.model,
-        &surface,
-        &vel,
-        &da,
-        f_hat,
-    );
+    let f_hat = V3::new(F::zero(), F::zero(), f_hat);
+    let u = kn.position.control(&kn.model, &surface, &vel, &da, &f_hat);
 
     // thrust and desired attitude (eq 11–12), per lane
     let mut cmds = [None; W];
@@ -214,11 +214,12 @@ pub(super) fn evaluate_block<const W: usize>(
     // command filter and attitude loop (eq 46–53)
     let xf = V3::at(x, l.filter);
     let vf = V3::at(x, l.filter + 3);
-    let a_ddot = filter_accel(kn.omega, &ad, &xf, &vf);
+    let a_ddot = filter::accel(kn.omega, &ad, &xf, &vf);
     let att = kn
         .attitude
-        .surface(kl.attitude.minus(&xf), kl.attitude_rate.minus(&vf));
-    let tau = attitude_control(&kn.attitude, &att, &a_ddot);
+        .manifold
+        .sliding(kl.attitude.minus(&xf), kl.attitude_rate.minus(&vf));
+    let tau = kn.attitude.control(&att, &a_ddot);
 
     let mut first_dead = None;
     for lane in 0..W {
@@ -285,7 +286,7 @@ pub(super) fn evaluate_block<const W: usize>(
             attitude_err: att.e.lane(lane),
             tau,
             disturbance: setup.agents[i].disturbance.eval(cx.t, k),
-            f_hat: Vec3::new(0.0, 0.0, f_hat.0[lane]),
+            f_hat: f_hat.lane(lane),
             weight_max: weights.iter().fold(0.0f64, |m, w| m.max(w.abs())),
             guarded: cmd.guarded,
             rotor_demand: act.rotor_demand,
@@ -348,7 +349,7 @@ fn derivative<const W: usize>(
     let xf = V3::at(xc, 0);
     let vf = V3::at(xc, 3);
     vf.put(dxc, 0);
-    filter_accel(kn.omega, &h.cmd, &xf, &vf).put(dxc, 3);
+    filter::accel(kn.omega, &h.cmd, &xf, &vf).put(dxc, 3);
     match &setup.planner {
         Some(apf) => {
             let p = V3::at(xc, 6);
@@ -359,7 +360,7 @@ fn derivative<const W: usize>(
                 rp.set_lane(lane, &r.p);
                 rv.set_lane(lane, &r.v);
             }
-            let mut g = planner::gamma(apf, &p, &v, &rp, &rv, &h.inter_push, &h.modes);
+            let mut g = field::gamma(apf, (&p, &v), (&rp, &rv), &h.inter_push, &h.modes);
             if h.external_gamma {
                 for lane in 0..W {
                     if let Some(e) = h.held[lane].gamma {
@@ -373,7 +374,7 @@ fn derivative<const W: usize>(
         None => dxc[6..].fill(F::zero()),
     }
     if let Some(net) = &kn.rbf {
-        net.weight_rate(drive, xw, dxw);
+        net.weight_rate_of(drive, xw, dxw);
     }
 }
 
@@ -420,23 +421,22 @@ pub(super) fn advance_block<const W: usize>(
             d.0[lane] = drive[lane * stride + j];
         }
     }
-    let [k1, k2, k3, k4] = k;
-    // rk4::rk4_step, lane-wise
+    // rk4::rk4_step, lane-wise; the stages in a loop, so the derivative is compiled once
     let dt = setup.dt;
     let t = cx.t;
     let h2 = dt / 2.0;
-    let stage = |tmp: &mut [F<W>], h: f64, k: &[F<W>]| {
-        for ((t, x), k) in tmp.iter_mut().zip(x.iter()).zip(k) {
-            *t = *x + h * *k;
+    let times = [t, t + h2, t + h2, t + dt];
+    let steps = [h2, h2, dt];
+    for s in 0..4 {
+        let input: &[F<W>] = if s == 0 { x } else { tmp };
+        derivative(cx, &h, d, times[s], input, &mut k[s]);
+        if s < 3 {
+            for ((t, x), k) in tmp.iter_mut().zip(x.iter()).zip(&k[s]) {
+                *t = *x + steps[s] * *k;
+            }
         }
-    };
-    derivative(cx, &h, d, t, x, k1);
-    stage(tmp, h2, k1);
-    derivative(cx, &h, d, t + h2, tmp, k2);
-    stage(tmp, h2, k2);
-    derivative(cx, &h, d, t + h2, tmp, k3);
-    stage(tmp, dt, k3);
-    derivative(cx, &h, d, t + dt, tmp, k4);
+    }
+    let [k1, k2, k3, k4] = k;
     for (((x, k1), (k2, k3)), k4) in x
         .iter_mut()
         .zip(k1.iter())

@@ -12,7 +12,7 @@
 //! does not fit), then the collective thrust (shifted), then yaw torque (clamped, given up
 //! first) — Faessler, Falanga & Scaramuzza (2017), PX4's sequential desaturation.
 
-use crate::math::Vec3;
+use crate::math::{Real, Vec3, V3};
 use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
@@ -74,8 +74,19 @@ impl Mixer {
 
     /// Collective thrust and body torque of rotor thrusts `f` (eq FLIGHT §1.3).
     pub fn mix(&self, f: &[f64; 4]) -> (f64, Vec3) {
-        let w = self.a * Vector4::from(*f);
-        (w[0], Vec3::new(w[1], w[2], w[3]))
+        let (t, tau) = self.mix_of(f);
+        (t, tau.into())
+    }
+
+    /// [T, τ]ᵀ = A f for one agent or a block: row i is ((A_i0 f_0 + A_i1 f_1) + A_i2 f_2)
+    /// + A_i3 f_3, the order of nalgebra's matrix–vector product.
+    #[inline(always)]
+    pub fn mix_of<R: Real>(&self, f: &[R; 4]) -> (R, V3<R>) {
+        let row = |i: usize| {
+            ((f[0] * self.a[(i, 0)] + f[1] * self.a[(i, 1)]) + f[2] * self.a[(i, 2)])
+                + f[3] * self.a[(i, 3)]
+        };
+        (row(0), V3::new(row(1), row(2), row(3)))
     }
 
     /// f = A⁻¹ [T, τ]ᵀ (RotorPy's `TM_to_f`; no limits).
