@@ -1,4 +1,5 @@
-"""Control laws, vectorised over agents (rows). Equation numbers: paper / spec section."""
+"""Control laws, vectorised over agents (rows). Equation numbers are the paper's; the
+readings and guards are those of docs/scenarios.md and docs/errata.md."""
 
 from __future__ import annotations
 
@@ -8,41 +9,44 @@ import numpy as np
 
 
 def sig(x, p):
-    """sig(x)^p = |x|^p sign(x), element-wise (spec §1)."""
+    """sig(x)^p = |x|^p sign(x), element-wise."""
     return np.sign(x) * np.abs(x) ** p
 
 
-def _rownorm(x):
-    return np.sqrt(np.einsum("ij,ij->i", x, x))
+_ONES3 = np.ones(3)
+# V below this counts as 0 in the gains (V = ½‖E‖² underflows there anyway): keeps the
+# power finite so that the gain times E = 0 is 0, without a masked branch. The caller
+# (simulate.py) runs the laws under np.errstate(divide="ignore", invalid="ignore").
+_V_TINY = 1e-300
+
+
+def _rowdot(a, b):
+    """Row-wise dot product of two (N, 3) arrays."""
+    return (a * b) @ _ONES3
 
 
 def _pt_surface(E, Edot, k, alpha, beta, eta, eps):
-    """Ψ = k(αV^{-η/2} + βV^{η/2})E and its derivative, V = ½‖E‖² (eq 25, spec §4).
+    """Ψ = k(αV^{-η/2} + βV^{η/2})E and its derivative, V = ½‖E‖² (eq 25, docs/errata.md).
 
     Ψ itself is continuous and 0 at E = 0; in Ψ̇ the negative powers are evaluated at
-    max(‖E‖, ε_sing) (spec §4 guard).
+    max(‖E‖, ε_sing) (docs/scenarios.md `eps_sing`, the singularity guard).
     """
-    n = _rownorm(E)
-    V = 0.5 * n * n
-    with np.errstate(divide="ignore", invalid="ignore"):
-        gain = np.where(n > 0.0, alpha * V ** (-eta / 2) + beta * V ** (eta / 2), 0.0)
-    Psi = k * gain[:, None] * E
-    ng = np.maximum(n, eps)
-    Vg = 0.5 * ng * ng
-    g = alpha * Vg ** (-eta / 2) + beta * Vg ** (eta / 2)
-    gp = 0.5 * eta * (beta * Vg ** (eta / 2 - 1.0) - alpha * Vg ** (-eta / 2 - 1.0))
-    EtEd = np.einsum("ij,ij->i", E, Edot)
-    Psidot = k * ((gp * EtEd)[:, None] * E + g[:, None] * Edot)
+    V = 0.5 * _rowdot(E, E)
+    Vs = np.maximum(V, _V_TINY)
+    gain = alpha * Vs ** (-eta / 2) + beta * Vs ** (eta / 2)
+    Psi = (k * gain)[:, None] * E
+    Vg = np.maximum(V, 0.5 * eps * eps)
+    lo, hi = Vg ** (-eta / 2), Vg ** (eta / 2)
+    g = alpha * lo + beta * hi
+    gp = (0.5 * eta) * (beta * hi - alpha * lo) / Vg
+    Psidot = k * ((gp * _rowdot(E, Edot))[:, None] * E + g[:, None] * Edot)
     return Psi, Psidot
 
 
 def _pt_reach(S, k, alpha, beta, eta, c_beta=1.0):
     """k(αV^{-η/2} + c βV^{η/2})S, V = ½‖S‖², 0 at S = 0 (eq 30 with c = 2^{η/2}, eq 53 with c = 1)."""
-    n = _rownorm(S)
-    V = 0.5 * n * n
-    with np.errstate(divide="ignore", invalid="ignore"):
-        gain = np.where(n > 0.0, alpha * V ** (-eta / 2) + c_beta * beta * V ** (eta / 2), 0.0)
-    return k * gain[:, None] * S
+    V = np.maximum(0.5 * _rowdot(S, S), _V_TINY)
+    return (k * (alpha * V ** (-eta / 2) + (c_beta * beta) * V ** (eta / 2)))[:, None] * S
 
 
 def ptsmc_surface(c, E, Edot):
@@ -73,7 +77,7 @@ def ptsmc_attitude(c, EA, EAdot, Add):
 
 
 def ftsmc(c, e, edot, guard_both=False):
-    """Fixed-time SMC per axis (spec §8): the part of ë the law prescribes.
+    """Fixed-time SMC per axis (docs/scenarios.md, FTSMC): the part of ë the law prescribes.
 
     s = ė + k1 sig(e)^a + k2 sig(e)^b and ṡ = −k3 sig(s)^p − k4 sig(s)^q give
     ë = −(k1 a|e|^{a−1} + k2 b|e|^{b−1}) ė − k3 sig(s)^p − k4 sig(s)^q, with |e|^{a−1}
@@ -90,7 +94,7 @@ def ftsmc(c, e, edot, guard_both=False):
 
 
 class Rbf:
-    """RBF estimate of f_z and its adaptive law (eq 13–14, 35; spec §7)."""
+    """RBF estimate of f_z and its adaptive law (eq 13–14, 35; docs/scenarios.md `[controller.estimator]`)."""
 
     def __init__(self, cfg, pos):
         self.centers = cfg["centers"]  # (inputs, nodes)
@@ -112,29 +116,28 @@ class Rbf:
         cols = {"ez": ez, "ez_dot": ezdot, "sz": sz}
         I = np.stack([cols[k] for k in self.inputs], axis=1)  # (N, inputs)
         d = I[:, :, None] - self.centers[None, :, :]
-        return np.exp(-np.einsum("ikj,ikj->ij", d, d) / (2 * self.width ** 2))  # (N, nodes)
+        return np.exp(-(d * d).sum(axis=1) / (2 * self.width ** 2))  # (N, nodes)
 
     def wdot(self, W, h, sz):
         return self.lr * h * sz[:, None] - self.c_w * sig(W, self.power) - self.leak * W
 
 
 def extract(U, mass, yaw_d, guard):
-    """Thrust and desired attitude (eq 11–12, errata 2) with the u_z floor of spec §5.
+    """Thrust and desired attitude (eq 11–12, errata 2) with the u_z floor
+    (docs/scenarios.md `[controller.guard]`).
 
     Returns T (N,), A_d (N, 3), guarded (N,) bool, infeasible (N,) bool.
     """
     uz = U[:, 2]
-    infeasible = uz <= 0.0
+    Ug = U.copy()
     if guard["uz_floor"]:
-        uzg = np.maximum(uz, guard["uz_min"])
-    else:
-        uzg = uz
-    guarded = uzg != uz
-    Ug = np.column_stack([U[:, 0], U[:, 1], uzg])
-    T = mass * _rownorm(Ug)
+        Ug[:, 2] = np.maximum(uz, guard["uz_min"])
+    guarded = Ug[:, 2] != uz
+    infeasible = Ug[:, 2] <= 0.0  # after the guard (docs/model.md §5.1)
+    T = mass * np.sqrt(_rowdot(Ug, Ug))
     sy, cy = math.sin(yaw_d), math.cos(yaw_d)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        phi = np.arcsin(np.clip(mass * (Ug[:, 0] * sy - Ug[:, 1] * cy) / T, -1.0, 1.0))
-    theta = np.arctan2(Ug[:, 0] * cy + Ug[:, 1] * sy, Ug[:, 2])
-    Ad = np.column_stack([phi, theta, np.full_like(phi, yaw_d)])
+    Ad = np.empty_like(U)
+    Ad[:, 0] = np.arcsin(np.minimum(np.maximum(mass * (Ug[:, 0] * sy - Ug[:, 1] * cy) / T, -1.0), 1.0))
+    Ad[:, 1] = np.arctan2(Ug[:, 0] * cy + Ug[:, 1] * sy, Ug[:, 2])
+    Ad[:, 2] = yaw_d
     return T, Ad, guarded, infeasible

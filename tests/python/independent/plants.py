@@ -10,7 +10,12 @@ def thrust_direction(A):
     c, s = np.cos(A), np.sin(A)
     cf, ct, cp = c[:, 0], c[:, 1], c[:, 2]
     sf, st, sp = s[:, 0], s[:, 1], s[:, 2]
-    return np.column_stack([cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf])
+    stcf = st * cf
+    d = np.empty_like(A)
+    d[:, 0] = cp * stcf + sp * sf
+    d[:, 1] = sp * stcf - cp * sf
+    d[:, 2] = ct * cf
+    return d
 
 
 # --- quaternions, scalar first q = [w, x, y, z], Hamilton product, body → world -------

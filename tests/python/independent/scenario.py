@@ -46,26 +46,75 @@ class _Table:
             raise ValueError(f"independent: keys not understood in {self.path}: {sorted(self.data)}")
 
 
-@dataclass
-class Reference:
-    kind: str
-    p: dict
+def _reference(t: "_Table", path: str) -> dict:
+    """One `[reference]` table (docs/scenarios.md) as the parameters of the generic curve
+    ξ_r(t) = c + v t + r [cos(ω t + φ₀), sin(ω t + φ₀), 0] (hover: v = r = 0; line: r = 0;
+    helix: v = [0, 0, climb])."""
+    kind = t.get("kind")
+    zero = [0.0, 0.0, 0.0]
+    if kind == "hover":
+        d = dict(c=t.get("position"), v=zero, r=0.0, w=0.0, ph=0.0)
+    elif kind == "line":
+        d = dict(c=t.get("start", zero), v=t.get("velocity"), r=0.0, w=0.0, ph=0.0)
+    elif kind == "helix":
+        d = dict(c=t.get("center", zero), v=[0.0, 0.0, t.get("climb", 0.0)], r=t.get("radius"),
+                 w=t.get("rate"), ph=t.get("phase", 0.0))
+    else:
+        raise ValueError(f"independent: {path}.kind = {kind}")
+    t.done()
+    return d
+
+
+class References:
+    """ξ_r, ξ̇_r, ξ̈_r of every agent (rows), each its own curve plus its formation offset."""
+
+    def __init__(self, curves: list, offsets: np.ndarray):
+        self.c = np.array([c["c"] for c in curves], float) + offsets
+        self.v = np.array([c["v"] for c in curves], float)
+        self.r = np.array([c["r"] for c in curves], float)
+        self.w = np.array([c["w"] for c in curves], float)
+        self.ph = np.array([c["ph"] for c in curves], float)
+        self.circular = bool(np.any(self.r != 0.0))
+        self._memo = {}
 
     def at(self, t: float):
-        """ξ_r, ξ̇_r, ξ̈_r of the leader at time t (docs/scenarios.md `[reference]`)."""
-        if self.kind == "hover":
-            x = np.array(self.p["position"], float)
-            return x, np.zeros(3), np.zeros(3)
-        if self.kind == "line":
-            s, v = np.array(self.p["start"], float), np.array(self.p["velocity"], float)
-            return s + v * t, v.copy(), np.zeros(3)
-        c, r, w, vz, ph = (np.array(self.p["center"], float), self.p["radius"], self.p["rate"],
-                           self.p["climb"], self.p["phase"])
-        a = w * t + ph
-        x = c + np.array([r * math.cos(a), r * math.sin(a), vz * t])
-        v = np.array([-r * w * math.sin(a), r * w * math.cos(a), vz])
-        acc = np.array([-r * w * w * math.cos(a), -r * w * w * math.sin(a), 0.0])
-        return x, v, acc
+        """(ξ_r, ξ̇_r, ξ̈_r), each (N, 3); the last two times asked are remembered (an RK4
+        step asks for t, t + h/2 twice and t + h, which is the next step's t)."""
+        got = self._memo.get(t)
+        if got is not None:
+            return got
+        x = self.c + self.v * t
+        v = self.v
+        a = np.zeros_like(x)
+        if self.circular:
+            ang = self.w * t + self.ph
+            ca, sa = np.cos(ang), np.sin(ang)
+            rw = self.r * self.w
+            x = x + np.column_stack([self.r * ca, self.r * sa, np.zeros_like(ca)])
+            v = v + np.column_stack([-rw * sa, rw * ca, np.zeros_like(ca)])
+            a = np.column_stack([-rw * self.w * ca, -rw * self.w * sa, np.zeros_like(ca)])
+        if len(self._memo) >= 2:
+            self._memo.pop(next(iter(self._memo)))
+        self._memo[t] = got = (x, v, a)
+        return got
+
+    @classmethod
+    def concat(cls, refs: list["References"]) -> "References":
+        """The agents of several References, in order."""
+        out = cls.__new__(cls)
+        for k in ("c", "v", "r", "w", "ph"):
+            setattr(out, k, np.concatenate([getattr(r, k) for r in refs]))
+        out.circular = any(r.circular for r in refs)
+        out._memo = {}
+        return out
+
+    def travel(self):
+        """Unit direction of travel t̂ = ξ̇_r/‖ξ̇_r‖ at t = 0 for straight references (0 at rest);
+        None if some reference is circular (its travel direction turns)."""
+        if self.circular:
+            return None
+        n = np.linalg.norm(self.v, axis=1)
+        return np.where((n > 0)[:, None], self.v / np.where(n > 0, n, 1.0)[:, None], 0.0)
 
 
 @dataclass
@@ -87,7 +136,7 @@ class Setup:
     rotor_min: float | None
     rotor_max: float | None
     # reference, formation, initial state
-    reference: Reference
+    reference: References
     offsets: np.ndarray  # (N, 3), row 0 = leader
     p0: np.ndarray
     v0: np.ndarray
@@ -103,6 +152,10 @@ class Setup:
     rbf: dict | None
     planner: dict | None
     obstacles: list = field(default_factory=list)
+    metrics: dict = field(default_factory=dict)
+    # several worlds flown as one (batch.py): each agent's and each obstacle's world
+    groups: np.ndarray | None = None
+    obstacle_groups: np.ndarray | None = None
 
     @property
     def n_agents(self) -> int:
@@ -151,26 +204,23 @@ def _build(name: str, doc: dict) -> Setup:
 
     ref = top.sub("reference")
     if not ref.data:  # no table: the §4.1 helix [cos 0.5t, sin 0.5t, 0.5t]
-        kind, rp = "helix", dict(center=[0.0, 0.0, 0.0], radius=1.0, rate=0.5, climb=0.5, phase=0.0)
+        leader = dict(c=[0.0, 0.0, 0.0], v=[0.0, 0.0, 0.5], r=1.0, w=0.5, ph=0.0)
     else:
-        kind = ref.get("kind")
-        if kind == "hover":
-            rp = dict(position=ref.get("position"))
-        elif kind == "line":
-            rp = dict(start=ref.get("start", [0.0, 0.0, 0.0]), velocity=ref.get("velocity"))
-        elif kind == "helix":
-            rp = dict(center=ref.get("center", [0.0, 0.0, 0.0]), radius=ref.get("radius"),
-                      rate=ref.get("rate"), climb=ref.get("climb", 0.0), phase=ref.get("phase", 0.0))
-        else:
-            raise ValueError(f"independent: reference kind {kind}")
-    ref.done()
-    reference = Reference(kind, rp)
+        leader = _reference(ref, "reference")
 
     form = top.sub("formation")
     offs = [[0.0, 0.0, 0.0]] + [list(o) for o in form.get("offsets", [])]
     form.get("followers")
+    refs = form.get("references")
     form.done()
     offsets = np.array(offs, float)
+    curves = [leader] * len(offs)
+    if refs is not None:  # one per follower, replacing the leader's (still plus the offset)
+        if len(refs) != len(offs) - 1:
+            raise ValueError("independent: formation.references needs one per follower")
+        curves = [leader] + [_reference(_Table(r, f"formation.references[{i}]"), "formation.references")
+                             for i, r in enumerate(refs)]
+    reference = References(curves, offsets)
 
     ini = top.sub("initial")
     p0 = np.array(ini.get("position", [0.0, 0.0, 0.0]), float)
@@ -179,7 +229,7 @@ def _build(name: str, doc: dict) -> Setup:
     from_ref = ini.get("from_reference", False)
     ini.done()
     if from_ref:
-        p0_all = reference.at(0.0)[0][None, :] + offsets
+        p0_all = reference.at(0.0)[0].copy()
         v0 = np.zeros(3)
     else:
         p0_all = p0[None, :] + offsets
@@ -250,11 +300,26 @@ def _build(name: str, doc: dict) -> Setup:
                        attraction_limit=pl.get("attraction_limit"),
                        vf_enabled=vf.get("enabled", True), rule=vf.get("rule", "keep-right"),
                        alpha=math.radians(vf.get("alpha_deg", 10.0)),
-                       beta=math.radians(vf.get("beta_deg", 10.0)))
+                       beta=math.radians(vf.get("beta_deg", 10.0)),
+                       gate=vf.get("gate", "pressing"), obstacle_slide=vf.get("obstacle", "fade"))
+        if planner["rule"] not in ("paper", "head-on", "detour", "keep-right"):
+            raise ValueError(f"independent: virtual-force rule {planner['rule']}")
+        if planner["gate"] not in ("pressing", "always") or planner["obstacle_slide"] not in ("fade", "detour"):
+            raise ValueError("independent: keep-right gate/obstacle option")
         vf.done()
     pl.done()
     obstacles = [(np.array(o["center"], float), float(o["radius"])) for o in top.get("obstacles", [])]
-    top.get("metrics")
+    met = top.sub("metrics")
+    arm_ = arm
+    metrics = dict(position_tol=met.get("position_tol", 0.01), attitude_tol=met.get("attitude_tol", 0.01),
+                   steady_window=tuple(met.get("steady_window", [10.0, 20.0])),
+                   stuck_time=met.get("stuck_time", 10.0), stall_fraction=met.get("stall_fraction", 0.1),
+                   stall_lag=met.get("stall_lag", 1.0), pair_range=met.get("pair_range", 5.0),
+                   capture_distance=met.get("capture_distance", 10.0),
+                   capture_time=met.get("capture_time", 20.0))
+    prop = met.get("propeller_radius", 0.127)
+    metrics["safety_distance"] = met.get("safety_distance", 2.0 * (arm_ + prop))
+    met.done()
     top.done()
 
     return Setup(name=name, dt=dt, duration=duration, output_every=out_every, limits=limits, mass=mass, gravity=g,
@@ -263,7 +328,7 @@ def _build(name: str, doc: dict) -> Setup:
                  offsets=offsets, p0=p0_all, v0=v0, att0=att0, disturbances=dists, yaw_d=yaw_d,
                  position=position, attitude=attitude, guard=guard, omega_f=omega_f,
                  filter_start=filter_start, rbf=rbf,
-                 planner=planner, obstacles=obstacles)
+                 planner=planner, obstacles=obstacles, metrics=metrics)
 
 
 def _set_path(doc: dict, path: str, value):
