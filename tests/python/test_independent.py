@@ -1,16 +1,21 @@
 """Cross-check of skyform against an independent numpy implementation (tests/python/independent).
 
 Each test runs the release binary on a scenario, integrates the same scenario with the
-independent implementation, and compares the trajectories from timeseries.csv. Every
-tolerance is stated with its reason; docs/crosscheck.md lists the measured agreements
-and what the two implementations share.
+independent implementation, and compares the trajectories of timeseries.csv and — for the
+full-length §4.1, §4.2, §4.3 and keep-right encounter runs — every per-agent number of
+summary.json with the independent side's own metrics (independent/metrics.py, computed
+from its own every-step arrays). Every tolerance is stated with its reason;
+docs/crosscheck.md lists the measured agreements and what the two implementations share.
+
+The long numpy runs (§4.3: 200 s, 200 001 steps) are flown in two worker processes started
+with the module (fixture `flights`), so they overlap with the short tests.
 """
 
 from __future__ import annotations
 
-import csv
 import json
-import subprocess
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 try:
     import tomllib  # Python ≥ 3.11
 except ModuleNotFoundError:  # pragma: no cover - older Pythons: the same parser from PyPI
@@ -18,84 +23,45 @@ except ModuleNotFoundError:  # pragma: no cover - older Pythons: the same parser
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from independent import load_scenario, simulate
+from independent.compare import (COLUMNS, assert_within, compare_summary, difference, finish,
+                                 read_json, read_timeseries, run_skyform as _run)
 from independent.laws import Rbf
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = ROOT / "target" / "release" / "skyform"
 SCEN = ROOT / "scenarios"
 
-# How skyform resolves what the spec and docs leave open, found by comparison (docs/crosscheck.md,
-# "Findings"). Every comparison uses them; `test_negative_controls` shows that the spec's
-# versions are detected where they differ.
+# Options of the independent side that were FITTED: the docs it was written from were
+# silent, and each value was found by switching the option until the difference to skyform
+# fell to rounding (docs/crosscheck.md, "Fitted"). Every comparison uses them;
+# `test_negative_controls` and `test_rigid_body` show that the other values are detected.
 SKYFORM = dict(ftsmc_guard_both=True, rotor_start="hover",
-               stage_normalise=True, spin=(1, -1, 1, -1), planner_held=("s_a", "vf_a", "on_o"),
+               stage_normalise=True, spin=(1, -1, 1, -1), planner_held=("s_a", "on_a", "on_o"),
                parallel_tol=1e-3)
 
 
 def run_skyform(scenario: Path, out: Path, sets: dict, variant: str | None = None) -> dict:
     """Run `skyform run` and read timeseries.csv into arrays of shape (samples, agents)."""
-    assert BIN.exists(), f"{BIN} is missing: build it with `cargo build --release --bin skyform`"
-    args = [str(BIN), "run", str(scenario), "--out", str(out)]
-    for k, v in sets.items():
-        args += ["--set", f"{k}={v}"]
-    proc = subprocess.run(args, capture_output=True, text=True)
-    assert proc.returncode in (0, 3), proc.stderr
-    return run_skyform_output(out / variant if variant else out)
+    _run(BIN, scenario, out, sets)
+    return read_timeseries(out / variant if variant else out)
 
 
-def run_skyform_output(folder: Path) -> dict:
-    """timeseries.csv of one run folder as arrays of shape (samples, agents)."""
-    with open(folder / "timeseries.csv", newline="") as f:
-        rows = list(csv.reader(f))
-    head, data = rows[0], np.array(rows[1:], float)
-    n_agents = int(data[:, 1].max()) + 1
-    data = data[: data.shape[0] // n_agents * n_agents]
-    return {h: data[:, i].reshape(-1, n_agents) for i, h in enumerate(head)}
+run_skyform_output = read_timeseries
 
 
 def ours(scenario: Path, sets: dict, variant: str = "default", **options):
     overrides = {k: _toml_value(v) for k, v in sets.items()}
     su = load_scenario(str(scenario), overrides)[variant]
-    rec, status = simulate(su, **{**SKYFORM, **options})
-    return rec, status
+    run = simulate(su, **{**SKYFORM, **options})
+    return run.sampled(), run.status
 
 
 def _toml_value(v):
     """A `--set` value as skyform reads it: strings are TOML."""
     return tomllib.loads(f"v = {v}")["v"] if isinstance(v, str) else v
-
-
-# timeseries.csv column -> (record key, component)
-COLUMNS = {
-    "x": ("P", 0), "y": ("P", 1), "z": ("P", 2),
-    "roll": ("A", 0), "pitch": ("A", 1), "yaw": ("A", 2),
-    "xd": ("xd", 0), "yd": ("xd", 1), "zd": ("xd", 2),
-    "fz_hat": ("fz_hat", None), "thrust": ("T", None),
-    "roll_f": ("xf", 0), "pitch_f": ("xf", 1),
-}
-
-
-def difference(csvd: dict, rec: dict, columns, t_max=None) -> dict:
-    """max |skyform − independent| per column over the common samples (t ≤ t_max)."""
-    n = min(csvd["t"].shape[0], rec["t"].shape[0])
-    t = csvd["t"][:n, 0]
-    assert np.allclose(t, rec["t"][:n], atol=1e-12)
-    keep = t <= (t_max if t_max is not None else np.inf) + 1e-12
-    out = {}
-    for col in columns:
-        key, j = COLUMNS[col]
-        theirs = csvd[col][:n][keep]
-        mine = rec[key][:n][keep] if j is None else rec[key][:n, :, j][keep]
-        out[col] = float(np.max(np.abs(theirs - mine)))
-    return out
-
-
-def assert_within(diff: dict, tol: dict, case: str):
-    bad = {c: (d, tol[c]) for c, d in diff.items() if not d <= tol[c]}
-    print(f"{case}: " + ", ".join(f"{c} {d:.1e}" for c, d in diff.items()))
-    assert not bad, f"{case}: skyform and the independent implementation differ: {bad}"
 
 
 # Tolerances for cases that are not chaotic. Both sides integrate the same ODE with the
@@ -129,9 +95,10 @@ def test_41_ptsmc_paper_plant(tmp_path):
     assert_within(difference(theirs, mine, cols), tight(cols), "§4.1 PTSMC")
 
 
-def test_41_ptsmc_spec_filter_start(tmp_path):
-    """§4.1 PTSMC with the command filter started as the spec says, x_f(0) = A_d(0)
-    (`controller.filter.start = "command"`; skyform's default starts at A(0), errata 17).
+def test_41_ptsmc_filter_start_command(tmp_path):
+    """§4.1 PTSMC with the command filter started at the first command, x_f(0) = A_d(0)
+    (`controller.filter.start = "command"`, docs/model.md §5.3; the default starts at A(0),
+    errata 17).
     Same tolerances and reasons as above."""
     scen = SCEN / "paper-4.1-ptsmc.toml"
     sets = {"simulation.duration": 3.0, "simulation.output_every": 5,
@@ -150,7 +117,7 @@ def test_negative_controls(tmp_path):
     sets = {"simulation.duration": 1.0, "simulation.output_every": 5}
     theirs = run_skyform(scen, tmp_path / "run", sets)
     cols = ["x", "y", "z", "roll", "pitch"]
-    # the spec's filter start x_f(0) = A_d(0) instead of skyform's default x_f(0) = A(0)
+    # the filter started at x_f(0) = A_d(0) instead of the default x_f(0) = A(0)
     mine, _ = ours(scen, sets, filter_start="command")
     d = difference(theirs, mine, cols)
     print("filter start A_d(0):", d)
@@ -160,7 +127,7 @@ def test_negative_controls(tmp_path):
     d = difference(theirs, mine, cols)
     print("epsilon_n × 1.01:", d)
     assert max(d.values()) > 1e3 * TIGHT_M
-    # the RBF leakage α₂υ doubled (2υ, errata 5 / issue 11's mutation)
+    # the RBF leakage α₂υ doubled (2υ, errata 5)
     scen = SCEN / "paper-4.2.toml"
     theirs = run_skyform(scen, tmp_path / "rbf", sets, "rbf-ptsmc")
     su = load_scenario(str(scen))["rbf-ptsmc"]
@@ -227,23 +194,6 @@ def test_41_ftsmc_paper_plant(tmp_path):
         b = settling(mine["E"][:, 0, axis], mine["t"])
         print(f"settling {col}: skyform {a:.3f} s, independent {b:.3f} s")
         assert abs(a - b) <= 0.002
-
-
-def test_42_ptsmc_and_rbf_ptsmc(tmp_path):
-    """§4.2: PTSMC and RBF-PTSMC under f_z = 1 + 0.5 sin t, 3 s (the estimate's fast rise
-    and the start of its slow drift). Tight tolerances: the RBF weights are part of the
-    RK4 state and nothing here is sensitive (measured ≤ 3e-16 m, 2e-15 m/s² in f̂_z)."""
-    scen = SCEN / "paper-4.2.toml"
-    sets = {"simulation.duration": 3.0, "simulation.output_every": 5}
-    cols = ["x", "y", "z", "roll", "pitch", "fz_hat"]
-    run_skyform(scen, tmp_path / "run", sets, "ptsmc")  # writes both variants
-    for variant in ("ptsmc", "rbf-ptsmc"):
-        theirs = run_skyform_output(tmp_path / "run" / variant)
-        mine, status = ours(scen, sets, variant)
-        assert status[0] == "completed"
-        if variant == "rbf-ptsmc":
-            assert np.max(np.abs(mine["fz_hat"])) > 0.3  # the estimate is really exercised
-        assert_within(difference(theirs, mine, cols), tight(cols), f"§4.2 {variant}")
 
 
 # Small APF cases (beyond the shipped files, which take 200 s): three agents closer than
@@ -339,20 +289,6 @@ def test_apf_paper_rule(tmp_path):
     _apf_case(tmp_path, BOUNCE, {}, "APF paper", {"vf_inter": 50, "vf_obstacle": 10})
 
 
-def test_43_shipped_scenario_start(tmp_path):
-    """The shipped §4.3 file for its first 2 s: three agents 60 m apart (no interaction
-    yet), RBF-PTSMC with the disturbance, the planner tracking the line reference. Every
-    agent starts exactly on its plan (E = 0), so the zero-error branches of Ψ and the
-    ε_sing guard of Ψ̇ are taken on the first step. Tight tolerances (measured ≤ 8e-15)."""
-    scen = SCEN / "paper-4.3.toml"
-    sets = {"simulation.duration": 2.0, "simulation.output_every": 5}
-    theirs = run_skyform(scen, tmp_path / "run", sets)
-    mine, status = ours(scen, sets)
-    assert status[0] == "completed"
-    cols = ["x", "y", "z", "roll", "pitch", "xd", "yd", "zd", "fz_hat"]
-    assert_within(difference(theirs, mine, cols), tight(cols), "§4.3 shipped, 2 s")
-
-
 def _diverges_alike(tmp_path, scen, sets, cols, case):
     """Both sides diverge at the same step and agree on the trajectory up to it (tight
     tolerances)."""
@@ -381,7 +317,7 @@ def test_41_faithful_diverges(tmp_path):
 
 # A plan inside an obstacle's sphere (the follower) and one 0.05 m outside it (the leader):
 # the obstacle push uses X = max(distance to the sphere, min_distance) = 0.1 m and points
-# outward (spec §3 [choice], docs/scenarios.md `min_distance`), ≈ 4.9e4 m/s². No vehicle
+# outward (docs/model.md §3.5 [choice], docs/scenarios.md `min_distance`), ≈ 4.9e4 m/s². No vehicle
 # follows that; the run ends on the speed limit.
 INSIDE = """
 name = "xcheck-inside"
@@ -438,3 +374,191 @@ def test_rigid_body(tmp_path):
             d = difference(theirs, flipped, ["x", "y", "z"])
             print("rigid-limits with the opposite rotor spin:", d)
             assert max(d.values()) > 1e3 * TIGHT_M
+
+
+# -- Full-length runs and summary.json ---------------------------------------------------
+#
+# Tolerances for the metrics (independent/compare.py `compare_summary`), by kind:
+# - pos, att, att_raw, fz, plan: every such metric (max, max after the bound, RMS, steady
+#   max, min distances, plan offsets, f̂_z error, max |Ŵ|, delays) moves by at most as much
+#   as the samples it is computed from (1-Lipschitz in the sup norm), so it gets the
+#   trajectory tolerance of its quantity;
+# - settling times: skyform's must lie in the band the independent error allows when every
+#   sample moves by the pos/att tolerance (metrics.settling_band); with the tolerances
+#   below and these runs the band is one sample wide, so one sample off fails;
+# - time (stall and capture lengths, activation and encounter times): the same sample;
+#   skyform adds dt step by step (49.323 s comes out 2.4e-11 s short), 1e-9 s ≪ dt;
+# - counts (guarded, infeasible, vf_steps) and flags: equal;
+# - tau_rel: τ is not a compared trajectory column; the attitude law multiplies state
+#   differences by its gains (≈ 1e3–1e4), measured ≤ 5e-11 relative, 1e-8 leaves 200×;
+# - path: Σ‖ΔP‖ differs by at most the total variation of the position difference,
+#   measured ≤ 4e-10 m; 1e-6 m;
+# - plan_rel: max ‖Γ‖ from plans that agree to ≤ 1e-15 m.
+TIGHT_METRICS = dict(pos=TIGHT_M, att=TIGHT_RAD, att_raw=TIGHT_RAD, fz=TIGHT_M, plan=TIGHT_M,
+                     thrust=TIGHT_N, tau_rel=1e-8, time=1e-9, path=1e-6, plan_rel=1e-9)
+
+# §4.3 is not chaotic but it is sensitive while the head-on virtual force releases the
+# stalled plans (t ≈ 55–65 s, ‖Γ‖ up to 73 m/s²): there the closed loop amplifies a
+# rounding-level change by ≈ 1e8 and then contracts again. Measured in the independent
+# implementation alone, a 1-ulp change of the constant disturbance (1 → 1 + 2⁻⁵²) or of the
+# mass moves P by 1.7e-8 m, A by 1.3e-6 rad, A_d by 3.0e-6 rad, f̂_z by 7.7e-8 m/s², T by
+# 3.0e-5 N (the plans do not move: they do not depend on the vehicles), and the metrics by
+# at most: 2.1e-11 m (position), 1.3e-9 rad (attitude_raw), 2.3e-9 N (peak thrust), 1.9e-8
+# relative (τ variation), 3.2e-8 m (path length). The trajectory tolerances are 6–10× the
+# trajectory spread, and bound the metrics as above; `tau_rel` and `path` are 30–50× the
+# metric spread. skyform − independent is 3.6e-10 m, 2.7e-8 rad, 7.3e-10 m/s²
+# (docs/crosscheck.md).
+SPREAD_43 = dict(pos=1e-7, att=1e-5, att_raw=3e-5, fz=5e-7, plan=TIGHT_M, thrust=3e-4,
+                 tau_rel=1e-6, time=1e-9, path=1e-6, plan_rel=1e-9)
+
+# The keep-right encounters, shortened to 45 s on both sides (every encounter, activation
+# and obstacle slide of these cases is over by 40 s), flown as one batch of four worlds.
+ENCOUNTERS = [("encounter-swap-2.toml", "default"), ("encounter-circle.toml", "n4"),
+              ("encounter-offset.toml", "lateral-0.5"), ("encounter-obstacles.toml", "n2")]
+ENCOUNTER_SETS = {"simulation.duration": 45.0}
+
+JOBS = {  # test name -> arguments of compare.fly, flown in the worker processes
+    "test_43_full_run_and_metrics": ([(SCEN / "paper-4.3.toml", "default")], {}, SKYFORM, SPREAD_43),
+    "test_keep_right_encounters": ([(SCEN / f, v) for f, v in ENCOUNTERS], ENCOUNTER_SETS, SKYFORM,
+                                   TIGHT_METRICS),
+    "test_41_full_run_and_metrics": ([(SCEN / "paper-4.1-ptsmc.toml", "default")], {}, SKYFORM, TIGHT_METRICS),
+    "test_42_full_runs_metrics_and_rbf_ratio": ([(SCEN / "paper-4.2.toml", "ptsmc")], {}, SKYFORM, TIGHT_METRICS),
+    "test_42_full_runs_metrics_and_rbf_ratio/rbf": ([(SCEN / "paper-4.2.toml", "rbf-ptsmc")], {}, SKYFORM,
+                                                    TIGHT_METRICS),
+}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def flights(request):
+    """The JOBS of the selected tests, submitted to two worker processes when the module
+    starts (longest first); a test takes its results with `flights[name].result()`."""
+    from independent.compare import fly
+    selected = {item.name for item in request.session.items}
+    wanted = [name for name in JOBS if name.split("/")[0] in selected]
+    if not wanted:
+        yield {}
+        return
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    pool = ProcessPoolExecutor(max_workers=2, mp_context=ctx)
+    futures = {name: pool.submit(fly, *JOBS[name]) for name in wanted}
+    try:
+        yield futures
+    finally:  # after a failure (-x) or Ctrl-C, do not wait for the runs nobody will read
+        unfinished = not all(f.done() for f in futures.values())
+        pool.shutdown(wait=not unfinished, cancel_futures=True)
+        if unfinished:
+            for proc in list(getattr(pool, "_processes", {}).values()):  # the workers this pool started
+                proc.terminate()
+
+
+def _summary_case(flown, folder, tol, case):
+    """summary.json of `folder` against the independent metrics; returns the Tally."""
+    summary = read_json(folder / "summary.json")
+    assert summary["status"] == "completed" and flown["status"][0] == "completed", case
+    tally = compare_summary(summary, flown["summary"], tol, case)
+    tally.check()
+    return summary, tally
+
+
+def test_41_full_run_and_metrics(tmp_path, flights):
+    """§4.1 PTSMC, the shipped file, its full 20 s: the trajectories (every 10th step) to the
+    tight tolerances, and every per-agent number of summary.json (settling times of the
+    three axes, max |e| before and after the bound, RMS, attitude against x_f and A_d, peak
+    thrust and τ, τ variation, steady max |e_z|, guarded and infeasible steps)."""
+    scen = SCEN / "paper-4.1-ptsmc.toml"
+    _run(BIN, scen, tmp_path / "run", {})
+    (flown,) = flights["test_41_full_run_and_metrics"].result()
+    cols = ["x", "y", "z", "roll", "pitch", "yaw", "roll_f", "pitch_f", "thrust"]
+    assert_within(difference(read_timeseries(tmp_path / "run"), flown["sampled"], cols), tight(cols),
+                  "§4.1 PTSMC, 20 s")
+    summary, _ = _summary_case(flown, tmp_path / "run", TIGHT_METRICS, "§4.1 PTSMC, 20 s")
+    pos = [summary["agents"][0]["position"][k]["settling_time"] for k in range(3)]
+    print("§4.1 position settling (skyform):", pos)
+    assert max(pos) > 1.0 and summary["agents"][0]["guarded_steps"] > 100  # the transient and the guard are exercised
+
+
+def test_42_full_runs_metrics_and_rbf_ratio(tmp_path, flights):
+    """§4.2, both variants for their full 20 s: trajectories, every per-agent number of
+    summary.json (with f̂_z's RMS error and max |Ŵ|), and the RBF ratio of comparison.json
+    (`z_accuracy_ratio_vs_first`: PTSMC's steady max |e_z| on [10, 20] s over RBF-PTSMC's),
+    recomputed from the independent steady errors. The ratio's tolerance follows from the
+    two errors' (each within TIGHT_M): δr ≤ r (δa/a + δb/b)."""
+    scen = SCEN / "paper-4.2.toml"
+    _run(BIN, scen, tmp_path / "run", {})
+    cols = ["x", "y", "z", "roll", "pitch", "fz_hat", "thrust"]
+    steady = {}
+    for variant, job in (("ptsmc", ""), ("rbf-ptsmc", "/rbf")):
+        (flown,) = flights["test_42_full_runs_metrics_and_rbf_ratio" + job].result()
+        folder = tmp_path / "run" / variant
+        assert_within(difference(read_timeseries(folder), flown["sampled"], cols), tight(cols), f"§4.2 {variant}")
+        _summary_case(flown, folder, TIGHT_METRICS, f"§4.2 {variant}, 20 s")
+        steady[variant] = float(flown["summary"]["tracking"]["steady_max_abs_ez"][0])
+        if variant == "rbf-ptsmc":
+            assert flown["summary"]["tracking"]["max_abs_weight"][0] > 0.3  # the estimator is exercised
+    comparison = read_json(tmp_path / "run" / "comparison.json")
+    theirs = {v["name"]: v for v in comparison["variants"]}["rbf-ptsmc"]["z_accuracy_ratio_vs_first"]
+    mine = steady["ptsmc"] / steady["rbf-ptsmc"]
+    bound = mine * (TIGHT_M / steady["ptsmc"] + TIGHT_M / steady["rbf-ptsmc"])
+    print(f"RBF ratio: skyform {theirs:.12f}, independent {mine:.12f} (|diff| {abs(theirs - mine):.1e}, tolerance {bound:.1e})")
+    assert abs(theirs - mine) <= bound
+    assert 1.2 < mine < 3.0  # the README's 1.6×, not the paper's 200×
+
+
+def test_43_full_run_and_metrics(tmp_path, flights):
+    """§4.3, the shipped file for its full 200 s (head-on rule, RBF-PTSMC with the
+    disturbance, three obstacles): the trajectories (every 100th step) — tight until 50 s,
+    within the measured sensitivity spread (SPREAD_43) over the whole run — and every
+    per-agent number of summary.json (tracking, min clearance to each sphere flown and
+    planned, plan offsets, max ‖Γ‖, the 49.3 s stall and `stuck`, capture, path lengths,
+    vf_steps), the virtual-force activations and the (empty) encounter list."""
+    scen = SCEN / "paper-4.3.toml"
+    _run(BIN, scen, tmp_path / "run", {})
+    (flown,) = flights["test_43_full_run_and_metrics"].result()
+    theirs = read_timeseries(tmp_path / "run")
+    cols = ["x", "y", "z", "roll", "pitch", "xd", "yd", "zd", "fz_hat", "thrust"]
+    assert_within(difference(theirs, flown["sampled"], cols, t_max=50.0), tight(cols), "§4.3, t ≤ 50 s")
+    kind = {"roll": "att", "pitch": "att", "fz_hat": "fz", "thrust": "thrust", "xd": "plan", "yd": "plan",
+            "zd": "plan"}
+    spread = {c: SPREAD_43[kind.get(c, "pos")] for c in cols}
+    assert_within(difference(theirs, flown["sampled"], cols), spread, "§4.3, 200 s")
+    summary, _ = _summary_case(flown, tmp_path / "run", SPREAD_43, "§4.3, 200 s")
+    f0 = summary["agents"][0]["formation"]
+    print(f"§4.3: longest stall {f0['longest_stall']} s, closest planned approach to a sphere "
+          f"{f0['min_planned_surface_distance'][0]} m, max ‖Γ‖ {f0['max_planned_acceleration']} m/s²")
+    assert f0["stuck"] and f0["longest_stall"] > 40.0  # the stall is really there (errata 15)
+    # the stall metric tells the readings of "barely moving" apart (docs/crosscheck.md, Metrics)
+    readings = flown["stall_readings"]
+    print("§4.3 longest stall under the other readings:", {k: v.tolist() for k, v in readings.items()})
+    assert abs(readings["stall_speed"][0] - f0["longest_stall"]) > 1.0
+    assert abs(readings["stall_span"][0] - f0["longest_stall"]) > 0.5e-3
+
+
+def test_keep_right_encounters(tmp_path, flights):
+    """The default `keep-right` rule, written from docs/encounters.md and docs/model.md
+    §3.10 (not from skyform's code), on four shipped encounters shortened to 45 s: the
+    head-on swap, four agents swapping on a circle (six encounters), the head-on swap
+    with a 0.5 m lateral offset (asymmetric: passing on the right widens it), and two
+    agents swapping through five spheres (the K4 obstacle slide). Trajectories to the tight
+    tolerances and every number of summary.json, with the encounters (closest distance,
+    delays) and the virtual-force activations."""
+    folders = {}
+    procs = []
+    for f, v in ENCOUNTERS:
+        folders[(f, v)] = tmp_path / f.replace(".toml", "")
+        procs.append(_run(BIN, SCEN / f, folders[(f, v)], ENCOUNTER_SETS, wait=False))
+    for p in procs:
+        finish(p)
+    flown = flights["test_keep_right_encounters"].result()
+    cols = ["x", "y", "z", "roll", "pitch", "xd", "yd", "zd", "fz_hat", "thrust"]
+    closest = {}
+    for (f, v), mine in zip(ENCOUNTERS, flown):
+        folder = folders[(f, v)] / v if v != "default" else folders[(f, v)]
+        case = f"keep-right {f}/{v}"
+        assert_within(difference(read_timeseries(folder), mine["sampled"], cols), tight(cols), case)
+        summary, _ = _summary_case(mine, folder, TIGHT_METRICS, case)
+        closest[(f, v)] = [e["closest"] for e in summary["encounters"]]
+        assert summary["vf_activations"], f"{case}: the virtual force is not exercised"
+    print("keep-right closest approaches (skyform):", closest)
+    assert len(closest[("encounter-circle.toml", "n4")]) == 6
+    assert all(c for k, c in closest.items() if k[0] != "encounter-obstacles.toml")
