@@ -20,8 +20,11 @@ fn hashes_of(dir: &Path) -> BTreeMap<String, String> {
             if p.is_dir() {
                 stack.push(p);
             } else {
-                let bytes = std::fs::read(&p).expect("readable output file");
+                let mut bytes = std::fs::read(&p).expect("readable output file");
                 let rel = p.strip_prefix(dir).expect("inside").to_string_lossy();
+                if rel.ends_with("report.md") {
+                    bytes = mask_commit(&bytes);
+                }
                 let hex: String = Sha256::digest(&bytes)
                     .iter()
                     .map(|b| format!("{b:02x}"))
@@ -31,6 +34,26 @@ fn hashes_of(dir: &Path) -> BTreeMap<String, String> {
         }
     }
     out
+}
+
+/// report.md with the commit stamp of its first lines ("skyform V, commit C (D)")
+/// masked, as scripts/golden masks it: the stamp names the build, not the results.
+fn mask_commit(bytes: &[u8]) -> Vec<u8> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut out = String::with_capacity(text.len());
+    for line in text.split_inclusive('\n') {
+        match (line.starts_with("skyform "), line.find(", commit ")) {
+            (true, Some(at)) => {
+                let rest = &line[at + ", commit ".len()..];
+                let close = rest.find(')').map_or(rest.len(), |k| k + 1);
+                out.push_str(&line[..at]);
+                out.push_str(", commit * (*)");
+                out.push_str(&rest[close..]);
+            }
+            _ => out.push_str(line),
+        }
+    }
+    out.into_bytes()
 }
 
 /// The committed hashes, per command line: file → SHA-256.
