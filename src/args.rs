@@ -56,9 +56,9 @@ pub enum Command {
         /// Output options.
         #[command(flatten)]
         output: OutputArgs,
-        /// Also rewrite the generated tables of this README (the blocks between
-        /// `<!-- skyform paper: NAME -->` and `<!-- /skyform paper: NAME -->`).
-        #[arg(long, value_name = "README.md")]
+        /// Also rewrite the generated tables of this file, e.g. docs/results.md (the blocks
+        /// between `<!-- skyform paper: NAME -->` and `<!-- /skyform paper: NAME -->`).
+        #[arg(long, value_name = "FILE")]
         readme: Option<PathBuf>,
     },
     /// Fly the shipped encounter benchmark (scenarios/encounter-*.toml) under every planner
@@ -69,7 +69,7 @@ pub enum Command {
         output: OutputArgs,
         /// Also rewrite the blocks between `<!-- skyform encounters: NAME -->` and
         /// `<!-- /skyform encounters: NAME -->` (NAME: table, failures) of this file
-        /// (repeatable: README.md, docs/encounters.md).
+        /// (repeatable: docs/results.md, docs/encounters.md).
         #[arg(long, value_name = "FILE")]
         readme: Vec<PathBuf>,
         /// Also fly keep-right's ingredients (and detour with a 5 m attraction limit), one

@@ -446,8 +446,8 @@ mod tests {
 
     #[test]
     fn a_failed_handler_registration_is_an_error_not_ignored() {
-        // the second registration fails (ctrlc allows one handler per process); before,
-        // a failure was dropped with `let _ =`
+        // the second registration fails (ctrlc allows one handler per process), and the
+        // failure is returned, not dropped
         let _ = install_interrupt_handler();
         let e = install_interrupt_handler().expect_err("a second handler cannot be installed");
         assert!(format!("{e:#}").contains("Ctrl-C"), "{e:#}");

@@ -1,6 +1,6 @@
-//! `skyform encounters`: the shipped encounter benchmark (issue 18,
-//! docs/encounters.md) — every variant of every `scenarios/encounter-*.toml` flown under
-//! each planner rule — and its per-rule table, optionally spliced into README.md and
+//! `skyform encounters`: the shipped encounter benchmark (docs/encounters.md) — every
+//! variant of every `scenarios/encounter-*.toml` flown under each planner rule — and its
+//! per-rule table, optionally spliced into docs/results.md and
 //! docs/encounters.md (blocks `<!-- skyform encounters: NAME -->`), so they cannot go stale.
 
 use super::paper::readme;
@@ -57,7 +57,8 @@ type Row = (&'static str, &'static [(&'static str, &'static str)]);
 
 const RULE: &str = "planner.virtual_force.rule";
 
-/// The rules and the baseline (README and docs: blocks `table` and `failures`).
+/// The rules and the baseline (docs/results.md, docs/encounters.md: blocks `table` and
+/// `failures`).
 const RULES: &[Row] = &[
     ("paper", &[(RULE, "\"paper\"")]),
     ("head-on", &[(RULE, "\"head-on\"")]),

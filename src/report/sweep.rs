@@ -245,7 +245,7 @@ pub fn sweep_csv(rows: &[SweepRow], cols: &[&SweepColumn]) -> String {
     for r in rows {
         let base = r.summaries.first().and_then(|(_, b)| Z_STUDY[1].value(b));
         for (name, sum) in &r.summaries {
-            // quoted always: the test and old readers expect it
+            // quoted always: the test and existing readers expect it
             let _ = write!(s, "\"{}\"", r.setting.replace('"', "\"\""));
             for (_, v) in &r.values {
                 s.push(',');

@@ -1,6 +1,6 @@
 //! The §4.1 certificate of `skyform paper`: `scenarios/montecarlo-4.1.toml` (1 000 starts,
 //! e0 log-uniform in [0.01, 20] m, PTSMC robust / PTSMC faithful / FTSMC on the same
-//! draws) into `<paper>/montecarlo-4.1/`, and its table for the README.
+//! draws) into `<paper>/montecarlo-4.1/`, and its table for docs/results.md.
 
 use super::files::{finalize, Certificate};
 use super::Plan;
@@ -16,7 +16,7 @@ const TEXT: &str = include_str!("../../../scenarios/montecarlo-4.1.toml");
 /// Folder of the certificate inside the paper's output directory.
 pub(crate) const DIR: &str = "montecarlo-4.1";
 
-/// Runs the certificate into `<out>/montecarlo-4.1/`; returns the README block.
+/// Runs the certificate into `<out>/montecarlo-4.1/`; returns the docs/results.md block.
 pub(crate) fn certificate(out: &Path) -> Result<String, Failure> {
     let started = Instant::now();
     let path = Path::new(FILE);

@@ -1,6 +1,6 @@
-//! The README's generated tables: blocks between `<!-- skyform paper: NAME -->` and
-//! `<!-- /skyform paper: NAME -->`, rewritten by `skyform paper --readme README.md` and
-//! compared with a fresh run by the tests (so the README cannot go stale).
+//! The generated tables of docs/results.md: blocks between `<!-- skyform paper: NAME -->`
+//! and `<!-- /skyform paper: NAME -->`, rewritten by `skyform paper --readme docs/results.md`
+//! and compared with a fresh run by the tests (so the tables cannot go stale).
 
 use anyhow::{anyhow, Result};
 
@@ -52,12 +52,12 @@ pub fn splice_tagged(text: &str, tag: &str, blocks: &[(&str, String)]) -> Result
         let (o, c) = (open_tagged(tag, name), close_tagged(tag, name));
         let start = out
             .find(&o)
-            .ok_or_else(|| anyhow!("the README has no `{o}` marker"))?
+            .ok_or_else(|| anyhow!("the file has no `{o}` marker"))?
             + o.len();
         let end = start
             + out[start..]
                 .find(&c)
-                .ok_or_else(|| anyhow!("the README's `{o}` block has no `{c}`"))?;
+                .ok_or_else(|| anyhow!("the file's `{o}` block has no `{c}`"))?;
         out.replace_range(start..end, &format!("\n{body}"));
     }
     Ok(out)

@@ -1,5 +1,6 @@
-//! The README's sweep tables (§4.2: Γ and ω_f; §4.3 detour: the attraction limit), run by
-//! `skyform paper` next to the claims so that the README's numbers come from one command.
+//! The sweep tables of docs/results.md (§4.2: Γ and ω_f; §4.3 detour: the attraction
+//! limit), run by `skyform paper` next to the claims so that their numbers come from one
+//! command.
 
 use super::claims::fmt;
 use super::{Job, RunResult};
@@ -201,7 +202,7 @@ fn or_diverged(r: &RunResult, text: String) -> String {
     }
 }
 
-/// The tables as README blocks, named.
+/// The tables as docs/results.md blocks, named.
 pub(super) fn tables(
     results: &BTreeMap<String, RunResult>,
 ) -> Result<Vec<(&'static str, String)>, Failure> {
