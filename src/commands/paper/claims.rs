@@ -127,8 +127,8 @@ pub(crate) fn diverged_text(r: &RunResult) -> Option<String> {
 }
 
 /// A measured number against its criterion. A run that diverged, deadlocked or was
-/// captured (issue 18: `RunSummary::avoidance_failure`) fails every claim read from it,
-/// whatever the number says.
+/// captured (`RunSummary::avoidance_failure`) fails every claim read from it, whatever the
+/// number says.
 fn measured(r: &RunResult, value: f64, pointer: String, crit: Crit, unit: &str) -> Measured {
     let diverged = diverged_text(r);
     let failure = r.summary.avoidance_failure();
@@ -590,7 +590,7 @@ fn bold_unless_yes(v: &str) -> String {
     }
 }
 
-/// The claims table (report.md, the console and the README).
+/// The claims table (report.md, the console and docs/results.md).
 pub(super) fn claims_table(claims: &[Claim]) -> String {
     let mut s = String::from("| claim (paper) | paper | faithful | robust | beyond (skyform) | robust margin | verdict (faithful / robust / beyond) |\n|---|---|---|---|---|---|---|\n");
     for c in claims {
@@ -666,7 +666,7 @@ pub(super) fn report_md(
         env!("SKYFORM_COMMIT"),
         env!("SKYFORM_COMMIT_DATE"),
     );
-    s.push_str("*Faithful* is the paper as written (no command guard; the paper's virtual-force trigger; Γ = 1); *robust* is skyform's defaults (u_z floor of 1 m/s²; Γ = 1) with the spec's head-on trigger (skyform's default rule before issue 18; the paper's runs name their rule); *beyond* is a setup of skyform's own where the robust one fails a claim (§4.3: the `detour` virtual force with a 5 m attraction limit, `scenarios/paper-4.3-detour.toml`; not the paper's method). Every number below is read from the `summary.json` named in `claims.json`. The margin is the distance from the claim's threshold, positive where the claim holds. A verdict that changes when one of our [choice]s is changed (see Sensitivity) reads \"depends on …\".\n\n## Claims\n\n");
+    s.push_str("*Faithful* is the paper as written (no command guard; the paper's virtual-force trigger; Γ = 1); *robust* is skyform's defaults (u_z floor of 1 m/s²; Γ = 1) with the `head-on` trigger rule (docs/model.md §3.8; the paper's runs name their rule); *beyond* is a setup of skyform's own where the robust one fails a claim (§4.3: the `detour` virtual force with a 5 m attraction limit, `scenarios/paper-4.3-detour.toml`; not the paper's method). Every number below is read from the `summary.json` named in `claims.json`. The margin is the distance from the claim's threshold, positive where the claim holds. A verdict that changes when one of our [choice]s is changed (see Sensitivity) reads \"depends on …\".\n\n## Claims\n\n");
     s.push_str(&claims_table(claims));
     s.push_str("\n## Criteria\n\n");
     for c in claims {
