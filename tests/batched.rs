@@ -107,7 +107,8 @@ fn agrees(name: &str, seconds: f64) {
             v.name,
             t1.0.len()
         );
-        // 1e-9 m: the bound; the kernels differ only in ≤ 1-ulp transcendentals
+        // 1e-9 m: the bound of docs/performance.md; the kernels differ only in ≤ 1-ulp
+        // transcendentals
         assert!(g <= 1e-9, "{name}/{}: positions differ by {g:e} m", v.name);
     }
 }

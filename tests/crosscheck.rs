@@ -1,6 +1,7 @@
 //! A pure-Python transliteration of skyform's single-agent loop
-//! (`benches/python/ptsmc_single.py`, a port of the Rust that shares its readings of the spec;
-//! the independent cross-check is tests/python/test_independent.py) must land on the same state as skyform.
+//! (`benches/python/ptsmc_single.py`, a port of the Rust that shares its readings of
+//! docs/model.md; the independent cross-check is tests/python/test_independent.py) must land
+//! on the same state as skyform.
 
 use skyform::scenario::Scenario;
 use skyform::sim::{run, Observer, SimError, StepView, World};

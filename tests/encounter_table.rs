@@ -43,9 +43,9 @@ fn results_encounter_tables_match_a_fresh_run() {
         );
     }
     assert_eq!(readme.len(), fresh.len(), "only the blocks are rewritten");
-    // what the README says of the table: keep-right (the default) is the only rule with no
-    // deadlock, capture or violation over the 27 runs; head-on (the default before) has
-    // 5 deadlock runs and 3 capture runs
+    // what docs/results.md says of the table: keep-right (the default) is the only rule with
+    // no deadlock, capture or violation over the 27 runs; head-on has 5 deadlock runs and
+    // 3 capture runs
     let rows: Vec<serde_json::Value> = serde_json::from_str(
         &std::fs::read_to_string(out.join("encounters.json")).expect("encounters.json"),
     )

@@ -1,5 +1,6 @@
-//! Inter-agent encounters (issue 18): the metrics that see a deadlock and a capture, on
-//! the two cases of the issue, under each virtual-force rule.
+//! Inter-agent encounters (docs/encounters.md): the metrics that see a deadlock and a
+//! capture, on the head-on swap and the 90° crossing (`encounter-swap-2.toml`,
+//! `encounter-cross-90.toml`), under each virtual-force rule.
 
 use crate::common::{scenario_path, simulate};
 use skyform::metrics::RunSummary;
@@ -24,7 +25,7 @@ fn rule(r: &str) -> Vec<(&'static str, toml::Value)> {
 fn head_on_swap_deadlocks_with_the_head_on_rule_and_is_flagged() {
     let s = run_with("encounter-swap-2.toml", &rule("head-on"));
     assert_eq!(s.status, "completed");
-    // issue 18: both stall ≈ 59 s, 60 m behind, < 1 m apart; stuck = a stall > 10 s
+    // both stall ≈ 59 s, 60 m behind, < 1 m apart; stuck = a stall > 10 s
     assert_eq!(s.deadlocked(), 2, "both agents stuck");
     let f = s.agents[0].formation.as_ref().unwrap();
     assert!(f.longest_stall > 50.0, "stall {}", f.longest_stall);
@@ -60,9 +61,8 @@ fn head_on_swap_passes_with_the_paper_and_detour_rules() {
 fn crossing_at_90_degrees_is_captured_with_every_paper_rule_and_detour() {
     for r in ["paper", "head-on", "detour"] {
         let s = run_with("encounter-cross-90.toml", &rule(r));
-        // issue 18: the plans lock together and fly off side by side ≈ 1.1 m apart; the
-        // along-track stall never fires (progress goes on), capture does (> 20 s away
-        // beyond 10 m)
+        // the plans lock together and fly off side by side ≈ 1.1 m apart; the along-track
+        // stall never fires (progress goes on), capture does (> 20 s away beyond 10 m)
         assert_eq!(s.deadlocked(), 0, "{r}: not a stall");
         assert_eq!(s.captured(), 2, "{r}: both captured");
         let f = s.agents[1].formation.as_ref().unwrap();
@@ -152,7 +152,7 @@ fn keep_right_does_not_depend_on_agent_order_rotation_about_z_or_a_horizontal_mi
     assert_eq!(base, swapped, "agent order");
     // rotated about z by 37° (and 90°): the planner is equivariant; the flown vehicle keeps
     // ψ_d = 0, so its attitude loop is not, and the flown distances differ by the PTSMC
-    // limit cycle's few mm (README: 2–6 mm per agent), hence 1 cm; passing on the other
+    // limit cycle's few mm (docs/results.md: 2–6 mm per agent), hence 1 cm; passing on the other
     // side would differ by metres
     for deg in [37.0f64, 90.0] {
         let (c, s) = (deg.to_radians().cos(), deg.to_radians().sin());
@@ -311,8 +311,8 @@ fn keep_right_fades_its_obstacle_slide_behind_a_sphere_so_the_plan_does_not_chat
 
 #[test]
 fn keep_right_flies_paper_43_no_worse_than_head_on() {
-    // issue 18 item 4: the default must not make §4.3 worse. The shipped file under both
-    // rules (no attraction limit), the README's numbers (two or three digits printed:
+    // the default rule does not make §4.3 worse. The shipped file under both rules (no
+    // attraction limit), docs/results.md's numbers (two or three digits printed:
     // distances ±0.0005 m, Γ ±0.005 m/s², errors ±5e-6 m)
     let fly = |r: &str| {
         let s = run_with("paper-4.3.toml", &rule(r));
@@ -350,7 +350,10 @@ fn keep_right_flies_paper_43_no_worse_than_head_on() {
     let k = fly("keep-right");
     let h = fly("head-on");
     let near = |v: f64, want: f64, tol: f64, what: &str| {
-        assert!((v - want).abs() <= tol, "{what}: {v}, README {want}");
+        assert!(
+            (v - want).abs() <= tol,
+            "{what}: {v}, docs/results.md {want}"
+        );
     };
     assert_eq!((k.0, k.1), (0, 0), "keep-right: deadlocks, captures");
     near(k.2, 0.797, 0.0005, "keep-right: longest stall");
@@ -369,10 +372,10 @@ fn keep_right_flies_paper_43_no_worse_than_head_on() {
 
 #[test]
 fn the_issues_two_cases_pass_with_the_default_rule() {
-    // issue 18's head-on swap and 90° crossing as shipped, no rule set: the default
+    // the head-on swap and the 90° crossing as shipped, no rule set: the default
     // (keep-right) neither deadlocks nor is captured, and the pair passes (the encounter
-    // closes); under `head-on`, the default before, the first deadlocks and the second
-    // is captured (tests above)
+    // closes); under `head-on` the first deadlocks and the second is captured (tests
+    // above)
     for name in ["encounter-swap-2.toml", "encounter-cross-90.toml"] {
         let s = run_with(name, &[]);
         assert_eq!((s.deadlocked(), s.captured()), (0, 0), "{name}");

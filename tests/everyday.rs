@@ -1,4 +1,4 @@
-//! Everyday use (issue 17): no lost files, defaults that are defaults, errors that point
+//! Everyday use: no lost files, defaults that are defaults, errors that point
 //! at the right place, honest console reports, sweeps, progress and outputs.
 
 use crate::cli::{skyform, text};
@@ -260,12 +260,12 @@ fn a_diverged_run_is_one_cell_and_unsettled_is_not_a_number() {
     );
     assert_eq!(o.status.code(), Some(3), "{}", text(&o));
     let t = String::from_utf8_lossy(&o.stdout);
-    // README: the faithful §4.1 run passes 90° tilt at t = 0.073 s
+    // docs/results.md: the faithful §4.1 run passes 90° tilt at t = 0.073 s
     assert_eq!(t.matches("diverged at t = 0.073 s").count(), 1, "{t}");
     for bad in ["never", "0.0000 m", "diverged …"] {
         assert!(!t.contains(bad), "{bad:?} in {t}");
     }
-    // §4.2 PTSMC never reaches 0.01 m in z (README): "not settled", explained once
+    // §4.2 PTSMC never reaches 0.01 m in z (docs/results.md): "not settled", explained once
     let sc = crate::common::scenario_path("paper-4.2.toml");
     let out = dir.path().join("g");
     let o = skyform(
@@ -376,7 +376,7 @@ const TWO: &str =
 #[test]
 fn sweep_exits_3_when_a_run_diverged() {
     let dir = tempfile::tempdir().expect("tempdir");
-    // the faithful guard (no u_z floor) diverges in the first second (README)
+    // the faithful guard (no u_z floor) diverges in the first second (docs/results.md)
     let o = sweep_in(
         dir.path(),
         SHORT.replace("0.2", "1.0").as_str(),

@@ -1,5 +1,5 @@
-//! Real airframes (issue 13): the rotor-speed model and presets against RotorPy 3.0.0, an
-//! implementation nobody here wrote (FLIGHT.md §1.6).
+//! Real airframes (docs/flight.md): the rotor-speed model and presets against RotorPy 3.0.0,
+//! an implementation nobody here wrote (docs/model.md §2.5).
 //!
 //! The reference runs are RotorPy's `Multirotor(aero=False, cmd_motor_speeds)` from rest at
 //! the origin with the rotors at hover speed, 200 held 10 ms rotor-speed commands (2 s), RK45
@@ -118,7 +118,7 @@ fn open_loop_matches_rotorpy_reference_files_over_2_s() {
         assert_eq!(reference.len(), 200, "2 s of 10 ms steps");
         let (dx, da) = compare(p, &reference);
         eprintln!("{p:?}: max |Δx| = {dx:.2e} m, max |Δangle| = {da:.2e} rad over 2 s");
-        // FLIGHT.md §1.6: RK4 at 1 ms is within 6e-10 m of the tight RK45 over 1 s; 1e-6 m /
+        // docs/model.md §2.5: RK4 at 1 ms is within 6e-10 m of the tight RK45 over 1 s; 1e-6 m /
         // 1e-6 rad leaves room for 2 s while catching any wrong sign, axis or coefficient
         // (each pulse moves the attitude by 1e-3 rad or more)
         assert!(dx < 1e-6 && da < 1e-6, "{p:?}: {dx:e} m, {da:e} rad");
@@ -233,7 +233,7 @@ fn se3_settles_a_1_m_step_to_1_cm_on_every_preset() {
     for p in Preset::ALL {
         let (t, peak) = se3_step(p);
         eprintln!("{p:?}: SE(3) 1 m step inside 1 cm after {t:.3} s");
-        // the xy loop is linear with ω_n = 2.55 rad/s, ζ = 0.78 (FLIGHT.md §2): 1 % of a
+        // the xy loop is linear with ω_n = 2.55 rad/s, ζ = 0.78 (docs/model.md §10.4): 1 % of a
         // unit step is reached after ≈ 2.5 s (5.1/(ζ ω_n)); motor lag (τ_m ≤ 72 ms) and
         // the attitude loop add a few tenths. 3.5 s fails a wrong gain or a slow or
         // oscillating attitude loop
@@ -245,7 +245,7 @@ fn se3_settles_a_1_m_step_to_1_cm_on_every_preset() {
 #[test]
 fn dryden_reproduces_rotorpy_test_vectors() {
     use skyform::disturbance::dryden::{DrydenFilter, DrydenParams};
-    // FLIGHT.md §4.3: RotorPy's DrydenGust driven by the recorded u_k (seed 0, Δt = 0.01,
+    // docs/model.md §10.5: RotorPy's DrydenGust driven by the recorded u_k (seed 0, Δt = 0.01,
     // mean (1, 0, 0), σ (1, 2, 3), h = 2), made by tests/data/rotorpy/dryden_vectors.py
     let rows = read_csv(&data("dryden_vectors.csv"));
     assert_eq!(rows.len(), 1000);
@@ -266,7 +266,7 @@ fn dryden_reproduces_rotorpy_test_vectors() {
     assert!(worst < 1e-12, "{worst:e}");
     assert!(
         (rows[999][4] - 1.02069703).abs() < 1e-8,
-        "FLIGHT.md's output 1000"
+        "RotorPy's output 1000"
     );
 }
 
@@ -372,7 +372,7 @@ fn flight_scenarios_se3_flies_every_preset_and_the_paper_law_does_not() {
 
 /// skyform's design (ours, docs/flight.md) on each preset with its motor lag, rotor limits
 /// and the files' Dryden wind: completes, max per-axis |e| after T_c1 + T_c2 = 5 s within
-/// the issue's 2 cm, and no rotor command clipped after the first second.
+/// the 2 cm target, and no rotor command clipped after the first second.
 #[test]
 fn skyform_design_flies_every_preset_within_2_cm() {
     // measured (RK4 at 1 ms, 20 s): max |e| after the bound T_c1 + T_c2 = 6 s
@@ -499,8 +499,8 @@ fn bad_skyform_design_input_exits_2_naming_field_and_range() {
 /// 10 m, mass ±20 %, inertia ±30 %, τ_m ±50 %, wind seed), a small slice of the 1 000-sample
 /// certificate that docs/flight.md reports (`skyform montecarlo scenarios/flight-<preset>.toml`):
 /// the first 40 samples of seed 13 per preset. Measured: 40/40 complete and 40/40 settle
-/// (2 cm) within the 6 s bound on every preset; the bound asserted is the issue's
-/// 95 % (38 of 40), so one or two misses would still pass and three would not.
+/// (2 cm) within the 6 s bound on every preset; the bound asserted is the 95 %
+/// target (38 of 40), so one or two misses would still pass and three would not.
 #[test]
 fn skyform_design_monte_carlo_slice() {
     use skyform::montecarlo::{checked_draw, fly as fly_sample, spec_for, Drawer};

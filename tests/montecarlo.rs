@@ -247,8 +247,8 @@ fn rates_intervals_and_pairs_follow_from_the_rows() {
         }
         within.insert(v, flags);
     }
-    // the faithful setup diverges at least on some large starts (spec §5), the robust one
-    // keeps the small ones: both outcomes occur, so the pair counts are not trivial
+    // the faithful setup diverges at least on some large starts (docs/model.md §5.2), the
+    // robust one keeps the small ones: both outcomes occur, so the pair counts are not trivial
     assert!(within["faithful"].iter().any(|w| !w));
     assert!(within["robust"].iter().any(|w| *w));
     let cmp = json(&out.join("comparison.json"));

@@ -29,7 +29,11 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("paper");
     let copy = dir.path().join("results.md");
-    std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md"), &copy).expect("copy");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md"),
+        &copy,
+    )
+    .expect("copy");
     let o = Command::new(env!("CARGO_BIN_EXE_skyform"))
         .args(["paper", "--out", out.to_str().unwrap(), "--readme"])
         .arg(&copy)
@@ -188,7 +192,7 @@ fn value(claims: &[serde_json::Value], id: &str, setup: &str) -> (f64, String, S
 /// Every number docs/results.md's claims table quotes, with its verdict, pinned. Tolerances:
 /// settling times are read at the 1 ms step, so ±2 ms allows a reordering of floating-point
 /// operations to move the last crossing by a step or two; continuous numbers ±0.1 %, far
-/// below the smallest behaviour change a review tried (the RBF leakage ×2 moves the §4.2
+/// below the smallest behaviour change tried (the RBF leakage ×2 moves the §4.2
 /// ratio by 7 %; the virtual-force angle ×3 moves the §4.3 stall by 3.7 s); numbers that are
 /// numerically zero (the plan's final offset) below 1e-9 m.
 fn pinned(claims: &[serde_json::Value]) {
@@ -227,7 +231,7 @@ fn pinned(claims: &[serde_json::Value]) {
         }
         assert_eq!(&got, verdict, "{id} {setup} ({text})");
     }
-    // issue 18: a run with a deadlock fails every claim read from it, whatever the number
+    // a run with a deadlock fails every claim read from it, whatever the number
     // (the robust §4.3 run: head-on, all three agents stall ≈ 49 s); its numbers above
     // would pass (0.8069 m > 0, 2.7e-11 m < 0.1 m, 0.0183 m ≤ 0.05 m), its verdicts are "no"
     for id in [

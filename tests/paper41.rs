@@ -1,4 +1,4 @@
-//! Paper §4.1: PTSMC on the helix. Measured numbers are in README.md.
+//! Paper §4.1: PTSMC on the helix. Measured numbers are in docs/results.md.
 
 use crate::common::{scenario, simulate};
 use skyform::sim::Outcome;
@@ -14,7 +14,7 @@ fn robust_41_position_settles_within_the_predefined_bound() {
     for (axis, p) in ["x", "y", "z"].iter().zip(&a.position) {
         let t = p.settling_time.expect("settles");
         assert!(t < bound, "{axis} settles at {t} s, bound {bound} s");
-        // The paper claims 2 s; we measure 1.51 s (README).
+        // The paper claims 2 s; we measure 1.51 s (docs/results.md).
         assert!(t < 2.0, "{axis} settles at {t} s, paper claims < 2 s");
     }
 }
@@ -32,7 +32,7 @@ fn with(path: &str, value: toml::Value) -> skyform::metrics::RunSummary {
 fn robust_41_attitude_verdict_hangs_on_epsilon_n_and_the_tolerance() {
     // The mechanism, not a snapshot of a failed claim: the attitude loop tracks the
     // filtered reference x_f to about 0.011 rad, just above the 0.01 rad tolerance, so the
-    // settling time jumps with anything that moves that peak across 0.01 (README).
+    // settling time jumps with anything that moves that peak across 0.01 (docs/results.md).
     let s = scenario("paper-4.1-ptsmc.toml");
     let (_, sum) = simulate(&s.variants[0].file);
     let t = sum.attitude_settling().expect("settles");
@@ -52,7 +52,7 @@ fn robust_41_attitude_verdict_hangs_on_epsilon_n_and_the_tolerance() {
         .attitude_settling()
         .expect("settles");
     assert!((t0 - 0.559).abs() <= 2e-3, "ε_N = 0: {t0} s");
-    // the spec's filter start x_f(0) = A_d(0) moves it the other way (3.392 s)
+    // the filter start x_f(0) = A_d(0) (docs/model.md §5.3) moves it the other way (3.392 s)
     let tc = with(
         "controller.filter.start",
         toml::Value::String("command".into()),
@@ -69,7 +69,7 @@ fn faithful_41_diverges_with_finite_numbers_before() {
     let Outcome::Diverged(d) = outcome else {
         panic!("faithful §4.1 must diverge, got {outcome:?}")
     };
-    // at 0.073 s (README), by tilt past 90° (±2 ms: the divergence time is a step index)
+    // at 0.073 s (docs/results.md), by tilt past 90° (±2 ms: the divergence time is a step index)
     assert!((d.t - 0.073).abs() <= 2e-3, "{d:?}");
     assert!(d.quantity.starts_with("tilt") && d.value > 90.0, "{d:?}");
     assert_eq!(sum.status, "diverged");

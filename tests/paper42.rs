@@ -19,7 +19,7 @@ fn rbf_improves_steady_z_accuracy_and_settles_no_slower() {
     let ez_plain = plain.agents[0].steady_max_abs_ez.expect("window reached");
     let ez_rbf = rbf.agents[0].steady_max_abs_ez.expect("window reached");
     let ratio = ez_plain / ez_rbf;
-    // Measured 1.606 with Γ = 1 (README; the paper claims about 200). ±0.1 %: the RBF
+    // Measured 1.606 with Γ = 1 (docs/results.md; the paper claims about 200). ±0.1 %: the RBF
     // leakage ×2 moves it to 1.50, ε_N = 0 to 1.86.
     assert!(
         (ratio - 1.6059).abs() < 1.6e-3,
@@ -44,7 +44,7 @@ fn rbf_weights_stay_bounded_over_200_s() {
     let (outcome, sum) = simulate(&s.variants[1].file);
     assert!(matches!(outcome, Outcome::Completed { .. }), "{outcome:?}");
     let w = sum.agents[0].max_abs_weight;
-    // Measured 1.391 over 200 s, the same as over 20 s (README): the leakage of eq 35
+    // Measured 1.391 over 200 s, the same as over 20 s (docs/results.md): the leakage of eq 35
     // holds the weights; ±0.1 %
     assert!((w - 1.3911).abs() < 1.4e-3, "max |W| = {w}");
 }

@@ -78,12 +78,12 @@ fn paper_rule_on_a_head_on_approach_is_reported() {
     assert!(f.final_plan_offset > 50.0);
 }
 
-/// Two agents meeting head-on 0.3 m apart (shipped: the README's planner checks).
+/// Two agents meeting head-on 0.3 m apart (shipped: the planner checks of docs/results.md).
 const TWO_AGENTS: &str = include_str!("../scenarios/planner-two-agents.toml");
 
 #[test]
 fn two_agents_meeting_head_on_keep_their_distance() {
-    // the README's row "two agents head-on, `head-on` rule" (the default is keep-right)
+    // docs/results.md's row "two agents head-on, `head-on` rule" (the default is keep-right)
     let text = TWO_AGENTS.replace("[planner]", "[planner.virtual_force]\nrule = \"head-on\"");
     let s = Scenario::from_toml(&text).expect("valid");
     let (outcome, sum) = simulate(&s.variants[0].file);
@@ -94,7 +94,7 @@ fn two_agents_meeting_head_on_keep_their_distance() {
         .unwrap()
         .min_agent_distance
         .expect("they meet");
-    // R_ς = 5 m; closest approach 2.08 m (README), two decimals printed
+    // R_ς = 5 m; closest approach 2.08 m (docs/results.md), two decimals printed
     assert!((d - 2.08).abs() <= 0.005, "closest approach {d} m");
 }
 
@@ -197,12 +197,12 @@ fn robust_43_avoids_obstacles_and_tracks_the_plan() {
         // Each agent stalls in front of its obstacle (measured 49 s) before it slides
         // around: the head-on trigger only fires while the agent still moves, and the
         // attraction, back once ι stops, pulls the plan to the sphere's front pole while
-        // the reference is in the sphere's front half (README; the detour rule below
-        // is skyform's answer).
+        // the reference is in the sphere's front half (docs/results.md; the detour rule
+        // below is skyform's answer).
         assert!(f.stuck, "agent {} stall {}", a.agent, f.longest_stall);
     }
-    // pinned (README): worst planned acceleration 72.8 m/s² (±0.1 %), worst stall 49.32 s
-    // (±0.05 s; the review's virtual-force angle ×3 moved it to 45.6 s)
+    // pinned (docs/results.md): worst planned acceleration 72.8 m/s² (±0.1 %), worst stall
+    // 49.32 s (±0.05 s; the virtual-force angle ×3 moves it to 45.6 s)
     assert!((worst_gamma - 72.8).abs() < 0.08, "max Γ {worst_gamma}");
     assert!((worst_stall - 49.323).abs() < 0.05, "stall {worst_stall}");
     // The leader's tracking error after the transient, against the paper's 0.05 m.
@@ -276,9 +276,9 @@ fn detour_43_gets_everybody_round_without_a_stall() {
     assert!(e <= 0.05, "leader max |P - xi_d| after the bound: {e} m");
 }
 
-/// The README's planner-check table, pinned: (rule or "off", longest stall s, closest
+/// The planner-check table of docs/results.md, pinned: (rule or "off", longest stall s, closest
 /// approach to the sphere's centre m, final ‖ξ_d − ξ_r‖ m). Tolerances: stalls ±0.1 s
-/// (the table prints one decimal; the review's angle ×3 change moved a stall by 3.7 s),
+/// (the table prints one decimal; the virtual-force angle ×3 moves a stall by 3.7 s),
 /// distances ±0.005 m (two decimals printed), offsets left behind ±0.5 m, offsets back on
 /// the reference below 1e-9 m.
 #[test]

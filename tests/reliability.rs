@@ -102,7 +102,7 @@ fn every_shipped_scenario_loads_and_runs_briefly() {
         for v in &s.variants {
             let mut w = World::new(v.file.world_setup());
             let outcome = run(&mut w, v.file.steps(), &mut []).expect("runs");
-            // diverging within 0.2 s is their measured result (README): the faithful §4.1
+            // diverging within 0.2 s is their measured result (docs/results.md): the faithful §4.1
             // setup (0.073 s), the PTSMC on a rigid body with 20 ms motor lag (0.094 s)
             let name = path.to_string_lossy();
             let early = name.contains("4.1-ptsmc-faithful")

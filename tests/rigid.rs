@@ -105,7 +105,7 @@ inertia = [0.0123, 0.0123, 0.0224]
     // the attitude loop asks for hundreds of rad/s² (measured 589 rad/s² in roll), which
     // with J = 0.0123 kg·m² and a 0.21 m arm needs up to 55 N on one rotor (hover 2.7 N)
     let peak = sum.agents[0].peak_tau.iter().fold(0.0f64, |m, t| m.max(*t));
-    // pinned to the README's numbers, ±1 % (they are printed to two or three digits)
+    // pinned to docs/results.md's numbers, ±1 % (they are printed to two or three digits)
     assert!((peak - 589.0).abs() <= 5.9, "{peak}");
     let demand = sum.agents[0].peak_rotor_demand;
     assert!((demand - 55.0).abs() <= 0.55, "{demand} N");
@@ -113,7 +113,7 @@ inertia = [0.0123, 0.0123, 0.0224]
     let Outcome::Diverged(d) = real else {
         panic!("{real:?}")
     };
-    // lost at 0.73 s (README)
+    // lost at 0.73 s (docs/results.md)
     assert!((d.t - 0.73).abs() <= 0.005, "{d:?}");
 }
 
@@ -134,7 +134,7 @@ fn flown(file: &skyform::scenario::ScenarioFile) -> Vec<skyform::math::Vec3> {
     p.0
 }
 
-/// The README's rigid-body table and the numbers of the paragraph below it, pinned.
+/// The rigid-body table of docs/results.md and the numbers of the paragraph below it, pinned.
 /// Tolerances: settling times ±2 ms (read at the 1 ms step), divergence times ±2 ms,
 /// steady errors ±0.05 mm (the table prints 0.1 mm), rotor demands ±0.1 %.
 #[test]
@@ -153,14 +153,14 @@ fn rigid_body_numbers_match_the_readme() {
         let t = sum.position_settling().unwrap_or(f64::NAN);
         assert!(
             (t - want).abs() <= 2e-3,
-            "{what}: settles {t} s, README {want}"
+            "{what}: settles {t} s, docs/results.md {want}"
         );
     };
     let steady = |sum: &RunSummary, want_mm: f64, what: &str| {
         let e = sum.agents[0].steady_max_abs_ez.expect("steady window") * 1e3;
         assert!(
             (e - want_mm).abs() <= 0.05,
-            "{what}: steady {e} mm, README {want_mm}"
+            "{what}: steady {e} mm, docs/results.md {want_mm}"
         );
     };
     let diverges = |f: &skyform::scenario::ScenarioFile, want: f64, what: &str| {
@@ -170,7 +170,7 @@ fn rigid_body_numbers_match_the_readme() {
         };
         assert!(
             (d.t - want).abs() <= 2e-3,
-            "{what}: diverges {} s, README {want}",
+            "{what}: diverges {} s, docs/results.md {want}",
             d.t
         );
     };

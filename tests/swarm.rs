@@ -1,5 +1,5 @@
-//! The README's swarm numbers (`scenarios/swarm-1000.toml`, 1 000 agents, 30 s), pinned:
-//! the default `keep-right` rule and `head-on`, the default before issue 18. The heaviest
+//! The swarm numbers of docs/results.md (`scenarios/swarm-1000.toml`, 1 000 agents, 30 s),
+//! pinned: the default `keep-right` rule and `head-on`. The heaviest
 //! test (≈ 1 min of CPU per run).
 
 use crate::common::{scenario_path, simulate};
@@ -71,12 +71,15 @@ fn run(rule: Option<&str>) -> Totals {
     totals(&sum)
 }
 
-/// Tolerances: distances ±0.005 m and accelerations/offsets ±0.05 (the README prints two or
-/// three digits); counts exact (a changed count is a changed behaviour).
+/// Tolerances: distances ±0.005 m and accelerations/offsets ±0.05 (docs/results.md prints
+/// two or three digits); counts exact (a changed count is a changed behaviour).
 #[test]
 fn swarm_numbers_match_the_readme() {
     let close = |v: f64, want: f64, tol: f64, what: &str| {
-        assert!((v - want).abs() <= tol, "{what}: {v}, README {want}");
+        assert!(
+            (v - want).abs() <= tol,
+            "{what}: {v}, docs/results.md {want}"
+        );
     };
     // the default: keep-right (docs/encounters.md: not worse than head-on on any of these)
     let k = run(None);
