@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Writes the encounter benchmark scenarios scenarios/encounter-*.toml (issue 18;
-docs/encounters.md). Run from the repository root: python3 scripts/encounters.py
+"""Writes the encounter benchmark scenarios scenarios/encounter-*.toml
+(docs/encounters.md). Run from the repository root: python3 scripts/encounters.py
 Every agent flies a straight reference at constant speed; nothing is tuned per rule."""
 import math
 
