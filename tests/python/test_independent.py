@@ -36,8 +36,9 @@ SCEN = ROOT / "scenarios"
 
 # Options of the independent side that were FITTED: the docs it was written from were
 # silent, and each value was found by switching the option until the difference to skyform
-# fell to rounding (docs/crosscheck.md, "Fitted"). Every comparison uses them;
-# `test_negative_controls` and `test_rigid_body` show that the other values are detected.
+# fell to rounding (docs/crosscheck.md, "Fitted", which says how far each other value is
+# from skyform; `test_negative_control_planner` and `test_rigid_body` test two of them).
+# Every comparison uses them; the comparisons cannot detect an error in these choices.
 SKYFORM = dict(ftsmc_guard_both=True, rotor_start="hover",
                stage_normalise=True, spin=(1, -1, 1, -1), planner_held=("s_a", "on_a", "on_o"),
                parallel_tol=1e-3)
@@ -390,9 +391,9 @@ def test_rigid_body(tmp_path):
 #   skyform adds dt step by step (49.323 s comes out 2.4e-11 s short), 1e-9 s ≪ dt;
 # - counts (guarded, infeasible, vf_steps) and flags: equal;
 # - tau_rel: τ is not a compared trajectory column; the attitude law multiplies state
-#   differences by its gains (≈ 1e3–1e4), measured ≤ 5e-11 relative, 1e-8 leaves 200×;
+#   differences by its gains (≈ 1e3–1e4), measured ≤ 3e-13 relative, 1e-8 leaves 3e4×;
 # - path: Σ‖ΔP‖ differs by at most the total variation of the position difference,
-#   measured ≤ 4e-10 m; 1e-6 m;
+#   measured ≤ 5.5e-10 m; 1e-6 m;
 # - plan_rel: max ‖Γ‖ from plans that agree to ≤ 1e-15 m.
 TIGHT_METRICS = dict(pos=TIGHT_M, att=TIGHT_RAD, att_raw=TIGHT_RAD, fz=TIGHT_M, plan=TIGHT_M,
                      thrust=TIGHT_N, tau_rel=1e-8, time=1e-9, path=1e-6, plan_rel=1e-9)
@@ -406,7 +407,7 @@ TIGHT_METRICS = dict(pos=TIGHT_M, att=TIGHT_RAD, att_raw=TIGHT_RAD, fz=TIGHT_M, 
 # at most: 2.1e-11 m (position), 1.3e-9 rad (attitude_raw), 2.3e-9 N (peak thrust), 1.9e-8
 # relative (τ variation), 3.2e-8 m (path length). The trajectory tolerances are 6–10× the
 # trajectory spread, and bound the metrics as above; `tau_rel` and `path` are 30–50× the
-# metric spread. skyform − independent is 3.6e-10 m, 2.7e-8 rad, 7.3e-10 m/s²
+# metric spread. skyform − independent is 4.8e-10 m, 2.8e-8 rad, 1.1e-9 m/s², 9.7e-8 N
 # (docs/crosscheck.md).
 SPREAD_43 = dict(pos=1e-7, att=1e-5, att_raw=3e-5, fz=5e-7, plan=TIGHT_M, thrust=3e-4,
                  tau_rel=1e-6, time=1e-9, path=1e-6, plan_rel=1e-9)
@@ -417,14 +418,15 @@ ENCOUNTERS = [("encounter-swap-2.toml", "default"), ("encounter-circle.toml", "n
               ("encounter-offset.toml", "lateral-0.5"), ("encounter-obstacles.toml", "n2")]
 ENCOUNTER_SETS = {"simulation.duration": 45.0}
 
-JOBS = {  # test name -> arguments of compare.fly, flown in the worker processes
+JOBS = {  # test name -> arguments of compare.fly, flown in the worker processes in this order:
+    # §4.3 (≈ 115 CPU-s) on one worker, the rest (≈ 50 CPU-s) on the other
     "test_43_full_run_and_metrics": ([(SCEN / "paper-4.3.toml", "default")], {}, SKYFORM, SPREAD_43),
-    "test_keep_right_encounters": ([(SCEN / f, v) for f, v in ENCOUNTERS], ENCOUNTER_SETS, SKYFORM,
-                                   TIGHT_METRICS),
     "test_41_full_run_and_metrics": ([(SCEN / "paper-4.1-ptsmc.toml", "default")], {}, SKYFORM, TIGHT_METRICS),
     "test_42_full_runs_metrics_and_rbf_ratio": ([(SCEN / "paper-4.2.toml", "ptsmc")], {}, SKYFORM, TIGHT_METRICS),
     "test_42_full_runs_metrics_and_rbf_ratio/rbf": ([(SCEN / "paper-4.2.toml", "rbf-ptsmc")], {}, SKYFORM,
                                                     TIGHT_METRICS),
+    "test_keep_right_encounters": ([(SCEN / f, v) for f, v in ENCOUNTERS], ENCOUNTER_SETS, SKYFORM,
+                                   TIGHT_METRICS),
 }
 
 
