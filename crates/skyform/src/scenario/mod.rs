@@ -543,6 +543,8 @@ impl ScenarioFile {
                     eta2: g.eta2,
                     ..PtsmcPosition::default()
                 },
+                // validation requires c_w and the leakage to be set here: these gains
+                // are not read
                 PositionLaw::Ftsmc(_) | PositionLaw::Se3(_) => PtsmcPosition::default(),
             };
             RbfNetwork::new(p, &gains)

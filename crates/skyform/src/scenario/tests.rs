@@ -248,3 +248,18 @@ fn each_rule_names_its_field() {
         assert!(msg.contains(path), "{msg}");
     }
 }
+
+/// The RBF weight law takes c_w and its leakage from the PTSMC gains (eq 35); FTSMC and
+/// SE(3) have none, so they must be given, not silently taken from the paper's defaults.
+#[test]
+fn estimator_under_ftsmc_or_se3_needs_its_own_weight_law_constants() {
+    for kind in ["ftsmc", "se3"] {
+        let base = format!("[controller.position]\nkind = \"{kind}\"\n[controller.estimator]\nkind = \"rbf\"\n");
+        let e = err(&base);
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert_eq!(e[0].path, "controller.estimator");
+        assert!(e[0].to_string().contains("c_w"), "{}", e[0]);
+        let given = format!("{base}c_w = 0.5\nleakage = 0.1\n");
+        Scenario::from_toml(&given).expect("valid with both constants");
+    }
+}

@@ -650,6 +650,21 @@ fn check_controller(c: &mut Checker, f: &ScenarioFile) {
     c.finite("controller.yaw_deg", k.yaw_deg, "deg");
     if let Some(EstimatorFile::Rbf(r)) = &k.estimator {
         let pre = "controller.estimator";
+        let law = match k.position {
+            PositionLaw::Ftsmc(_) => Some("ftsmc"),
+            PositionLaw::Se3(_) => Some("se3"),
+            _ => None,
+        };
+        if let (Some(law), true) = (law, r.c_w.is_none() || r.leakage.is_none()) {
+            c.push(
+                pre,
+                format!(
+                    "under controller.position.kind = \"{law}\" the weight law (eq 35) has no \
+                     PTSMC gains (T_c2, α₂, β₂, η₂) to derive c_w and the leakage from: set \
+                     controller.estimator.c_w and controller.estimator.leakage"
+                ),
+            );
+        }
         let m = r.inputs.len();
         if m == 0 || m > 3 {
             c.push(

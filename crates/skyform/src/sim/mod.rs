@@ -8,6 +8,7 @@
 //! the start of the step ([`World::evaluate`]); then plant, filter, planner and RBF
 //! weights advance together over the step ([`World::advance`]).
 
+mod agent;
 pub mod batched;
 pub mod columns;
 pub mod dopri;
@@ -19,7 +20,7 @@ mod world;
 pub use executor::{run, Observer, Outcome, SimError, StepView};
 pub use external::External;
 #[cfg(test)]
-pub(crate) use world::blank_sample;
+pub(crate) use agent::blank_sample;
 pub use world::World;
 
 use crate::control::{AttitudeLaw, CommandFilter, CommandGuard, PositionLaw};

@@ -35,7 +35,7 @@ pub use crate::math::lanes::L;
 use crate::control::ptsmc::{AttitudePtsmcLaw, PositionPtsmcLaw};
 use crate::control::{AttitudeLaw, PositionLaw};
 use crate::plant::NominalModel;
-use crate::sim::world::{advance_agent, evaluate_agent, Held};
+use crate::sim::agent::{advance_agent, evaluate_agent, Held};
 use crate::sim::{Divergence, IntegratorKind, WorldSetup};
 use crate::estimator::RbfNetwork;
 use plant::LanePlant;
@@ -156,7 +156,7 @@ macro_rules! dispatched {
 }
 
 /// The control chain of up to [`L`] agents: a full block lane-wise, fewer per agent
-/// through the scalar kernel's own code (`world::evaluate_agent`) — a vector block costs
+/// through the scalar kernel's own code (`agent::evaluate_agent`) — a vector block costs
 /// as much for one agent as for eight, and glibc's transcendentals have the shorter
 /// latency (measured: docs/performance.md). Returns the divergence of the lowest agent.
 #[inline(always)]
@@ -198,7 +198,7 @@ pub(super) fn evaluate(
 }
 
 /// One RK4 step of up to [`L`] agents: a full block lane-wise, fewer per agent through
-/// the scalar kernel's own code (`world::advance_agent`), as [`evaluate`].
+/// the scalar kernel's own code (`agent::advance_agent`), as [`evaluate`].
 #[inline(always)]
 pub(super) fn advance(
     cx: &Ctx<'_>,

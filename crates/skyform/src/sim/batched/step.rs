@@ -18,7 +18,7 @@ use crate::math::Vec3;
 use crate::planner::VfMode;
 use crate::plant::{Actuation, Kinematics};
 use crate::reference::RefPoint;
-use crate::sim::world::{
+use crate::sim::agent::{
     check_desired, check_kinematics, check_limits, non_finite, plan_agent, v3, Held, Layout,
 };
 use crate::sim::{Divergence, Sample, WorldSetup};
@@ -98,7 +98,7 @@ impl Buffers {
     }
 }
 
-/// The control chain of one block of `W` agents (`world::evaluate_agent`, lane-wise).
+/// The control chain of one block of `W` agents (`agent::evaluate_agent`, lane-wise).
 /// Returns the divergence of its lowest agent, if any.
 #[inline(always)]
 pub(super) fn evaluate_block<const W: usize>(
@@ -313,7 +313,7 @@ struct HeldLanes<'a, const W: usize> {
     disturbance_reads_state: bool,
 }
 
-/// The derivative of one block's state (`world::advance_agent`'s closure, lane-wise).
+/// The derivative of one block's state (`agent::advance_agent`'s closure, lane-wise).
 /// The filter and plan parts are read as fixed-size arrays, so their offsets cost no
 /// bounds checks.
 #[inline(always)]
@@ -378,7 +378,7 @@ fn derivative<const W: usize>(
     }
 }
 
-/// One RK4 step of one block of `W` agents (`world::advance_agent` with
+/// One RK4 step of one block of `W` agents (`agent::advance_agent` with
 /// `rk4::rk4_step`, lane-wise).
 #[inline(always)]
 pub(super) fn advance_block<const W: usize>(
