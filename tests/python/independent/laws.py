@@ -133,7 +133,7 @@ def extract(U, mass, yaw_d, guard):
     if guard["uz_floor"]:
         Ug[:, 2] = np.maximum(uz, guard["uz_min"])
     guarded = Ug[:, 2] != uz
-    infeasible = Ug[:, 2] <= 0.0  # after the guard (docs/model.md §5.1)
+    infeasible = uz <= 0.0  # on the command as written, before the guard (docs/outputs.md)
     T = mass * np.sqrt(_rowdot(Ug, Ug))
     sy, cy = math.sin(yaw_d), math.cos(yaw_d)
     Ad = np.empty_like(U)

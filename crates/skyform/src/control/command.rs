@@ -69,11 +69,12 @@ pub struct Command {
 pub fn extract(u: &Vec3, yaw_d: f64, mass: f64, guard: &CommandGuard) -> Command {
     let mut guarded = false;
     let mut uu = *u;
+    // on the command as written: the floor below hides it, it does not remove it
+    let infeasible = u.z <= 0.0;
     if guard.uz_floor && uu.z < guard.uz_min {
         uu.z = guard.uz_min;
         guarded = true;
     }
-    let infeasible = uu.z <= 0.0;
     let t = mass * uu.norm();
     if t == 0.0 || !t.is_finite() {
         return Command {
@@ -136,9 +137,13 @@ mod tests {
             "inverted pitch {}",
             off.attitude.y
         );
+        // the floor lifts u_z to 1 m/s²; the command as written was still infeasible
         let on = extract(&u, 0.0, 1.1, &CommandGuard::default());
-        assert!(on.guarded && !on.infeasible);
+        assert!(on.guarded && on.infeasible);
         assert!((on.attitude.y - 3f64.atan2(1.0)).abs() < 1e-12);
+        // below the floor but positive: guarded, feasible
+        let low = extract(&Vec3::new(3.0, 0.0, 0.5), 0.0, 1.1, &CommandGuard::default());
+        assert!(low.guarded && !low.infeasible);
     }
 
     #[test]

@@ -1,10 +1,7 @@
 //! The instruction sets the lane code is compiled for, chosen at run time: the block code
-//! of the batched kernel (`sim::batched`) and the transcendentals of full blocks
-//! ([`super::vmath`]) each exist once per instruction set. Every build gives the same
-//! bits (lane-wise IEEE arithmetic, no fused multiply-add), so the choice changes speed
-//! only.
-
-use std::cell::Cell;
+//! of the batched kernel (`sim::batched`) exists once per instruction set. Every build
+//! gives the same bits (lane-wise IEEE arithmetic, no fused multiply-add), so the choice
+//! changes speed only.
 
 /// An instruction set the lane code runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,26 +49,4 @@ impl Isa {
             Isa::Portable => "portable",
         }
     }
-}
-
-thread_local! {
-    /// The instruction set of the block code running on this thread (the baseline
-    /// outside it).
-    static CURRENT: Cell<Isa> = const { Cell::new(Isa::Portable) };
-}
-
-/// Runs `f` with `isa` as this thread's instruction set for the transcendentals of full
-/// blocks (the baseline if this CPU lacks `isa`).
-pub fn with<T>(isa: Isa, f: impl FnOnce() -> T) -> T {
-    let isa = if isa.available() { isa } else { Isa::Portable };
-    let before = CURRENT.with(|c| c.replace(isa));
-    let out = f();
-    CURRENT.with(|c| c.set(before));
-    out
-}
-
-/// This thread's instruction set ([`with`]).
-#[inline(always)]
-pub fn current() -> Isa {
-    CURRENT.with(Cell::get)
 }

@@ -11,8 +11,7 @@
 // lane loops index several arrays at once, the form the vectoriser takes whole
 #![allow(clippy::needless_range_loop)]
 
-use super::isa::{self, Isa};
-use super::lanes::{F, L};
+use super::lanes::F;
 
 const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1; // 0x3fe62e42_fee00000: 21 trailing zeros
 const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
@@ -178,7 +177,7 @@ fn pow1(x: f64, y: f64) -> f64 {
 
 /// e^x.
 #[inline(always)]
-fn exp_lanes<const W: usize>(x: F<W>) -> F<W> {
+pub fn exp<const W: usize>(x: F<W>) -> F<W> {
     let mut o = [0.0; W];
     for i in 0..W {
         o[i] = exp_dd(x.0[i], 0.0);
@@ -188,7 +187,7 @@ fn exp_lanes<const W: usize>(x: F<W>) -> F<W> {
 
 /// ln x for x ≥ 0 (ln 0 = −∞, ln ∞ = ∞; negative or NaN give NaN).
 #[inline(always)]
-fn ln_lanes<const W: usize>(x: F<W>) -> F<W> {
+pub fn ln<const W: usize>(x: F<W>) -> F<W> {
     let mut o = [0.0; W];
     for i in 0..W {
         o[i] = ln1(x.0[i]);
@@ -199,7 +198,7 @@ fn ln_lanes<const W: usize>(x: F<W>) -> F<W> {
 /// x^y for x ≥ 0 and finite y: e^{y ln x} with ln x and the product in double-double.
 /// 0^y = 0 for y > 0, ∞ for y < 0, 1 for y = 0 (as `f64::powf`); x = 1 gives 1 exactly.
 #[inline(always)]
-fn pow_lanes<const W: usize>(x: F<W>, y: F<W>) -> F<W> {
+pub fn pow<const W: usize>(x: F<W>, y: F<W>) -> F<W> {
     let mut o = [0.0; W];
     for i in 0..W {
         o[i] = pow1(x.0[i], y.0[i]);
@@ -209,7 +208,7 @@ fn pow_lanes<const W: usize>(x: F<W>, y: F<W>) -> F<W> {
 
 /// x^y for one exponent.
 #[inline(always)]
-fn powf_lanes<const W: usize>(x: F<W>, y: f64) -> F<W> {
+pub fn powf<const W: usize>(x: F<W>, y: f64) -> F<W> {
     let mut o = [0.0; W];
     for i in 0..W {
         o[i] = pow1(x.0[i], y);
@@ -261,7 +260,7 @@ fn sin_cos1(x: f64) -> (f64, f64) {
 /// (sin x, cos x) for |x| ≤ [`SIN_COS_MAX`]; larger or non-finite lanes are computed by
 /// glibc (`f64::sin_cos`) lane by lane.
 #[inline(always)]
-fn sin_cos_lanes<const W: usize>(x: F<W>) -> (F<W>, F<W>) {
+pub fn sin_cos<const W: usize>(x: F<W>) -> (F<W>, F<W>) {
     let (mut sn, mut cs) = ([0.0; W], [0.0; W]);
     let mut wide = false;
     for i in 0..W {
@@ -278,107 +277,9 @@ fn sin_cos_lanes<const W: usize>(x: F<W>) -> (F<W>, F<W>) {
     (F(sn), F(cs))
 }
 
-/// Generates `$name` for a full block of [`L`] lanes: `$inner` compiled once per
-/// instruction set, the one of this thread's block code ([`isa::current`]) chosen at run
-/// time. Out of line, so the block code calls one copy instead of inlining it at every
-/// use.
-macro_rules! multiversion {
-    ($name:ident => $inner:ident ($($arg:ident: $ty:ty),*) -> $ret:ty) => {
-        #[inline(never)]
-        #[allow(unsafe_code)]
-        fn $name($($arg: $ty),*) -> $ret {
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
-            fn avx512($($arg: $ty),*) -> $ret {
-                $inner($($arg),*)
-            }
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx2")]
-            fn avx2($($arg: $ty),*) -> $ret {
-                $inner($($arg),*)
-            }
-            match isa::current() {
-                // SAFETY: `isa::current` returns only what `isa::with` was given after
-                // `Isa::available` checked the CPU with `is_x86_feature_detected!` for
-                // every feature enabled above.
-                #[cfg(target_arch = "x86_64")]
-                Isa::Avx512 => unsafe { avx512($($arg),*) },
-                // SAFETY: as above, for AVX2.
-                #[cfg(target_arch = "x86_64")]
-                Isa::Avx2 => unsafe { avx2($($arg),*) },
-                _ => $inner($($arg),*),
-            }
-        }
-    };
-}
-
-multiversion!(exp_l => exp_lanes(x: F<L>) -> F<L>);
-multiversion!(ln_l => ln_lanes(x: F<L>) -> F<L>);
-multiversion!(pow_l => pow_lanes(x: F<L>, y: F<L>) -> F<L>);
-multiversion!(powf_l => powf_lanes(x: F<L>, y: f64) -> F<L>);
-multiversion!(sin_cos_l => sin_cos_lanes(x: F<L>) -> (F<L>, F<L>));
-
-/// The same lanes at another width (`W` = [`L`] where it is called: a no-op).
-#[inline(always)]
-fn cast<const A: usize, const B: usize>(x: F<A>) -> F<B> {
-    F(std::array::from_fn(|i| x.0[i]))
-}
-
-/// e^x.
-#[inline(always)]
-pub fn exp<const W: usize>(x: F<W>) -> F<W> {
-    if W == L {
-        cast(exp_l(cast(x)))
-    } else {
-        exp_lanes(x)
-    }
-}
-
-/// ln x for x ≥ 0 (ln 0 = −∞, ln ∞ = ∞; negative or NaN give NaN).
-#[inline(always)]
-pub fn ln<const W: usize>(x: F<W>) -> F<W> {
-    if W == L {
-        cast(ln_l(cast(x)))
-    } else {
-        ln_lanes(x)
-    }
-}
-
-/// x^y for x ≥ 0 and finite y: e^{y ln x} with ln x and the product in double-double.
-/// 0^y = 0 for y > 0, ∞ for y < 0, 1 for y = 0 (as `f64::powf`); x = 1 gives 1 exactly.
-#[inline(always)]
-pub fn pow<const W: usize>(x: F<W>, y: F<W>) -> F<W> {
-    if W == L {
-        cast(pow_l(cast(x), cast(y)))
-    } else {
-        pow_lanes(x, y)
-    }
-}
-
-/// x^y for one exponent.
-#[inline(always)]
-pub fn powf<const W: usize>(x: F<W>, y: f64) -> F<W> {
-    if W == L {
-        cast(powf_l(cast(x), y))
-    } else {
-        powf_lanes(x, y)
-    }
-}
-
-/// (sin x, cos x) for |x| ≤ [`SIN_COS_MAX`]; larger or non-finite lanes are computed by
-/// glibc (`f64::sin_cos`) lane by lane.
-#[inline(always)]
-pub fn sin_cos<const W: usize>(x: F<W>) -> (F<W>, F<W>) {
-    if W == L {
-        let (s, c) = sin_cos_l(cast(x));
-        (cast(s), cast(c))
-    } else {
-        sin_cos_lanes(x)
-    }
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::lanes::L;
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;

@@ -139,8 +139,7 @@ macro_rules! dispatched {
             fn avx2($cx: $cxt $(, $arg: $ty)*) -> $ret {
                 $body($cx $(, $arg)*)
             }
-            let isa = $cx.kernel.isa;
-            crate::math::isa::with(isa, move || match isa {
+            match $cx.kernel.isa {
                 // SAFETY: `Isa::Avx512` is only ever set by `Isa::detect` or by
                 // `Batched::set_isa` after `Isa::available`, both of which checked the
                 // CPU with `is_x86_feature_detected!` for every feature enabled above.
@@ -150,7 +149,7 @@ macro_rules! dispatched {
                 #[cfg(all(target_arch = "x86_64", not(test)))]
                 Isa::Avx2 => unsafe { avx2($cx $(, $arg)*) },
                 _ => $body($cx $(, $arg)*),
-            })
+            }
         }
     };
 }
