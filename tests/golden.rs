@@ -98,7 +98,8 @@ fn every_output_is_byte_identical_to_its_golden_hash() {
     for p in &shipped {
         let name = p.file_name().expect("name").to_string_lossy().into_owned();
         assert!(
-            cmds.iter().any(|c| c.starts_with("run ") && c.ends_with(&name)),
+            cmds.iter()
+                .any(|c| c.starts_with("run ") && c.ends_with(&name)),
             "scenarios/{name} has no golden line in tests/golden/commands.txt"
         );
     }

@@ -142,7 +142,12 @@ mod tests {
         assert!(on.guarded && on.infeasible);
         assert!((on.attitude.y - 3f64.atan2(1.0)).abs() < 1e-12);
         // below the floor but positive: guarded, feasible
-        let low = extract(&Vec3::new(3.0, 0.0, 0.5), 0.0, 1.1, &CommandGuard::default());
+        let low = extract(
+            &Vec3::new(3.0, 0.0, 0.5),
+            0.0,
+            1.1,
+            &CommandGuard::default(),
+        );
         assert!(low.guarded && !low.infeasible);
     }
 

@@ -148,9 +148,8 @@ fn power_gain<R: Real>(n: R, alpha: f64, beta: f64, eta: f64) -> R {
     let mut g = R::splat(alpha) / p + p * beta;
     let tiny = n.lt(R::splat(1e-150));
     if tiny.any() {
-        let below = n.map(|n| {
-            alpha * 2f64.powf(h) * n.powf(-eta) + beta * 2f64.powf(-h) * n.powf(eta)
-        });
+        let below =
+            n.map(|n| alpha * 2f64.powf(h) * n.powf(-eta) + beta * 2f64.powf(-h) * n.powf(eta));
         g = R::select(tiny, below, g);
     }
     R::select(n.eq(R::zero()), R::zero(), g)
@@ -335,7 +334,10 @@ impl PositionControl for PtsmcPosition {
     ) -> Vec3 {
         let law = self.law();
         let sl = law.manifold.sliding(V3::from(s.e), V3::from(s.e_dot));
-        let sl = Sliding { s: s.s.into(), ..sl };
+        let sl = Sliding {
+            s: s.s.into(),
+            ..sl
+        };
         law.control(
             model,
             &sl,
@@ -422,7 +424,10 @@ impl AttitudeControl for PtsmcAttitude {
     fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
         let law = self.law();
         let sl = law.manifold.sliding(V3::from(s.e), V3::from(s.e_dot));
-        let sl = Sliding { s: s.s.into(), ..sl };
+        let sl = Sliding {
+            s: s.s.into(),
+            ..sl
+        };
         law.control(&sl, &r.a_ddot.into()).into()
     }
 

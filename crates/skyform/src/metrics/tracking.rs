@@ -6,8 +6,8 @@
 //! selects for the branches), so the two give the same bits (tested).
 
 use super::{Bounds, ErrorStats, MetricsConfig, PARALLEL_MIN_AGENTS};
-use crate::math::Vec3;
 use crate::math::lanes::{F, M};
+use crate::math::Vec3;
 use crate::sim::Sample;
 
 use crate::math::lanes::L as B;

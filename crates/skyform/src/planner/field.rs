@@ -40,7 +40,8 @@ pub fn obstacle_push<R: Real>(apf: &Apf, p: &V3<R>) -> V3<R> {
                 if done.lane(k) {
                     continue;
                 }
-                let group = R::mask_from_fn(|j| j == k || (0..3).all(|a| c[a].lane(j) == c[a].lane(k)));
+                let group =
+                    R::mask_from_fn(|j| j == k || (0..3).all(|a| c[a].lane(j) == c[a].lane(k)));
                 let list = apf.obstacle_candidates(&p.lane(k)).unwrap_or(&[]);
                 for &o in list {
                     add_push(apf, &obstacles[o as usize], p, &mut f, group);

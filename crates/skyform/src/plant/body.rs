@@ -176,7 +176,11 @@ mod tests {
         dx[6..10].copy_from_slice(&[qd.w, qd.i, qd.j, qd.k]);
         dx[10..13].copy_from_slice(wdot.as_slice());
         for i in 0..4 {
-            dx[13 + i] = if tc > 0.0 { (cmd[i] - x[13 + i]) / tc } else { 0.0 };
+            dx[13 + i] = if tc > 0.0 {
+                (cmd[i] - x[13 + i]) / tc
+            } else {
+                0.0
+            };
         }
         dx
     }
@@ -223,7 +227,10 @@ mod tests {
             let speeds = p.rotors.thrust_coefficient;
             for _ in 0..300 {
                 let x = random_state(plant.as_ref(), &mut r, 10.0);
-                let u = plant.hold(&x, &Actuation::new(12.0 * r.random::<f64>(), Vec3::new(1.0, -2.0, 0.5)));
+                let u = plant.hold(
+                    &x,
+                    &Actuation::new(12.0 * r.random::<f64>(), Vec3::new(1.0, -2.0, 0.5)),
+                );
                 let f = Vec3::new(0.1, -0.3, 0.2);
                 let want = match plant.as_rigid() {
                     Some(rb) => nalgebra_derivative(p, |f| rb.mix(f), &x, &u.rotors, &f),
@@ -236,7 +243,11 @@ mod tests {
                 let mut got = [0.0; DIM];
                 body.derivative(&x, &u.rotors, &f.into(), &mut got);
                 for i in 0..DIM {
-                    assert_eq!(got[i].to_bits(), want[i].to_bits(), "entry {i}: {got:?} vs {want:?}");
+                    assert_eq!(
+                        got[i].to_bits(),
+                        want[i].to_bits(),
+                        "entry {i}: {got:?} vs {want:?}"
+                    );
                 }
             }
         }

@@ -12,8 +12,8 @@
 use super::body::{BodyDynamics, Rotors};
 use super::rigid::{body_kinematics, body_torque, RigidQuadrotor};
 use super::{Actuation, Kinematics, NominalModel, Plant, VehicleParams};
-use crate::plant::allocation::{AllocationMode, Mixer};
 use crate::math::Vec3;
+use crate::plant::allocation::{AllocationMode, Mixer};
 
 /// The rotor-speed quadrotor. State layout (17):
 /// `[P(3), Ṗ(3), q(4: w, x, y, z; body → inertial), ω(3, body), ω_1..ω_4 (rad/s)]`.

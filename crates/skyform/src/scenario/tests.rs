@@ -254,7 +254,9 @@ fn each_rule_names_its_field() {
 #[test]
 fn estimator_under_ftsmc_or_se3_needs_its_own_weight_law_constants() {
     for kind in ["ftsmc", "se3"] {
-        let base = format!("[controller.position]\nkind = \"{kind}\"\n[controller.estimator]\nkind = \"rbf\"\n");
+        let base = format!(
+            "[controller.position]\nkind = \"{kind}\"\n[controller.estimator]\nkind = \"rbf\"\n"
+        );
         let e = err(&base);
         assert_eq!(e.len(), 1, "{e:?}");
         assert_eq!(e[0].path, "controller.estimator");

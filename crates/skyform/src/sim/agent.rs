@@ -5,9 +5,7 @@
 //! and shares the checks.
 
 use super::{Divergence, External, Sample, Scratch, WorldSetup};
-use crate::control::{
-    extract, AttitudeControl, AttitudeLaw, AttitudeTarget, PositionControl,
-};
+use crate::control::{extract, AttitudeControl, AttitudeLaw, AttitudeTarget, PositionControl};
 use crate::math::Vec3;
 use crate::planner::{Neighbours, VfMode};
 use crate::plant::{Actuation, Kinematics};

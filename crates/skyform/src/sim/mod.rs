@@ -17,10 +17,10 @@ mod external;
 pub mod rk4;
 mod world;
 
-pub use executor::{run, Observer, Outcome, SimError, StepView};
-pub use external::External;
 #[cfg(test)]
 pub(crate) use agent::blank_sample;
+pub use executor::{run, Observer, Outcome, SimError, StepView};
+pub use external::External;
 pub use world::World;
 
 use crate::control::{AttitudeLaw, CommandFilter, CommandGuard, PositionLaw};

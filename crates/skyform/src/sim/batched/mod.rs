@@ -22,22 +22,20 @@
 //! — and any step with commands from outside ([`super::External`]) — runs on the scalar
 //! kernel; [`super::World::kernel`] says which kernel runs and why.
 
-
 mod neighbours;
 mod planner;
 pub mod plant;
 pub mod rigid;
 mod step;
 
-
 pub use crate::math::lanes::L;
 
 use crate::control::ptsmc::{AttitudePtsmcLaw, PositionPtsmcLaw};
 use crate::control::{AttitudeLaw, PositionLaw};
+use crate::estimator::RbfNetwork;
 use crate::plant::NominalModel;
 use crate::sim::agent::{advance_agent, evaluate_agent, Held};
 use crate::sim::{Divergence, IntegratorKind, WorldSetup};
-use crate::estimator::RbfNetwork;
 use plant::LanePlant;
 use step::{advance_block, evaluate_block};
 pub(super) use step::{Buffers, Ctx, EvalBlock};

@@ -7,8 +7,8 @@
 //! whose correction is a per-agent quadratic programme, stays with the scalar code.
 
 use crate::math::lanes::{F, M, V3};
-use crate::planner::field::{attraction, magnitude, obstacle_push};
 use crate::math::Vec3;
+use crate::planner::field::{attraction, magnitude, obstacle_push};
 use crate::planner::{Apf, Gate, Neighbours, VfMode, VirtualForceRule};
 
 /// The neighbour lists of one block (reused across blocks: no allocation per step).

@@ -4,8 +4,8 @@
 //! is the same for every plant. A plant slots in as a variant of [`LanePlant`] with its
 //! two methods.
 
-use crate::math::lanes::{F, V3};
 use super::rigid::RigidPlant;
+use crate::math::lanes::{F, V3};
 use crate::plant::paper::PaperDynamics;
 use crate::plant::{Actuation, Kinematics, Plant};
 

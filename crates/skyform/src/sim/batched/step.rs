@@ -7,14 +7,14 @@
 //! rule's QP, the disturbance, thrust extraction (asin, atan2), the divergence checks and
 //! the samples — runs per lane through the scalar code itself, so both kernels share it.
 
-use crate::math::lanes::{F, V3};
-use crate::control::filter;
+use super::neighbours;
 use super::plant::{ActLanes, LanePlant};
 use super::Batched;
-use super::neighbours;
-use crate::planner::field;
 use crate::control::extract;
+use crate::control::filter;
+use crate::math::lanes::{F, V3};
 use crate::math::Vec3;
+use crate::planner::field;
 use crate::planner::VfMode;
 use crate::plant::{Actuation, Kinematics};
 use crate::reference::RefPoint;
