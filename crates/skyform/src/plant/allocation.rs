@@ -34,6 +34,23 @@ pub struct Mixer {
     inv: Matrix4<f64>,
 }
 
+/// The mixer's forward map A, rows [T, τx, τy, τz].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Forward(pub [[f64; 4]; 4]);
+
+impl Forward {
+    /// [T, τ]ᵀ = A f for one agent or a block: row i is ((A_i0 f_0 + A_i1 f_1) + A_i2 f_2)
+    /// + A_i3 f_3, the order of nalgebra's matrix–vector product.
+    #[inline(always)]
+    pub fn mix_of<R: Real>(&self, f: &[R; 4]) -> (R, V3<R>) {
+        let a = &self.0;
+        let row = |i: usize| {
+            ((f[0] * a[i][0] + f[1] * a[i][1]) + f[2] * a[i][2]) + f[3] * a[i][3]
+        };
+        (row(0), V3::new(row(1), row(2), row(3)))
+    }
+}
+
 /// What [`Mixer::allocate_prioritised`] had to give up.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Allocation {
@@ -74,19 +91,13 @@ impl Mixer {
 
     /// Collective thrust and body torque of rotor thrusts `f` (eq FLIGHT §1.3).
     pub fn mix(&self, f: &[f64; 4]) -> (f64, Vec3) {
-        let (t, tau) = self.mix_of(f);
+        let (t, tau) = self.forward().mix_of(f);
         (t, tau.into())
     }
 
-    /// [T, τ]ᵀ = A f for one agent or a block: row i is ((A_i0 f_0 + A_i1 f_1) + A_i2 f_2)
-    /// + A_i3 f_3, the order of nalgebra's matrix–vector product.
-    #[inline(always)]
-    pub fn mix_of<R: Real>(&self, f: &[R; 4]) -> (R, V3<R>) {
-        let row = |i: usize| {
-            ((f[0] * self.a[(i, 0)] + f[1] * self.a[(i, 1)]) + f[2] * self.a[(i, 2)])
-                + f[3] * self.a[(i, 3)]
-        };
-        (row(0), V3::new(row(1), row(2), row(3)))
+    /// The forward map A alone (what the plant's derivative needs).
+    pub fn forward(&self) -> Forward {
+        Forward(std::array::from_fn(|i| std::array::from_fn(|j| self.a[(i, j)])))
     }
 
     /// f = A⁻¹ [T, τ]ᵀ (RotorPy's `TM_to_f`; no limits).

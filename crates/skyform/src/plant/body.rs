@@ -2,13 +2,13 @@
 //! state `[P, Ṗ, q(w, x, y, z), ω, r(4)]` with quaternion attitude (body → inertial),
 //! body rates ω, J ω̇ = τ_b − ω × Jω, and four rotors whose state r is their thrust
 //! ([`Rotors::Thrust`], the "+" layout of [`super::RigidQuadrotor`]) or their speed
-//! ([`Rotors::Speed`], any layout through a [`Mixer`], [`super::RotorSpeedQuadrotor`]),
+//! ([`Rotors::Speed`], any layout through a mixer, [`super::RotorSpeedQuadrotor`]),
 //! each with a first-order lag toward its held command. Every expression is nalgebra's,
 //! with the same operations in the same order (the quaternion's normalisation, q·v
 //! rotation, Hamilton product, cross products), so at `f64` it is the one-agent plant and
 //! at [`crate::math::lanes::F`] a block of the batched kernel, each lane with the same bits.
 
-use super::allocation::Mixer;
+use super::allocation::Forward;
 use super::VehicleParams;
 use crate::math::{Real, Vec3, V3};
 
@@ -28,8 +28,8 @@ pub enum Rotors {
     },
     /// Rotor speeds ω_i (rad/s): f_i = k_η ω_i², [T, τ] = A f.
     Speed {
-        /// The airframe's mixer A.
-        mixer: Mixer,
+        /// The airframe's mixer A ([`super::allocation::Mixer::forward`]).
+        mixer: Forward,
         /// k_η (N/(rad/s)²).
         thrust_coefficient: f64,
     },

@@ -58,7 +58,7 @@ impl RotorSpeedQuadrotor {
         let body = BodyDynamics::new(
             &flown,
             Rotors::Speed {
-                mixer,
+                mixer: mixer.forward(),
                 thrust_coefficient: flown.rotors.thrust_coefficient,
             },
         );
