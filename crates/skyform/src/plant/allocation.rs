@@ -44,9 +44,7 @@ impl Forward {
     #[inline(always)]
     pub fn mix_of<R: Real>(&self, f: &[R; 4]) -> (R, V3<R>) {
         let a = &self.0;
-        let row = |i: usize| {
-            ((f[0] * a[i][0] + f[1] * a[i][1]) + f[2] * a[i][2]) + f[3] * a[i][3]
-        };
+        let row = |i: usize| ((f[0] * a[i][0] + f[1] * a[i][1]) + f[2] * a[i][2]) + f[3] * a[i][3];
         (row(0), V3::new(row(1), row(2), row(3)))
     }
 }
@@ -97,7 +95,9 @@ impl Mixer {
 
     /// The forward map A alone (what the plant's derivative needs).
     pub fn forward(&self) -> Forward {
-        Forward(std::array::from_fn(|i| std::array::from_fn(|j| self.a[(i, j)])))
+        Forward(std::array::from_fn(|i| {
+            std::array::from_fn(|j| self.a[(i, j)])
+        }))
     }
 
     /// f = A⁻¹ [T, τ]ᵀ (RotorPy's `TM_to_f`; no limits).
