@@ -9,6 +9,7 @@ pub mod command;
 pub mod filter;
 pub mod ftsmc;
 pub mod governor;
+pub mod predefined;
 pub mod ptsmc;
 pub mod se3;
 pub mod skyform;
