@@ -1,5 +1,5 @@
 //! Thrust and desired attitude from the thrust acceleration U (eq 11–12), with the
-//! command guard of spec §5.
+//! command guard (docs/model.md §5.2).
 
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};

@@ -1,5 +1,5 @@
-//! Beyond the paper (issue 13, docs/flight.md "skyform design"): a reference governor that
-//! starts the plan at the vehicle's own state (`[controller.governor]`, FLIGHT.md §3(c1)).
+//! Beyond the paper (docs/flight.md "skyform design"): a reference governor that
+//! starts the plan at the vehicle's own state (`[controller.governor]`, docs/model.md §10.11).
 //!
 //! Without a planner the tracked reference is ξ_g(t) = ξ_r(t) + δ(t), where the offset δ is
 //! Mueller, Hehn & D'Andrea's (2015) minimum-jerk polynomial from
@@ -41,7 +41,7 @@ impl Governor {
         if t >= tg {
             return *r;
         }
-        // FLIGHT.md §3(c1) per axis, from (δ0, v0, a0) to rest at 0 in T_g
+        // docs/model.md §10.11 per axis, from (δ0, v0, a0) to rest at 0 in T_g
         let d0 = initial.position - r0.p;
         let v0 = initial.velocity - r0.v;
         let a0 = -r0.a;

@@ -80,11 +80,11 @@ pub trait AttitudeControl {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum PositionLaw {
-    /// Predefined-time SMC (spec §4).
+    /// Predefined-time SMC (docs/model.md §4).
     Ptsmc(PtsmcPosition),
-    /// Fixed-time SMC baseline (spec §8).
+    /// Fixed-time SMC baseline (docs/model.md §8).
     Ftsmc(FtsmcPosition),
-    /// Beyond the paper: the SE(3) controller's PD position loop (FLIGHT.md §2).
+    /// Beyond the paper: the SE(3) controller's PD position loop (docs/model.md §10.4).
     Se3(Se3Position),
     /// Beyond the paper: skyform's predefined-time design for real airframes
     /// (docs/flight.md).
@@ -101,11 +101,11 @@ impl Default for PositionLaw {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum AttitudeLaw {
-    /// Predefined-time SMC (spec §6).
+    /// Predefined-time SMC (docs/model.md §6).
     Ptsmc(PtsmcAttitude),
-    /// Fixed-time SMC baseline (spec §8).
+    /// Fixed-time SMC baseline (docs/model.md §8).
     Ftsmc(FtsmcAttitude),
-    /// Beyond the paper: the geometric SE(3) attitude loop (FLIGHT.md §2), which takes
+    /// Beyond the paper: the geometric SE(3) attitude loop (docs/model.md §10.4), which takes
     /// its target from the thrust acceleration U itself (the command filter is unused).
     Se3(Se3Attitude),
     /// Beyond the paper: skyform's PTSMC on SO(3) in body rates (docs/flight.md), which

@@ -1,5 +1,5 @@
 //! Beyond the paper: the geometric SE(3) tracking controller of Lee, Leok & McClamroch
-//! (2010) as RotorPy 3.0.0's `SE3Control` implements it (FLIGHT.md §2,
+//! (2010) as RotorPy 3.0.0's `SE3Control` implements it (docs/model.md §10.4,
 //! `controllers/quadrotor_control.py:124-162`), the baseline that RotorPy, crazyflow and
 //! PX4 users know.
 //!
@@ -63,7 +63,7 @@ impl PositionControl for Se3Position {
         d: &RefPoint,
         _f_hat: &Vec3,
     ) -> Vec3 {
-        // F_des/m (FLIGHT.md §2, :126-129)
+        // F_des/m (docs/model.md §10.4, :126-129)
         -Vec3::from(self.kp).component_mul(&s.e) - Vec3::from(self.kd).component_mul(&s.e_dot)
             + d.a
             + model.gravity_vector()
@@ -114,7 +114,7 @@ pub struct Se3Command {
     pub r_d: Matrix3<f64>,
 }
 
-/// The geometric attitude error of FLIGHT.md §2 in one state: R, R_d, e_R and ω.
+/// The geometric attitude error of docs/model.md §10.4 in one state: R, R_d, e_R and ω.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Geometric {
     /// Body → inertial rotation R.

@@ -1,4 +1,4 @@
-//! Beyond the paper (issue 13 item 5, docs/flight.md "skyform design"): skyform's
+//! Beyond the paper (docs/flight.md "skyform design", docs/model.md §10.8–§10.9): skyform's
 //! predefined-time design for real airframes, `controller.position.kind = "skyform"` and
 //! `controller.attitude.kind = "skyform"`. Ours, not the paper's.
 //!
@@ -8,9 +8,9 @@
 //! - a *practical* manifold: below a radius r the power terms' gain is frozen at its value
 //!   at r (Ψ linear in E there), which bounds the loop gain near E = 0 and so removes the
 //!   limit cycle that the unbounded gain ∝ ‖E‖^(−η) makes with any inner-loop lag;
-//! - a tilt- and thrust-limited U (FLIGHT.md §3(b)) inside the rotors' thrust range;
+//! - a tilt- and thrust-limited U (docs/model.md §10.8) inside the rotors' thrust range;
 //! - the attitude loop on SO(3) in body rates with the airframe's J (e_R, ω as in
-//!   FLIGHT.md §2, the PTSMC surface s = ω + Ψ₃(e_R)), so the body torque is
+//!   docs/model.md §10.9, the PTSMC surface s = ω + Ψ₃(e_R)), so the body torque is
 //!   J ω̇_d + ω × Jω and the command filter is not used.
 //!
 //! The reference governor ([`super::governor`]) and prioritised allocation
@@ -91,10 +91,10 @@ pub struct SkyformPosition {
     pub epsilon: f64,
     /// Boundary layer φ (m/s). [choice] 0.2.
     pub boundary_layer: f64,
-    /// Largest tilt of the thrust direction (deg), FLIGHT.md §3(b). [choice] 35.
+    /// Largest tilt of the thrust direction (deg), docs/model.md §10.8. [choice] 35.
     pub max_tilt_deg: f64,
     /// Share η of the rotors' total thrust the position loop may use (the rest keeps
-    /// attitude authority), FLIGHT.md §3(b). [choice] 0.85.
+    /// attitude authority), docs/model.md §10.8. [choice] 0.85.
     pub thrust_share: f64,
     /// Smallest vertical thrust acceleration f_min (m/s²). [choice] 1.
     pub min_accel: f64,
@@ -169,7 +169,7 @@ impl SkyformPosition {
         )
     }
 
-    /// The tilt- and thrust-limited thrust acceleration (FLIGHT.md §3(b), vertical first):
+    /// The tilt- and thrust-limited thrust acceleration (docs/model.md §10.8, vertical first):
     /// f_z = clamp(u_z, f_min, f_max), h_max = min(f_z tan θ_max, √(f_max² − f_z²)),
     /// u_xy scaled to ‖u_xy‖ ≤ h_max keeping its direction.
     pub fn limited(&self, model: &NominalModel, u: &Vec3) -> Vec3 {
@@ -301,7 +301,7 @@ impl SkyformAttitude {
     }
 
     /// The command for thrust acceleration `u`, yaw ψ_d and mass m: e_R, ω as in
-    /// FLIGHT.md §2 (ω_d = 0 as RotorPy), ė_R = C(R, R_d) ω with
+    /// docs/model.md §10.9 (ω_d = 0 as RotorPy), ė_R = C(R, R_d) ω with
     /// C = ½(tr(RᵀR_d) I − RᵀR_d) (Lee et al. 2010), s = ω + Ψ₃(e_R),
     /// ω̇_d = −Ψ̇₃(e_R, ė_R) − Ψ₄(s). `None` if R_d is undefined or at 90° pitch.
     pub fn command(
@@ -400,7 +400,7 @@ mod tests {
         let k = Kinematics::at_rest(Vec3::zeros());
         let c = a.command(&k, &Vec3::new(0.0, 0.0, 9.81), 0.0, 2.0).unwrap();
         assert!((c.thrust - 19.62).abs() < 1e-12 && c.tau.norm() < 1e-15);
-        // thrust toward +y needs a roll to −φ: τx < 0 (FLIGHT.md §0)
+        // thrust toward +y needs a roll to −φ: τx < 0 (docs/model.md §1.1)
         let c = a.command(&k, &Vec3::new(0.0, 1.0, 9.81), 0.0, 1.0).unwrap();
         assert!(c.tau.x < 0.0, "{:?}", c.tau);
     }

@@ -1,10 +1,10 @@
-//! Dryden wind (beyond the paper; FLIGHT.md §4): the turbulence recurrence of RotorPy 3.0.0's
+//! Dryden wind (beyond the paper; docs/model.md §10.5): the turbulence recurrence of RotorPy 3.0.0's
 //! `DrydenGust` (`wind/dryden_utils.py:14-73`, `wind/dryden_winds.py`), seeded and
 //! discretised, plus a mean wind. Per world axis a:
 //!
 //! H_a(s) = σ_a √(2L_a/(πV)) (1 + 2√3 (L_a/V)s)/(1 + 2(L_a/V)s)², with L_z = h and
 //! L_x = L_y = h_ft/(0.177 + 0.000823 h_ft)^1.2 / 3.281 (MIL-F-8785C low-altitude lengths,
-//! h_ft = 3.281 h), Tustin-discretised at Δt and driven by u_k ~ U(−1, 1) (FLIGHT.md §4.2).
+//! h_ft = 3.281 h), Tustin-discretised at Δt and driven by u_k ~ U(−1, 1) (docs/model.md §10.5).
 //! As in RotorPy, σ is the filter gain, not the RMS: the output RMS is σ√(Δt/(3π)).
 //!
 //! The wind w(t) is held over each Δt (sample k + 1 on [kΔt, (k+1)Δt), as RotorPy's
@@ -167,14 +167,14 @@ mod tests {
 
     #[test]
     fn length_scales_match_flight_md() {
-        // FLIGHT.md §4.2: h = 2 m → L_x = L_y = 15.41 m, L_z = 2 m
+        // docs/model.md §10.5: h = 2 m → L_x = L_y = 15.41 m, L_z = 2 m
         let l = length_scales(2.0);
         assert!((l[0] - 15.41).abs() < 0.01 && l[2] == 2.0, "{l:?}");
     }
 
     #[test]
     fn rms_is_sigma_times_sqrt_dt_over_3_pi() {
-        // FLIGHT.md §4.2: σ is a gain; RMS = σ√(Δt/(3π)) = 0.0326σ at 10 ms
+        // docs/model.md §10.5: σ is a gain; RMS = σ√(Δt/(3π)) = 0.0326σ at 10 ms
         let p = DrydenParams {
             mean: [0.0; 3],
             sigma: [1.0, 1.0, 1.0],

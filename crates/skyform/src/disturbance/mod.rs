@@ -80,9 +80,9 @@ pub enum DisturbanceTerm {
         /// Correlation time τ (s).
         tau: f64,
     },
-    /// Beyond the paper: seeded Dryden wind w(t) (RotorPy 3.0.0's recurrence, FLIGHT.md
-    /// §4.2) acting as drag of the air-relative velocity: the term is K w, K = drag/m of
-    /// the vehicle ([`dryden`]).
+    /// Beyond the paper: seeded Dryden wind w(t) (RotorPy 3.0.0's recurrence,
+    /// docs/model.md §10.5) acting as drag of the air-relative velocity: the term is K w,
+    /// K = drag/m of the vehicle ([`dryden`]).
     Dryden {
         /// Mean wind (m/s, world). Default 0.
         #[serde(default)]

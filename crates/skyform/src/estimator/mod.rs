@@ -1,4 +1,4 @@
-//! Online estimators of the unknown disturbance F (spec §7).
+//! Online estimators of the unknown disturbance F (docs/model.md §7).
 
 pub mod rbf;
 

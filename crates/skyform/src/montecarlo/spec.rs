@@ -51,7 +51,7 @@ impl PositionError {
     }
 }
 
-/// Random encounters (`[montecarlo.encounter]`, skyform's, issue 18): every agent gets a
+/// Random encounters (`[montecarlo.encounter]`, skyform's): every agent gets a
 /// straight reference through a common meeting point, with its own heading, speed,
 /// timing and altitude drawn uniformly; agent k passes `point` + (0, 0, altitude_k) at
 /// t = `meet_time` + timing_k. Replaces the initial-position draw (agents start on their

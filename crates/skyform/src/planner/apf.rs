@@ -11,24 +11,24 @@ use crate::math::{angle_between, norm, Vec3, V3};
 use crate::reference::RefPoint;
 use serde::{Deserialize, Serialize};
 
-/// Which rule triggers the virtual force (spec §3).
+/// Which rule triggers the virtual force (docs/model.md §3.6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum VirtualForceRule {
     /// The text as written: fires when the planned velocity points *along* the repulsion
     /// (∠(ξ₂ᵈ, ς) < α); ι ∥ ς × ẑ. Does not fire on a head-on approach.
     Paper,
-    /// [choice, skyform's default until issue 18] fires when the agent approaches straight
+    /// [choice] fires when the agent approaches straight
     /// into the repulsion (∠(ξ₂ᵈ, −ς) < α); ι along the part of ẑ perpendicular to ς
     /// ("climb over").
     HeadOn,
-    /// [skyform, beyond the spec] fires while the attraction pushes the plan into a
+    /// [skyform, ours] fires while the attraction pushes the plan into a
     /// repulsion field (attraction · ς < 0, at any speed: the condition under which APF
     /// has its local minima), keeps the attraction instead of suspending it, and points ι
     /// along the reference's direction of travel projected onto the plane ⊥ ς (fallback:
     /// ẑ ⊥ ς for obstacles, ς × ẑ for agents): the plan slides round the obstacle.
     Detour,
-    /// [skyform, ours, beyond the spec, default] between agents a pairwise antisymmetric
+    /// [skyform, ours, default] between agents a pairwise antisymmetric
     /// force that passes every pair on the right ([`super::keep_right`]); obstacles as
     /// `detour` with the slide faded out on the far side. The default because it is the
     /// rule that passes the encounter benchmark (docs/encounters.md).

@@ -1,4 +1,4 @@
-//! Rotor allocation (beyond the paper; FLIGHT.md §1.4, §3(a)): the map between the four
+//! Rotor allocation (beyond the paper; docs/model.md §10.2, §10.3): the map between the four
 //! rotor thrusts f and the collective thrust and body torque `[T, τx, τy, τz]`, for any
 //! four rotors in the body x–y plane, all thrusting along +z_B.
 //!
@@ -87,7 +87,7 @@ impl Mixer {
         inv.iter().all(|v| v.is_finite()).then_some(Self { a, inv })
     }
 
-    /// Collective thrust and body torque of rotor thrusts `f` (eq FLIGHT §1.3).
+    /// Collective thrust and body torque of rotor thrusts `f` (docs/model.md §2.5, §10.2).
     pub fn mix(&self, f: &[f64; 4]) -> (f64, Vec3) {
         let (t, tau) = self.forward().mix_of(f);
         (t, tau.into())
@@ -111,7 +111,7 @@ impl Mixer {
         [c[0], c[1], c[2], c[3]]
     }
 
-    /// Rotor thrusts inside `[f_min, f_max]` for the wrench (T, τ), FLIGHT.md §3(a). A
+    /// Rotor thrusts inside `[f_min, f_max]` for the wrench (T, τ), docs/model.md §10.3. A
     /// feasible wrench is allocated unchanged (A⁻¹); otherwise
     /// 1. f⁰ = a_T T + a_x τx + a_y τy; if its spread σ exceeds f_max − f_min, (τx, τy) is
     ///    scaled by (f_max − f_min)/σ;
@@ -207,7 +207,7 @@ mod tests {
 
     #[test]
     fn inverse_matches_flight_md_for_px4() {
-        // FLIGHT.md §1.4: first row of A⁻¹ = ¼[1, −1/ℓ, −1/ℓ, −1/κ]
+        // docs/model.md §10.2: first row of A⁻¹ = ¼[1, −1/ℓ, −1/ℓ, −1/κ]
         let f = px4().allocate(1.0, &Vec3::zeros());
         assert!(f.iter().all(|v| (v - 0.25).abs() < 1e-15));
         let f = px4().allocate(0.0, &Vec3::new(1.0, 0.0, 0.0));

@@ -1,4 +1,4 @@
-//! Quadrotor plants (spec §2).
+//! Quadrotor plants (docs/model.md §2).
 //!
 //! A plant owns a flat state vector and exposes the kinematics every controller reads
 //! (P, Ṗ, A, Ȧ). Controllers never see the state layout, so a second plant (for example a
@@ -92,8 +92,8 @@ pub enum PlantModel {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct VehicleParams {
-    /// An airframe whose parameters are the base of this table ([`Preset`]; FLIGHT.md
-    /// §1.5). Default none (the paper's vehicle).
+    /// An airframe whose parameters are the base of this table ([`Preset`];
+    /// docs/model.md §10.1). Default none (the paper's vehicle).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<Preset>,
     /// Mass m (kg). Paper: 1.1.

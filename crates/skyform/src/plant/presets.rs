@@ -1,6 +1,6 @@
 //! Airframe presets (`vehicle.preset`, beyond the paper): the three vehicles of RotorPy
 //! 3.0.0, taken from `rotorpy/vehicles/{crazyflie,hummingbird,px4_sihsim_quadx}_params.py`
-//! (FLIGHT.md §1.5): mass, principal inertia, rotor positions and spin directions, k_η,
+//! (docs/model.md §10.1): mass, principal inertia, rotor positions and spin directions, k_η,
 //! k_m, τ_m and the rotor-speed limits. Aerodynamic terms are off (RotorPy's
 //! `aero=False`): `vehicle.drag` is 0. Every value can be overridden in the file; the
 //! preset is the base the `[vehicle]` table is merged over.
@@ -147,7 +147,7 @@ mod tests {
     #[test]
     fn hover_thrust_and_speed_match_hand_computed_numbers() {
         // m g / 4 and √(m g / 4 k_η) computed by hand (Python's math.sqrt of
-        // 0.073575/2.3e-8, 1.22625/5.57e-6, 2.4525/5e-6; FLIGHT.md §1.5 lists them rounded)
+        // 0.073575/2.3e-8, 1.22625/5.57e-6, 2.4525/5e-6; docs/model.md §10.1 lists them rounded)
         let cases = [
             (Preset::Crazyflie, 0.073575, 1788.5505426121624),
             (Preset::Hummingbird, 1.22625, 469.2042233735731),

@@ -1,4 +1,4 @@
-//! Beyond the paper (spec §2): a rigid body with quaternion attitude, body rates ω,
+//! Beyond the paper (docs/model.md §2.4): a rigid body with quaternion attitude, body rates ω,
 //! J ω̇ = τ_b − ω × Jω, four rotors in a "+" layout with first-order motor lag and thrust
 //! limits.
 //!

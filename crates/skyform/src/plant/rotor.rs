@@ -1,4 +1,4 @@
-//! Beyond the paper (FLIGHT.md §1): a rigid body flown by four rotors modelled as RotorPy
+//! Beyond the paper (docs/model.md §2.5): a rigid body flown by four rotors modelled as RotorPy
 //! 3.0.0's `Multirotor` with its aerodynamic terms off — a first-order lag on each rotor
 //! *speed* toward its held, clipped command, ω̇_i = (ω_c,i − ω_i)/τ_m, thrust k_η ω_i²
 //! along +z_B and yaw moment d_i k_m ω_i² from the lagged speeds, rotors anywhere in the

@@ -88,7 +88,7 @@ pub struct InitialFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum EstimatorFile {
-    /// RBF neural network (spec §7).
+    /// RBF neural network (docs/model.md §7).
     Rbf(RbfParams),
 }
 

@@ -234,7 +234,7 @@ pub(super) fn evaluate_agent(
         a_ddot: c.filter.accel(&cmd.attitude, &xf, &vf),
     };
     let (thrust, tau, attitude_err) = match &c.attitude {
-        // the SE(3) loop reads U itself (FLIGHT.md §2)
+        // the SE(3) loop reads U itself (docs/model.md §10.4)
         AttitudeLaw::Se3(g) => match g.command(&kin, &u, c.yaw_d, model.mass) {
             Some(g) => (g.thrust, g.tau, g.e_r),
             None => return diverged("SE(3) desired attitude (F_des = 0 or along c1d)", 0.0),

@@ -1,4 +1,4 @@
-//! Adaptive Dormand–Prince 5(4) over one control interval (spec §9: an accuracy check on
+//! Adaptive Dormand–Prince 5(4) over one control interval (docs/model.md §9.2: an accuracy check on
 //! the fixed-step RK4). The controller's command is still held over the interval; only the
 //! integration inside it adapts its sub-steps to the tolerance.
 

@@ -1,8 +1,8 @@
-//! The closed-loop simulation (spec §9): a [`World`] of agents stepped with RK4 (or, as an
+//! The closed-loop simulation (docs/model.md §9.1): a [`World`] of agents stepped with RK4 (or, as an
 //! accuracy check, adaptive Dormand–Prince) under a zero-order hold on the control, and an
 //! [`executor`] that hands each step to observers.
 //!
-//! One step of one agent, following the data flow of spec §0:
+//! One step of one agent, following the data flow of docs/model.md §1.3:
 //! reference → planner → position control (+ RBF estimate) → thrust and A_d → command
 //! filter → attitude control → plant. The control is evaluated once from the state at
 //! the start of the step ([`World::evaluate`]); then plant, filter, planner and RBF
@@ -94,7 +94,7 @@ impl Default for Limits {
     }
 }
 
-/// How the state advances over one control interval (spec §9).
+/// How the state advances over one control interval (docs/model.md §9.1).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum IntegratorKind {

@@ -215,7 +215,7 @@ impl World {
     /// (lowest agent index) if any state or command is non-finite or beyond the limits.
     ///
     /// With `controller.filter.start = "command"` the first evaluation also places the
-    /// command filter at the first command, x_f(0) = A_d(0) (spec §5), and evaluates again
+    /// command filter at the first command, x_f(0) = A_d(0) (docs/model.md §5.3), and evaluates again
     /// (A_d does not depend on x_f, so the second pass sees the same command).
     pub fn evaluate(&mut self) -> Result<(), Divergence> {
         if self.step == 0 && self.setup.controller.filter.start == FilterStart::Command {

@@ -502,7 +502,7 @@ fn check_reference(c: &mut Checker, pre: &str, r: &Reference) {
     }
 }
 
-/// The rotor-speed model's fields (FLIGHT.md §1.2).
+/// The rotor-speed model's fields (docs/model.md §2.5).
 fn check_rotor_speed(c: &mut Checker, v: &crate::plant::VehicleParams) {
     let r = &v.rotors;
     c.positive(
