@@ -104,12 +104,14 @@ macro_rules! ftsmc_params {
 }
 
 ftsmc_params!(
-    /// FTSMC for the position loop. Defaults (docs/model.md §8): k₁ = k₂ = 1, k₃ = k₄ = 2, a = p = 0.5, b = q = 1.5.
+    /// FTSMC for the position loop. Defaults (docs/model.md §8): k₁ = k₂ = 1, k₃ = k₄ = 2,
+    /// a = p = 0.5, b = q = 1.5.
     FtsmcPosition, k1 = 1.0, k2 = 1.0, k3 = 2.0, k4 = 2.0
 );
 
 ftsmc_params!(
-    /// FTSMC for the attitude loop. Defaults (docs/model.md §8): k₁ = k₂ = 5, k₃ = k₄ = 20, a = p = 0.5, b = q = 1.5.
+    /// FTSMC for the attitude loop. Defaults (docs/model.md §8): k₁ = k₂ = 5, k₃ = k₄ = 20,
+    /// a = p = 0.5, b = q = 1.5.
     FtsmcAttitude, k1 = 5.0, k2 = 5.0, k3 = 20.0, k4 = 20.0
 );
 
