@@ -1,6 +1,6 @@
 """Open-loop reference runs of RotorPy 3.0.0's Multirotor (aero=False, no controller) for
-skyform's cross-check (tests/flight.rs). Adapted from ../../../../shared/data/rotorpy/openloop_ref.py
-(same command sequence, extended from 1 s to 2 s with a descent and a yaw reversal).
+skyform's cross-check (tests/flight.rs). Adapted from the project's first open-loop reference script
+(the same command sequence, extended from 1 s to 2 s with a descent and a yaw reversal).
 
 Usage: python3 openloop_ref.py [OUT_DIR] [rtol atol]    (after pip install rotorpy==3.0.0)
 Writes OUT_DIR/openloop_<vehicle>.csv with columns t, x, y, z, vx, vy, vz, qx, qy, qz, qw,
