@@ -1,6 +1,7 @@
 //! `skyform.Sim` and `skyform.Batch`: worlds stepped from Python, optionally under
-//! external control. A [`Lane`] is one world; `Sim` holds one, `Batch` W of them stepped
-//! in one call, in parallel.
+//! external control (the core's `sim::stepped`). A lane is one world; `Sim` holds one,
+//! `Batch` W of them stepped in one call, in parallel. This module only translates arrays
+//! and errors.
 
 use crate::convert::{array, floats, json};
 use crate::scenario::PyScenario;
@@ -8,10 +9,9 @@ use crate::CommandError;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
-use skyform::math::Vec3;
-use skyform::plant::{Kinematics, PlantModel};
 use skyform::scenario::ScenarioFile;
-use skyform::sim::{Divergence, External, World};
+use skyform::sim::stepped::{Control, ControlError, Stepped as Lane};
+use skyform::sim::{Divergence, External};
 
 /// Names of the columns of `state()`.
 const STATE_COLUMNS: [&str; 12] = [
@@ -41,143 +41,19 @@ const COMMAND_COLUMNS: [&str; 7] = [
     "tau_yaw",
 ];
 
-/// What Python supplies each step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Control {
-    /// Nothing: the scenario's own control chain.
-    Chain,
-    /// U (agents × 3), inner loops kept.
-    U,
-    /// A correction δ added to the chain's U (agents × 3).
-    DeltaU,
-    /// Thrust and τ (agents × 4).
-    Full,
-    /// The planner's Γ (agents × 3).
-    Gamma,
-    /// Rotor speed commands (agents × 4, rad/s) on the rotor-speed model.
-    Rotors,
-}
-
-impl Control {
-    fn parse(s: Option<&str>) -> PyResult<Self> {
-        match s {
-            None => Ok(Self::Chain),
-            Some("u") => Ok(Self::U),
-            Some("delta_u") => Ok(Self::DeltaU),
-            Some("full") => Ok(Self::Full),
-            Some("gamma") => Ok(Self::Gamma),
-            Some("rotors") => Ok(Self::Rotors),
-            Some(o) => Err(PyValueError::new_err(format!(
-                "control={o:?}: allowed None, \"u\", \"delta_u\", \"full\", \"gamma\" or \
-                 \"rotors\""
-            ))),
+/// A control error as the Python exception it raises: a bad command is a
+/// `CommandError`, a bad control or scenario a `ValueError`.
+fn py_err(e: ControlError) -> PyErr {
+    match e {
+        ControlError::NoControl | ControlError::RotorSpeed { .. } => {
+            CommandError::new_err(e.to_string())
         }
-    }
-
-    fn width(self) -> usize {
-        match self {
-            Self::Chain => 0,
-            Self::U | Self::DeltaU | Self::Gamma => 3,
-            Self::Full | Self::Rotors => 4,
-        }
-    }
-
-    fn command(self, c: &[f64]) -> External {
-        let v = Vec3::new(c[0], c[1], c[2]);
-        match self {
-            Self::U => External::SetU(v),
-            Self::DeltaU | Self::Chain => External::AddU(v),
-            Self::Gamma => External::Gamma(v),
-            Self::Full => External::Full {
-                thrust: c[0],
-                tau: Vec3::new(c[1], c[2], c[3]),
-            },
-            Self::Rotors => External::Rotors([c[0], c[1], c[2], c[3]]),
-        }
+        _ => PyValueError::new_err(e.to_string()),
     }
 }
 
-/// One world and how it ended, if it did.
-struct Lane {
-    world: World,
-    divergence: Option<Divergence>,
-}
-
-impl Lane {
-    /// The world of `file` at t = 0 with `seed` (else the file's) and `initial`
-    /// kinematics per agent (12 numbers each; else the file's).
-    fn new(file: &ScenarioFile, seed: Option<u64>, initial: Option<&[f64]>) -> Self {
-        let mut file = file.clone();
-        if let Some(s) = seed {
-            file.seed = s;
-        }
-        let mut setup = file.world_setup();
-        if let Some(init) = initial {
-            for (a, k) in setup.agents.iter_mut().zip(init.chunks_exact(12)) {
-                a.initial = Kinematics {
-                    position: Vec3::new(k[0], k[1], k[2]),
-                    velocity: Vec3::new(k[3], k[4], k[5]),
-                    attitude: Vec3::new(k[6], k[7], k[8]),
-                    attitude_rate: Vec3::new(k[9], k[10], k[11]),
-                };
-            }
-        }
-        Self {
-            world: World::new(setup),
-            divergence: None,
-        }
-    }
-
-    /// `n` steps; stops at a divergence.
-    fn step(&mut self, n: u64) {
-        for _ in 0..n {
-            if self.divergence.is_some() {
-                return;
-            }
-            match self.world.evaluate() {
-                Ok(()) => self.world.advance(),
-                Err(d) => self.divergence = Some(d),
-            }
-        }
-    }
-
-    fn state(&self, out: &mut Vec<f64>) {
-        for i in 0..self.world.agents() {
-            let k = self.world.kinematics(i);
-            for v in [k.position, k.velocity, k.attitude, k.attitude_rate] {
-                out.extend_from_slice(v.as_slice());
-            }
-        }
-    }
-
-    fn desired(&self, out: &mut Vec<f64>) {
-        for i in 0..self.world.agents() {
-            let (p, v) = self.world.desired(i);
-            out.extend_from_slice(p.as_slice());
-            out.extend_from_slice(v.as_slice());
-        }
-    }
-
-    fn reference(&self, out: &mut Vec<f64>) {
-        let t = self.world.time();
-        for a in &self.world.setup().agents {
-            let r = a.reference_at(t);
-            out.extend_from_slice(r.p.as_slice());
-            out.extend_from_slice(r.v.as_slice());
-        }
-    }
-
-    fn command(&self, out: &mut Vec<f64>) {
-        for s in self.world.samples() {
-            out.extend_from_slice(s.u.as_slice());
-            out.push(s.thrust);
-            out.extend_from_slice(s.tau.as_slice());
-        }
-    }
-}
-
-/// Checks a command array of `lanes` × agents × width (Sim: no leading axis); rotor
-/// speeds must lie in the vehicle's [ω_min, ω_max].
+/// Checks a command array of `lanes` × agents × width (Sim: no leading axis) and turns it
+/// into one list of commands per world.
 fn commands(
     v: &Bound<'_, PyAny>,
     control: Control,
@@ -186,10 +62,7 @@ fn commands(
     file: &ScenarioFile,
 ) -> PyResult<Vec<Vec<External>>> {
     if control == Control::Chain {
-        return Err(CommandError::new_err(
-            "command given, but this simulation was made without control=; pass \
-             control=\"u\", \"delta_u\", \"full\", \"gamma\" or \"rotors\"",
-        ));
+        return Err(py_err(ControlError::NoControl));
     }
     let w = control.width();
     let py = v.py();
@@ -207,39 +80,14 @@ fn commands(
             if lanes.is_some() { "worlds × " } else { "" }
         )));
     }
-    if control == Control::Rotors {
-        let r = &file.vehicle.rotors;
-        let (lo, hi) = (r.min_speed, r.max_speed);
-        if let Some(k) = data.iter().position(|x| !(lo..=hi).contains(x)) {
-            return Err(CommandError::new_err(format!(
-                "command: element {k} (flat index) is {} rad/s; rotor speeds must lie in \
-                 [{lo}, {hi}] (vehicle.rotors.min_speed, max_speed)",
-                data[k]
-            )));
-        }
-    }
-    Ok(data
-        .chunks_exact(agents * w)
-        .map(|lane| lane.chunks_exact(w).map(|c| control.command(c)).collect())
-        .collect())
+    control.commands(&data, agents, file).map_err(py_err)
 }
 
-/// Refuses a control the scenario cannot take (Γ without a planner, rotor speeds on a
-/// plant without them).
-fn check_control(file: &ScenarioFile, control: Control) -> PyResult<()> {
-    if control == Control::Gamma && file.planner.is_none() {
-        return Err(PyValueError::new_err(
-            "control=\"gamma\" overrides the planner's Γ, but the scenario has no [planner]",
-        ));
-    }
-    if control == Control::Rotors && file.vehicle.model != PlantModel::RotorSpeed {
-        return Err(PyValueError::new_err(format!(
-            "control=\"rotors\" commands rotor speeds, but vehicle.model is {:?}; allowed \
-             only with vehicle.model = \"rotor-speed\" (e.g. a vehicle.preset)",
-            file.vehicle.model
-        )));
-    }
-    Ok(())
+/// The control named by `control`, refused if the scenario cannot take it.
+fn control_for(file: &ScenarioFile, control: Option<&str>) -> PyResult<Control> {
+    let c = Control::parse(control).map_err(py_err)?;
+    c.check(file).map_err(py_err)?;
+    Ok(c)
 }
 
 fn seed(v: Option<i128>) -> PyResult<Option<u64>> {
@@ -281,8 +129,7 @@ impl PySim {
     #[pyo3(signature = (scenario, variant = None, control = None))]
     fn new(scenario: &PyScenario, variant: Option<&str>, control: Option<&str>) -> PyResult<Self> {
         let file = scenario.file(variant)?;
-        let control = Control::parse(control)?;
-        check_control(&file, control)?;
+        let control = control_for(&file, control)?;
         let lane = Lane::new(&file, None, None);
         Ok(Self {
             file,
@@ -472,8 +319,7 @@ impl PyBatch {
             )));
         }
         let file = scenario.file(variant)?;
-        let control = Control::parse(control)?;
-        check_control(&file, control)?;
+        let control = control_for(&file, control)?;
         let agents = file.agent_offsets().len();
         let lanes = (0..worlds).map(|_| Lane::new(&file, None, None)).collect();
         Ok(Self {

@@ -15,6 +15,7 @@ pub mod dopri;
 pub mod executor;
 mod external;
 pub mod rk4;
+pub mod stepped;
 mod world;
 
 #[cfg(test)]
