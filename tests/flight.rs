@@ -131,8 +131,8 @@ fn open_loop_matches_rotorpy_reference_files_over_2_s() {
 }
 
 /// Runs RotorPy itself (the same script, into a fresh folder) and compares. RotorPy is
-/// installed by `scripts/test` (tests/python/requirements.txt); under CI=true a missing
-/// RotorPy fails the test.
+/// installed by `scripts/test` (tests/python/requirements.txt); a missing RotorPy fails
+/// the test, in CI or not.
 #[test]
 fn open_loop_matches_rotorpy_run_now() {
     let dir = std::env::temp_dir().join(format!("skyform-rotorpy-{}", std::process::id()));
@@ -146,12 +146,11 @@ fn open_loop_matches_rotorpy_run_now() {
             Ok(o) => String::from_utf8_lossy(&o.stderr).to_string(),
             Err(e) => e.to_string(),
         };
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "RotorPy could not run under CI=true (pip install rotorpy==3.0.0): {why}"
+        // never a silent pass: without RotorPy the comparison did not happen
+        panic!(
+            "RotorPy could not run (pip install rotorpy==3.0.0, or run scripts/test, which \
+             installs tests/python/requirements.txt): {why}"
         );
-        eprintln!("SKIPPED outside CI: RotorPy could not run ({why})");
-        return;
     }
     for p in Preset::ALL {
         let reference = read_csv(&dir.join(format!("openloop_{}.csv", file_name(p))));

@@ -3,6 +3,7 @@
 
 mod batched;
 mod cli;
+mod closed_form;
 mod common;
 mod crosscheck;
 mod encounter_table;

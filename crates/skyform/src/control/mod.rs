@@ -150,24 +150,13 @@ impl PositionControl for PositionLaw {
 }
 
 impl AttitudeLaw {
-    fn inner(&self) -> &dyn AttitudeControl {
+    /// The time within which the law claims the attitude error settles (s).
+    pub fn settling_bound(&self) -> f64 {
         match self {
-            AttitudeLaw::Ptsmc(c) => c,
-            AttitudeLaw::Ftsmc(c) => c,
-            AttitudeLaw::Se3(c) => c,
-            AttitudeLaw::Skyform(c) => c,
+            AttitudeLaw::Ptsmc(c) => c.settling_bound(),
+            AttitudeLaw::Ftsmc(c) => c.settling_bound(),
+            AttitudeLaw::Se3(c) => c.settling_bound(),
+            AttitudeLaw::Skyform(c) => c.settling_bound(),
         }
-    }
-}
-
-impl AttitudeControl for AttitudeLaw {
-    fn surface(&self, k: &Kinematics, r: &AttitudeTarget) -> Surface {
-        self.inner().surface(k, r)
-    }
-    fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
-        self.inner().control(s, r)
-    }
-    fn settling_bound(&self) -> f64 {
-        self.inner().settling_bound()
     }
 }

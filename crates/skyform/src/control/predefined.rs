@@ -191,3 +191,260 @@ impl Reaching {
         s.scale(power_gain(s.norm(), self.alpha, self.c_beta, self.eta) * self.k)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Lemma 1 against its closed form, derived by hand (not from the program):
+    //!
+    //! Along Ė = −Ψ(E) = −k g(V) E with g(V) = αV^{−η/2} + βV^{η/2}, V = ½‖E‖²:
+    //!
+    //!   V̇ = EᵀĖ = −k g(V) ‖E‖² = −2k (αV^{1−η/2} + βV^{1+η/2}).
+    //!
+    //! With u = V^{η/2}: u̇ = (η/2) V^{η/2−1} V̇ = −kη (α + βV^{η}) = −kη (α + βu²), and
+    //! with w = atan(√(β/α) u):
+    //!
+    //!   ẇ = √(β/α) u̇ / (1 + (β/α)u²) = −kη α √(β/α) = −kη√(αβ),
+    //!
+    //! a constant rate. E stays on its ray (Ė ∥ E) and reaches 0 when w does, at
+    //!
+    //!   T(E₀) = atan(√(β/α) (½‖E₀‖²)^{η/2}) / (kη√(αβ)).
+    //!
+    //! The formula is right, constant included. With k = π/(2ηT_c√(αβ)) the rate
+    //! is kη√(αβ) = π/(2T_c), so T(E₀) = (2T_c/π) atan(√(β/α)(½‖E₀‖²)^{η/2}) < T_c, and
+    //! T → T_c as ‖E₀‖ → ∞ (T_c − T ≈ (2T_c/π)·√(α/β)·V₀^{−η/2}).
+    //!
+    //! The closed form below is written with T_c, α, β, η only: it never reads the
+    //! library's k, so a wrong factor in `predefined_gain` or a wrong η in `manifold()`
+    //! changes the simulated time and not the expected one.
+    use super::*;
+    use crate::control::{PtsmcAttitude, PtsmcPosition};
+
+    /// One gain set (T_c, α, β, η) as written in docs/model.md §4.5 and §6.
+    #[derive(Debug, Clone, Copy)]
+    struct Gains {
+        tc: f64,
+        alpha: f64,
+        beta: f64,
+        eta: f64,
+    }
+
+    /// The paper's position gains (T_c1 = 0.5 s, α₁ = β₁ = 2, η₁ = 0.35), attitude gains
+    /// (T_c3 = 1 s, α₃ = 50, β₃ = 150, η₃ = 0.25), and an unrelated set.
+    const POSITION: Gains = Gains {
+        tc: 0.5,
+        alpha: 2.0,
+        beta: 2.0,
+        eta: 0.35,
+    };
+    const ATTITUDE: Gains = Gains {
+        tc: 1.0,
+        alpha: 50.0,
+        beta: 150.0,
+        eta: 0.25,
+    };
+    const OTHER: Gains = Gains {
+        tc: 2.0,
+        alpha: 3.0,
+        beta: 0.5,
+        eta: 0.6,
+    };
+
+    /// T(E₀) = (2T_c/π) atan(√(β/α)(½‖E₀‖²)^{η/2}), derived in the module comment.
+    fn closed_form(g: Gains, e0: f64) -> f64 {
+        let u0 = (0.5 * e0 * e0).powf(g.eta / 2.0);
+        2.0 * g.tc / PI * ((g.beta / g.alpha).sqrt() * u0).atan()
+    }
+
+    /// Relative step: each RK4 step shrinks ‖E‖ by about this fraction.
+    const STEP: f64 = 1e-3;
+
+    /// The direction of E₀ (not an axis, so all three components of Ψ are used).
+    fn direction() -> Vec3 {
+        Vec3::new(1.0, -2.0, 0.5).normalize()
+    }
+
+    /// Time for Ė = −Ψ(E) to bring ‖E‖ from ‖E₀‖ down to `stop`, by classical RK4 with
+    /// the step h = STEP·‖E‖/‖Ψ(E)‖ (a fixed fraction of the local time scale: the
+    /// dynamics are smooth in ln‖E‖). The last step is cut by linear interpolation of
+    /// ln‖E‖ across `stop`.
+    fn reaching_time(m: &PredefinedTime, e0: f64, stop: f64) -> f64 {
+        // nalgebra's norm squares the entries and underflows below 1e-154
+        let norm = |v: &Vec3| {
+            let s = v.amax();
+            if s == 0.0 {
+                0.0
+            } else {
+                s * (v / s).norm()
+            }
+        };
+        let f = |e: &Vec3| -m.psi(e);
+        let mut e = direction() * e0;
+        let mut t = 0.0;
+        loop {
+            let n = norm(&e);
+            let h = STEP * n / norm(&m.psi(&e));
+            let k1 = f(&e);
+            let k2 = f(&(e + k1 * (h / 2.0)));
+            let k3 = f(&(e + k2 * (h / 2.0)));
+            let k4 = f(&(e + k3 * h));
+            let next = e + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+            let nn = norm(&next);
+            assert!(
+                nn < n && nn > 0.0,
+                "‖E‖ falls monotonically: {n:e} → {nn:e}"
+            );
+            if nn <= stop {
+                return t + h * (n / stop).ln() / (n / nn).ln();
+            }
+            e = next;
+            t += h;
+        }
+    }
+
+    /// ‖E‖ at which the simulated clock stops: the remaining time, (2T_c/π)√(β/α)·u with
+    /// u = (½·1e-200)^{η/2} ≤ 1e-25 for η ≥ 0.25, is far below the 1e-3 tolerance.
+    const REACHED: f64 = 1e-100;
+
+    fn manifold_of(g: Gains) -> PredefinedTime {
+        PredefinedTime::new(g.tc, g.alpha, g.beta, g.eta, EPS_SING)
+    }
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs()
+    }
+
+    #[test]
+    fn lemma_1_reaching_time_matches_the_closed_form() {
+        // the paper's gains go through the structs the laws use
+        let sets = [
+            ("position", POSITION, PtsmcPosition::default().manifold()),
+            ("attitude", ATTITUDE, PtsmcAttitude::default().manifold()),
+            ("other", OTHER, manifold_of(OTHER)),
+        ];
+        let mut worst = 0.0f64;
+        for (name, g, m) in sets {
+            for e0 in [1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0, 1e3] {
+                let sim = reaching_time(&m, e0, REACHED);
+                let hand = closed_form(g, e0);
+                let r = rel(sim, hand);
+                eprintln!("{name}: ‖E₀‖ = {e0:e}: simulated {sim:.9} s, closed form {hand:.9} s, rel {r:.1e}");
+                assert!(
+                    r < 1e-3,
+                    "{name} ‖E₀‖ = {e0}: {sim} s vs {hand} s (rel {r:e})"
+                );
+                assert!(sim < g.tc, "{name}: within T_c = {}", g.tc);
+                worst = worst.max(r);
+            }
+        }
+        eprintln!("worst relative disagreement {worst:.1e}");
+    }
+
+    #[test]
+    fn the_check_rejects_a_wrong_gain_or_exponent() {
+        // the same measurement on deliberately wrong manifolds: 2k, 10k, η₁ = 0.3 (with
+        // its own k), the position manifold read with the attitude's η
+        let good = manifold_of(POSITION);
+        let wrong = [
+            (
+                "2k",
+                PredefinedTime {
+                    k: 2.0 * good.k,
+                    ..good
+                },
+            ),
+            (
+                "10k",
+                PredefinedTime {
+                    k: 10.0 * good.k,
+                    ..good
+                },
+            ),
+            (
+                "eta 0.3",
+                manifold_of(Gains {
+                    eta: 0.3,
+                    ..POSITION
+                }),
+            ),
+            ("eta only", PredefinedTime { eta: 0.25, ..good }),
+        ];
+        for (name, m) in wrong {
+            for e0 in [0.01, 1.0, 100.0] {
+                let r = rel(reaching_time(&m, e0, REACHED), closed_form(POSITION, e0));
+                eprintln!("mutant {name}, ‖E₀‖ = {e0}: rel {r:.2e}");
+                assert!(
+                    r > 1e-2,
+                    "mutant {name} at ‖E₀‖ = {e0} would pass (rel {r:e})"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn reaching_time_tends_to_the_predefined_time() {
+        // T_c − T = (2T_c/π)(π/2 − atan(x)) with x = √(β/α)V₀^{η/2}: 0.56 % of T_c at
+        // ‖E₀‖ = 1e6 for the position gains, 1.25 % for the attitude gains, 0.05 % for
+        // the other set; below 0.1 % for all at 1e12
+        for (name, g, m, at_1e6) in [
+            (
+                "position",
+                POSITION,
+                PtsmcPosition::default().manifold(),
+                0.01,
+            ),
+            (
+                "attitude",
+                ATTITUDE,
+                PtsmcAttitude::default().manifold(),
+                0.015,
+            ),
+            ("other", OTHER, manifold_of(OTHER), 0.01),
+        ] {
+            let mut last = 0.0;
+            for e0 in [1e2, 1e4, 1e6, 1e9, 1e12] {
+                let sim = reaching_time(&m, e0, REACHED);
+                let deficit = 1.0 - sim / g.tc;
+                let hand = 1.0 - closed_form(g, e0) / g.tc;
+                eprintln!("{name}: ‖E₀‖ = {e0:e}: T = {sim:.6} s, 1 − T/T_c = {deficit:.3e} (hand {hand:.3e})");
+                assert!(
+                    sim > last && deficit > 0.0,
+                    "{name}: T grows towards T_c from below"
+                );
+                assert!(
+                    rel(deficit, hand) < 0.05,
+                    "{name}: the deficit itself is the hand one"
+                );
+                if e0 == 1e6 {
+                    assert!(deficit < at_1e6, "{name}: within {at_1e6} of T_c at 1e6");
+                }
+                if e0 == 1e12 {
+                    assert!(deficit < 1e-3, "{name}: within 0.1 % of T_c at 1e12");
+                }
+                last = sim;
+            }
+        }
+    }
+
+    #[test]
+    fn the_tiny_error_branch_keeps_the_closed_form() {
+        // below ‖E‖ = 1e-150 Ψ is evaluated through ‖E‖^{±η} (V underflows): the time from
+        // 1e-140 to 1e-250 is T(1e-140) − T(1e-250), both by the closed form
+        for (name, g, m) in [
+            ("position", POSITION, PtsmcPosition::default().manifold()),
+            ("attitude", ATTITUDE, PtsmcAttitude::default().manifold()),
+            ("other", OTHER, manifold_of(OTHER)),
+        ] {
+            let (a, b) = (1e-140, 1e-250);
+            let sim = reaching_time(&m, a, b);
+            // V = ½‖E‖² underflows at 1e-250: evaluate u = V^{η/2} as 2^{−η/2}‖E‖^η
+            let t = |e: f64| {
+                let u = 2f64.powf(-g.eta / 2.0) * e.powf(g.eta);
+                2.0 * g.tc / PI * ((g.beta / g.alpha).sqrt() * u).atan()
+            };
+            let hand = t(a) - t(b);
+            let r = rel(sim, hand);
+            eprintln!("{name}: 1e-140 → 1e-250 in {sim:e} s, closed form {hand:e} s, rel {r:.1e}");
+            assert!(r < 1e-3, "{name}: {sim:e} vs {hand:e}");
+        }
+    }
+}

@@ -14,7 +14,7 @@
 //! τ = W⁻¹(ω̇_d − Ẇ Ȧ) with ω̇_d = −kp_att e_R − kd_att e_ω, so the body torque is exactly
 //! RotorPy's u2 (J cancels).
 
-use super::{AttitudeControl, AttitudeTarget, PositionControl, Surface};
+use super::{PositionControl, Surface};
 use crate::math::Vec3;
 use crate::plant::rigid::{euler_to_body, euler_to_body_rate};
 use crate::plant::{Kinematics, NominalModel};
@@ -179,25 +179,9 @@ impl Se3Attitude {
     }
 }
 
-impl AttitudeControl for Se3Attitude {
-    fn surface(&self, k: &Kinematics, r: &AttitudeTarget) -> Surface {
-        let e = k.attitude - r.a;
-        let e_dot = k.attitude_rate - r.a_dot;
-        Surface {
-            e,
-            e_dot,
-            s: e_dot + e * (self.kp_att / self.kd_att),
-        }
-    }
-
-    /// Only used without a thrust command: a PD on the filtered Euler target (the world
-    /// calls [`Se3Attitude::command`] instead).
-    fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
-        r.a_ddot - self.kp_att * s.e - self.kd_att * s.e_dot
-    }
-
+impl Se3Attitude {
     /// The attitude loop's linear 2 % estimate 8/kd_att.
-    fn settling_bound(&self) -> f64 {
+    pub fn settling_bound(&self) -> f64 {
         8.0 / self.kd_att
     }
 }

@@ -17,7 +17,7 @@
 //! ([`crate::plant::allocation`]) are its other ingredients, set in the scenario.
 
 use super::se3::Geometric;
-use super::{AttitudeControl, AttitudeTarget, PositionControl, PredefinedTime, Surface};
+use super::{PositionControl, PredefinedTime, Surface};
 use crate::math::{norm, switch3, Vec3};
 use crate::plant::{Kinematics, NominalModel};
 use crate::reference::RefPoint;
@@ -326,23 +326,9 @@ impl SkyformAttitude {
     }
 }
 
-impl AttitudeControl for SkyformAttitude {
-    fn surface(&self, k: &Kinematics, r: &AttitudeTarget) -> Surface {
-        let e = k.attitude - r.a;
-        let e_dot = k.attitude_rate - r.a_dot;
-        Surface {
-            e,
-            e_dot,
-            s: e_dot + self.manifold().psi(&e),
-        }
-    }
-
-    /// Only used without a thrust command (the world calls [`SkyformAttitude::command`]).
-    fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
-        r.a_ddot - self.manifold().psi_dot(&s.e, &s.e_dot) - self.reaching().psi(&s.s)
-    }
-
-    fn settling_bound(&self) -> f64 {
+impl SkyformAttitude {
+    /// T_c3 + T_c4.
+    pub fn settling_bound(&self) -> f64 {
         self.tc3 + self.tc4
     }
 }

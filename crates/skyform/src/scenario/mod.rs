@@ -522,7 +522,7 @@ impl ScenarioFile {
 
     /// Convergence bounds of the configured laws.
     pub fn bounds(&self) -> Bounds {
-        use crate::control::{AttitudeControl, PositionControl};
+        use crate::control::PositionControl;
         Bounds {
             position: self.controller.position.settling_bound(),
             attitude: self.controller.attitude.settling_bound(),

@@ -233,6 +233,11 @@ pub(super) fn evaluate_agent(
         a_dot: vf,
         a_ddot: c.filter.accel(&cmd.attitude, &xf, &vf),
     };
+    // an Euler-angle loop: τ from the filtered A_d (eq 46–53)
+    let euler = |law: &dyn AttitudeControl| {
+        let s = law.surface(&kin, &target);
+        (cmd.thrust, law.control(&s, &target), s.e)
+    };
     let (thrust, tau, attitude_err) = match &c.attitude {
         // the SE(3) loop reads U itself (docs/model.md §10.4)
         AttitudeLaw::Se3(g) => match g.command(&kin, &u, c.yaw_d, model.mass) {
@@ -243,10 +248,8 @@ pub(super) fn evaluate_agent(
             Some(g) => (g.thrust, g.tau, g.e_r),
             None => return diverged("SO(3) desired attitude (F_des = 0 or along c1d)", 0.0),
         },
-        law => {
-            let s = law.surface(&kin, &target);
-            (cmd.thrust, law.control(&s, &target), s.e)
-        }
+        AttitudeLaw::Ptsmc(law) => euler(law),
+        AttitudeLaw::Ftsmc(law) => euler(law),
     };
     let (thrust, tau) = match external {
         Some(External::Full { thrust, tau }) => (*thrust, *tau),
