@@ -302,7 +302,10 @@ mod tests {
     }
 
     /// ‖E‖ at which the simulated clock stops: the remaining time, (2T_c/π)√(β/α)·u with
-    /// u = (½·1e-200)^{η/2} ≤ 1e-25 for η ≥ 0.25, is far below the 1e-3 tolerance.
+    /// u = (½·1e-200)^{η/2} ≤ 1e-25 for η ≥ 0.25, is far below the tolerance.
+    ///
+    /// Tolerance: the issue asks for 1e-3 relative; RK4 at this step agrees to ≈ 2.5e-13
+    /// (measured), so 1e-9 is asserted. The mutants below miss by 1.2e-2 or more.
     const REACHED: f64 = 1e-100;
 
     fn manifold_of(g: Gains) -> PredefinedTime {
@@ -444,7 +447,7 @@ mod tests {
             let hand = t(a) - t(b);
             let r = rel(sim, hand);
             eprintln!("{name}: 1e-140 → 1e-250 in {sim:e} s, closed form {hand:e} s, rel {r:.1e}");
-            assert!(r < 1e-3, "{name}: {sim:e} vs {hand:e}");
+            assert!(r < 1e-9, "{name}: {sim:e} vs {hand:e}");
         }
     }
 }
