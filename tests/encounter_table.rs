@@ -33,6 +33,8 @@ fn results_encounter_tables_match_a_fresh_run() {
         dir.path(),
     );
     assert!(o.status.success(), "{}", text(&o));
+    // every file byte for byte as before (tests/golden.rs)
+    crate::golden::check("encounters", &out);
     let fresh = std::fs::read_to_string(&copy).unwrap();
     for name in ["table", "failures"] {
         assert_eq!(

@@ -74,6 +74,46 @@ fn golden() -> BTreeMap<String, BTreeMap<String, String>> {
     g
 }
 
+/// The lines whose folders other tests write and check with [`check`].
+const SHARED: [&str; 2] = ["paper", "encounters"];
+
+/// What differs between the folder `out` that `line` wrote and the golden hashes.
+fn differences(
+    golden: &BTreeMap<String, BTreeMap<String, String>>,
+    line: &str,
+    out: &Path,
+) -> Vec<String> {
+    let Some(want) = golden.get(line) else {
+        return vec![format!("{line}: no hashes (run scripts/golden)")];
+    };
+    let got = hashes_of(out);
+    let mut failures = Vec::new();
+    for (file, hash) in want {
+        match got.get(file) {
+            None => failures.push(format!("{line}: {file} not written")),
+            Some(h) if h != hash => failures.push(format!("{line}: {file} differs")),
+            _ => {}
+        }
+    }
+    for file in got.keys().filter(|f| !want.contains_key(*f)) {
+        failures.push(format!("{line}: {file} is new"));
+    }
+    failures
+}
+
+/// Checks the folder `out` written by `skyform <line>` (with `--out out`) against the
+/// golden hashes: for the tests that run `paper` and `encounters` anyway.
+pub fn check(line: &str, out: &Path) {
+    let failures = differences(&golden(), line, out);
+    assert!(
+        failures.is_empty(),
+        "{} golden differences (rewrite the hashes with scripts/golden only for an intended \
+         change):\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
 fn commands() -> Vec<String> {
     let text = std::fs::read_to_string(Path::new(ROOT).join("tests/golden/commands.txt"))
         .expect("tests/golden/commands.txt");
@@ -106,10 +146,11 @@ fn every_output_is_byte_identical_to_its_golden_hash() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let mut failures = Vec::new();
     for (k, line) in cmds.iter().enumerate() {
-        let Some(want) = golden.get(line) else {
-            failures.push(format!("{line}: no hashes (run scripts/golden)"));
+        // `paper` and `encounters` are run by tests/paper.rs and tests/encounter_table.rs,
+        // which check their folders with `check` below
+        if SHARED.contains(&line.as_str()) {
             continue;
-        };
+        }
         let out = tmp.path().join(k.to_string());
         let expanded = line.replace("{}", ROOT);
         let status = Command::new(env!("CARGO_BIN_EXE_skyform"))
@@ -127,17 +168,7 @@ fn every_output_is_byte_identical_to_its_golden_hash() {
             ));
             continue;
         }
-        let got = hashes_of(&out);
-        for (file, hash) in want {
-            match got.get(file) {
-                None => failures.push(format!("{line}: {file} not written")),
-                Some(h) if h != hash => failures.push(format!("{line}: {file} differs")),
-                _ => {}
-            }
-        }
-        for file in got.keys().filter(|f| !want.contains_key(*f)) {
-            failures.push(format!("{line}: {file} is new"));
-        }
+        failures.extend(differences(&golden, line, &out));
     }
     assert!(
         failures.is_empty(),

@@ -40,6 +40,8 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
         .output()
         .expect("runs");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // every file byte for byte as before (tests/golden.rs)
+    crate::golden::check("paper", &out);
 
     let figs = [
         "fig04_position_error",
