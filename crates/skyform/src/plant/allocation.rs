@@ -67,7 +67,7 @@ impl Mixer {
     /// `directions` (±1) and yaw-moment-to-thrust ratio κ (m). `None` if A is singular.
     ///
     /// ```
-    /// use skyform::control::allocation::Mixer;
+    /// use skyform::plant::allocation::Mixer;
     /// use skyform::math::Vec3;
     /// let l = 0.17;
     /// let m = Mixer::new(&[[l, -l], [-l, l], [l, l], [-l, -l]], &[-1.0, -1.0, 1.0, 1.0], 0.02).unwrap();
