@@ -2,6 +2,7 @@
 //! package's `Sim` and `Batch` offer it (skyform's, not the paper's).
 
 use crate::math::Vec3;
+use crate::reference::RefPoint;
 
 /// A command supplied from outside the control chain (external control, as the Python
 /// package's `Sim` offers it); skyform's, not the paper's. It acts in
@@ -30,12 +31,25 @@ pub enum External {
     /// acts on them as on the chain's. Clipped to the plant's [ω_min, ω_max]; a plant
     /// without rotor speeds reports a divergence (the caller checks first).
     Rotors([f64; 4]),
+    /// A setpoint from outside (`skyform serve`'s MAVLink vehicles): the agent's ξ_r
+    /// (its formation offset included) replaced by `reference` and ψ_d by `yaw` (rad);
+    /// with `u`, U (m/s²) replaced as well (attitude setpoints). A planner plans toward
+    /// `reference` as toward ξ_r, with its acceleration held over the step.
+    Setpoint {
+        /// ξ_r of this agent (m, m/s, m/s²).
+        reference: RefPoint,
+        /// ψ_d (rad).
+        yaw: f64,
+        /// U (m/s²) instead of the position loop's, if given.
+        u: Option<Vec3>,
+    },
 }
 
 #[cfg(test)]
 mod tests {
     use super::External;
     use crate::math::Vec3;
+    use crate::reference::RefPoint;
     use crate::scenario::Scenario;
     use crate::sim::World;
 
@@ -81,6 +95,40 @@ mod tests {
             });
             assert_eq!(w.kinematics(0), plain.kinematics(0), "mode {mode}");
         }
+    }
+
+    #[test]
+    fn a_setpoint_of_the_chain_s_own_reference_changes_nothing_and_a_new_one_is_flown() {
+        // ξ_r(t) and ψ_d handed back as a setpoint are the chain's own inputs: same bits
+        let mut plain = world(HELIX);
+        fly(&mut plain, 300, |_| None);
+        let mut w = world(HELIX);
+        fly(&mut w, 300, |s| {
+            Some(External::Setpoint {
+                reference: s.reference,
+                yaw: 0.0,
+                u: None,
+            })
+        });
+        assert_eq!(w.kinematics(0), plain.kinematics(0));
+        // a point 0.2 m away (and a yaw of 0.1 rad) is flown to: within 1 cm in 10 s
+        let hover = "[reference]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n";
+        let mut h = world(hover);
+        let target = Vec3::new(0.2, 0.0, 0.0);
+        let z = Vec3::zeros();
+        h.set_external(vec![External::Setpoint {
+            reference: RefPoint { p: target, v: z, a: z },
+            yaw: 0.1,
+            u: None,
+        }])
+        .expect("one agent");
+        for _ in 0..10_000 {
+            h.evaluate().expect("no divergence");
+            h.advance();
+        }
+        let k = h.kinematics(0);
+        assert!((k.position - target).norm() < 1e-2, "{k:?}");
+        assert!((k.attitude.z - 0.1).abs() < 1e-2, "{k:?}");
     }
 
     #[test]

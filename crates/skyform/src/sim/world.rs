@@ -576,7 +576,10 @@ pub(super) fn evaluate_agent(
     if let Some((name, bad)) = check_kinematics(&kin) {
         return diverged(name, bad);
     }
-    let reference = agent.reference_at(t);
+    let (reference, yaw_d) = match external {
+        Some(External::Setpoint { reference, yaw, .. }) => (*reference, *yaw),
+        _ => (agent.reference_at(t), c.yaw_d),
+    };
     let (desired, inter_push, mode) = plan_agent(setup, l, nb, i, x, &reference, external);
     // the reference governor without a planner (control::governor)
     let desired = match (&setup.planner, &c.governor) {
@@ -606,7 +609,7 @@ pub(super) fn evaluate_agent(
     let u = c.position.control(&model, &surface, &kin, &desired, &f_hat);
     let u = match external {
         Some(External::AddU(d)) => u + d,
-        Some(External::SetU(u)) => *u,
+        Some(External::SetU(u)) | Some(External::Setpoint { u: Some(u), .. }) => *u,
         _ => u,
     };
     if let Some(bad) = non_finite(&u) {
@@ -614,7 +617,7 @@ pub(super) fn evaluate_agent(
     }
 
     // thrust and desired attitude (eq 11–12), command filter, attitude loop (eq 46–53)
-    let cmd = extract(&u, c.yaw_d, model.mass, &c.guard);
+    let cmd = extract(&u, yaw_d, model.mass, &c.guard);
     if cmd.thrust == 0.0 {
         return diverged(
             "thrust command T (U = 0 leaves the attitude undefined)",
@@ -630,11 +633,11 @@ pub(super) fn evaluate_agent(
     };
     let (thrust, tau, attitude_err) = match &c.attitude {
         // the SE(3) loop reads U itself (FLIGHT.md §2)
-        AttitudeLaw::Se3(g) => match g.command(&kin, &u, c.yaw_d, model.mass) {
+        AttitudeLaw::Se3(g) => match g.command(&kin, &u, yaw_d, model.mass) {
             Some(g) => (g.thrust, g.tau, g.e_r),
             None => return diverged("SE(3) desired attitude (F_des = 0 or along c1d)", 0.0),
         },
-        AttitudeLaw::Skyform(g) => match g.command(&kin, &u, c.yaw_d, model.mass) {
+        AttitudeLaw::Skyform(g) => match g.command(&kin, &u, yaw_d, model.mass) {
             Some(g) => (g.thrust, g.tau, g.e_r),
             None => return diverged("SO(3) desired attitude (F_des = 0 or along c1d)", 0.0),
         },
@@ -675,6 +678,7 @@ pub(super) fn evaluate_agent(
         mode,
         gamma: match external {
             Some(External::Gamma(g)) if setup.planner.is_some() => Some(*g),
+            Some(External::Setpoint { .. }) if setup.planner.is_some() => Some(desired.a),
             _ => None,
         },
     };
