@@ -177,6 +177,10 @@ pub struct ScenarioFile {
     /// What `skyform montecarlo` draws per sample (ignored by the other commands).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub montecarlo: Option<MonteCarloFile>,
+    /// What `skyform serve` sets up (MAVLink home, rates; read by the CLI, ignored by the
+    /// other commands).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub serve: Option<toml::Table>,
     /// Variants, each deep-merged over the rest of the file (read separately).
     #[serde(skip_serializing)]
     pub variants: Vec<toml::Table>,
@@ -201,6 +205,7 @@ impl Default for ScenarioFile {
             metrics: MetricsConfig::default(),
             output: output::OutputFile::default(),
             montecarlo: None,
+            serve: None,
             variants: Vec::new(),
         }
     }
