@@ -105,6 +105,9 @@ pub enum Command {
     /// Fly random samples of a scenario (every variant on the same draws) and certify how
     /// often the position error settles within the controller's bound; see docs/montecarlo.md.
     Montecarlo(MonteCarloArgs),
+    /// Serve the scenario's agents as MAVLink 2 vehicles over UDP (PX4 behaviour) for
+    /// MAVSDK, pymavlink, QGroundControl; writes the run's outputs on stop (docs/mavlink.md).
+    Serve(ServeArgs),
     /// Write a self-contained 3-D replay (`replay.html`) of a run folder: opens offline in
     /// a browser (docs/viewer.md).
     View {
@@ -114,6 +117,61 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+}
+
+/// `skyform serve SCENARIO --mavlink udp:HOST:PORT …` (docs/mavlink.md).
+#[derive(Debug, clap::Args)]
+pub struct ServeArgs {
+    /// Scenario file (TOML) with an optional `[serve]` table; one variant.
+    pub scenario: PathBuf,
+    /// Where the clients listen: agent i sends to PORT + i (PX4 SITL's convention) and
+    /// answers the address it hears from.
+    #[arg(long, value_name = "udp:HOST:PORT", default_value = "udp:127.0.0.1:14540")]
+    pub mavlink: String,
+    /// The first vehicle's own port (agent i binds PORT + i) [default: the client port + 40,
+    /// as PX4 SITL's 14580 for 14540].
+    #[arg(long, value_name = "PORT")]
+    pub local_port: Option<u16>,
+    /// Every vehicle sends to the one client port (QGroundControl, MAVProxy).
+    #[arg(long)]
+    pub one_port: bool,
+    /// Simulated seconds per wall-clock second, or `max` (as fast as it can).
+    #[arg(long, default_value = "1", value_name = "FACTOR|max", value_parser = parse_speed)]
+    pub speed: Speed,
+    /// Advance only when a client sends MAV_CMD_USER_1 (31010) with param1 = seconds.
+    #[arg(long, conflicts_with = "speed")]
+    pub lockstep: bool,
+    /// Stop after this many simulated seconds [default: until Ctrl-C].
+    #[arg(long, value_name = "SECONDS")]
+    pub duration: Option<f64>,
+    /// Output directory [default: ./out/serve-<scenario file stem>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace the output directory if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// No log lines on stderr (errors still print).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Pace of `serve`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Speed {
+    /// Simulated seconds per wall-clock second.
+    Factor(f64),
+    /// As fast as possible.
+    Max,
+}
+
+fn parse_speed(s: &str) -> Result<Speed, String> {
+    if s == "max" {
+        return Ok(Speed::Max);
+    }
+    match s.parse::<f64>() {
+        Ok(k) if k.is_finite() && k > 0.0 && k <= 1e6 => Ok(Speed::Factor(k)),
+        _ => Err(format!("`{s}`: allowed a factor in (0, 1e6] or `max`")),
+    }
 }
 
 /// `skyform montecarlo SCENARIO …` or `skyform montecarlo merge DIR… --out DIR`.

@@ -5,6 +5,7 @@ pub mod montecarlo;
 pub mod paper;
 pub mod plot;
 pub mod run;
+pub mod serve;
 pub mod sweep;
 pub mod view;
 
@@ -57,6 +58,7 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             sweep::sweep(&scenario, &param, output.out, output.force)
         }
         Command::Montecarlo(args) => montecarlo::dispatch(args),
+        Command::Serve(args) => serve::serve(args),
         Command::View { run_dir, out } => view::view(&run_dir, out),
         Command::Plot { dirs, out, force } => plot::plot(&dirs, out, force),
     }
