@@ -16,5 +16,6 @@ mod paper42;
 mod paper43;
 mod reliability;
 mod rigid;
+mod serve;
 mod swarm;
 mod view;
