@@ -126,7 +126,11 @@ pub struct ServeArgs {
     pub scenario: PathBuf,
     /// Where the clients listen: agent i sends to PORT + i (PX4 SITL's convention) and
     /// answers the address it hears from.
-    #[arg(long, value_name = "udp:HOST:PORT", default_value = "udp:127.0.0.1:14540")]
+    #[arg(
+        long,
+        value_name = "udp:HOST:PORT",
+        default_value = "udp:127.0.0.1:14540"
+    )]
     pub mavlink: String,
     /// The first vehicle's own port (agent i binds PORT + i) [default: the client port + 40,
     /// as PX4 SITL's 14580 for 14540].

@@ -51,7 +51,11 @@ fn serve(scenario: &str, port: u16, out: &Path, extra: &[&str]) -> Server {
 /// One decoded frame: COMMAND_ACK stays raw (its command id may be outside the dialect).
 #[derive(Debug)]
 enum Rx {
-    Ack { command: u16, result: u8, param2: i32 },
+    Ack {
+        command: u16,
+        result: u8,
+        param2: i32,
+    },
     Msg(u8, Box<MavMessage>),
 }
 
@@ -111,7 +115,10 @@ impl Client {
         while self.server.is_none() && Instant::now() < end {
             self.recv(Duration::from_millis(100));
         }
-        assert!(self.server.is_some(), "no heartbeat from the server within 30 s");
+        assert!(
+            self.server.is_some(),
+            "no heartbeat from the server within 30 s"
+        );
     }
 
     fn send_raw(&self, bytes: &[u8]) {
@@ -280,18 +287,29 @@ fn bad_input_leaves_the_server_running_in_bounded_memory() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let port = 24540;
     let mut client = Client::bind(port);
-    let mut server = serve("serve-single.toml", port, &tmp.path().join("out"), &["--lockstep", "--duration", "2"]);
+    let mut server = serve(
+        "serve-single.toml",
+        port,
+        &tmp.path().join("out"),
+        &["--lockstep", "--duration", "2"],
+    );
     client.wait_server();
     // garbage, truncated and corrupted frames, MAVLink 1, an unknown message id
     let mut hb = Vec::new();
-    mavlink::write_v2_msg(&mut hb, MavHeader::default(), &MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()))
-        .expect("in memory");
+    mavlink::write_v2_msg(
+        &mut hb,
+        MavHeader::default(),
+        &MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()),
+    )
+    .expect("in memory");
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     for i in 0..2000usize {
         rng ^= rng << 13;
         rng ^= rng >> 7;
         rng ^= rng << 17;
-        let mut d: Vec<u8> = (0..(rng % 300) as usize).map(|k| (rng >> (k % 56)) as u8).collect();
+        let mut d: Vec<u8> = (0..(rng % 300) as usize)
+            .map(|k| (rng >> (k % 56)) as u8)
+            .collect();
         if i % 3 == 0 {
             d = hb[..(i % hb.len())].to_vec();
         } else if i % 3 == 1 {
@@ -307,9 +325,19 @@ fn bad_input_leaves_the_server_running_in_bounded_memory() {
     client.send_raw(&unknown);
     // commands: unknown id → UNSUPPORTED, a bad parameter → DENIED, another system → silence
     assert_eq!(client.command(60000, [0.0; 7]).map(|r| r.0), Some(3));
-    assert_eq!(client.command(400, [0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).map(|r| r.0), Some(2));
+    assert_eq!(
+        client
+            .command(400, [0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .map(|r| r.0),
+        Some(2)
+    );
     assert_eq!(client.command(11111, [f32::NAN; 7]).map(|r| r.0), Some(3));
-    assert_eq!(client.command(22, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, f32::INFINITY]).map(|r| r.0), Some(2));
+    assert_eq!(
+        client
+            .command(22, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, f32::INFINITY])
+            .map(|r| r.0),
+        Some(2)
+    );
     client.send_raw(&raw_command(400, 99, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
     let ack = client.until(Duration::from_millis(500), |rx| match rx {
         Rx::Ack { command: 400, .. } => Some(()),
@@ -372,19 +400,38 @@ fn bad_input_leaves_the_server_running_in_bounded_memory() {
     let flood = t0.elapsed();
     std::thread::sleep(Duration::from_millis(500));
     let after = rss_kb(pid);
-    assert!(server.child.try_wait().expect("status").is_none(), "the server is running");
+    assert!(
+        server.child.try_wait().expect("status").is_none(),
+        "the server is running"
+    );
     assert!(
         after < before + 20_000,
         "RSS grew from {before} kB to {after} kB over a flood of 10^5 messages in {flood:?}"
     );
     // still answering: arm, a one-second step, then the rest of --duration
-    assert_eq!(client.command(400, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).map(|r| r.0), Some(0));
-    assert_eq!(client.command(STEP, [f32::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).map(|r| r.0), Some(2));
+    assert_eq!(
+        client
+            .command(400, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .map(|r| r.0),
+        Some(0)
+    );
+    assert_eq!(
+        client
+            .command(STEP, [f32::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .map(|r| r.0),
+        Some(2)
+    );
     client.step(1.0);
     // a resent request (same id) is acknowledged again, not stepped again
-    assert_eq!(client.command(STEP, [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]), Some((0, 1)));
+    assert_eq!(
+        client.command(STEP, [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        Some((0, 1))
+    );
     let p = client.local_position();
-    assert!(p.x.abs() < 0.01 && p.y.abs() < 0.01 && p.z.abs() < 0.01, "{p:?}");
+    assert!(
+        p.x.abs() < 0.01 && p.y.abs() < 0.01 && p.z.abs() < 0.01,
+        "{p:?}"
+    );
     client.step(1.0);
     let st = finished(&mut server);
     assert!(st.success(), "{st:?}");
@@ -398,13 +445,33 @@ fn offboard_loss_holds_then_lands() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let port = 24640;
     let mut client = Client::bind(port);
-    let _server = serve("serve-single.toml", port, &tmp.path().join("out"), &["--lockstep"]);
+    let _server = serve(
+        "serve-single.toml",
+        port,
+        &tmp.path().join("out"),
+        &["--lockstep"],
+    );
     client.wait_server();
-    assert_eq!(client.command(400, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).map(|r| r.0), Some(0));
+    assert_eq!(
+        client
+            .command(400, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .map(|r| r.0),
+        Some(0)
+    );
     // offboard needs a setpoint stream first (TEMPORARILY_REJECTED is PX4's… skyform: DENIED)
-    assert_eq!(client.command(176, [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0]).map(|r| r.0), Some(2));
+    assert_eq!(
+        client
+            .command(176, [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .map(|r| r.0),
+        Some(2)
+    );
     client.setpoint(0.0, 0.0, -2.0);
-    assert_eq!(client.command(176, [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0]).map(|r| r.0), Some(0));
+    assert_eq!(
+        client
+            .command(176, [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .map(|r| r.0),
+        Some(0)
+    );
     for _ in 0..40 {
         client.setpoint(0.0, 0.0, -2.0);
         client.step(0.1);
@@ -425,14 +492,23 @@ fn offboard_loss_holds_then_lands() {
     // down at MPC_LAND_SPEED, then disarmed COM_DISARM_LAND = 2 s after touching down
     client.step(8.0);
     let h = client.heartbeat();
-    assert!(!h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED), "{h:?}");
+    assert!(
+        !h.base_mode
+            .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+        "{h:?}"
+    );
     assert!(client.local_position().z.abs() < 0.05);
 }
 
 /// A scripted flight: arm, take off, offboard to (3, 1, −2), a parameter, land.
 fn script(port: u16, out: &Path) -> (Vec<u8>, Vec<u8>) {
     let mut client = Client::bind(port);
-    let mut server = serve("serve-formation.toml", port, out, &["--lockstep", "--duration", "12"]);
+    let mut server = serve(
+        "serve-formation.toml",
+        port,
+        out,
+        &["--lockstep", "--duration", "12"],
+    );
     client.wait_server();
     let mut set = PARAM_SET_DATA {
         param_value: 1.5,
@@ -444,11 +520,21 @@ fn script(port: u16, out: &Path) -> (Vec<u8>, Vec<u8>) {
     client.send(&MavMessage::PARAM_SET(set.clone()));
     set.param_id = "NOT_A_PARAM".into();
     client.send(&MavMessage::PARAM_SET(set));
-    assert_eq!(client.command(400, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).map(|r| r.0), Some(0));
+    assert_eq!(
+        client
+            .command(400, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .map(|r| r.0),
+        Some(0)
+    );
     assert_eq!(client.command(22, [f32::NAN; 7]).map(|r| r.0), Some(0));
     client.step(3.0);
     client.setpoint(3.0, 1.0, -2.0);
-    assert_eq!(client.command(176, [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0]).map(|r| r.0), Some(0));
+    assert_eq!(
+        client
+            .command(176, [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .map(|r| r.0),
+        Some(0)
+    );
     for _ in 0..50 {
         client.setpoint(3.0, 1.0, -2.0);
         client.step(0.1);

@@ -96,7 +96,9 @@ pub fn handle(a: &mut Agent, inbound: Inbound, cx: &mut Ctx<'_>) {
     let mut out = Vec::new();
     match *msg {
         MavMessage::COMMAND_LONG(c) => {
-            let p = [c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7];
+            let p = [
+                c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7,
+            ];
             command(a, &h, c.command, p.map(f64::from), None, cx);
         }
         MavMessage::COMMAND_INT(c) => {
@@ -112,7 +114,9 @@ pub fn handle(a: &mut Agent, inbound: Inbound, cx: &mut Ctx<'_>) {
             command(a, &h, c.command, p, Some(c.frame), cx);
         }
         MavMessage::SET_MODE(m) => {
-            let ok = m.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED);
+            let ok = m
+                .base_mode
+                .contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED);
             let mode = Mode::from_px4((m.custom_mode >> 16) & 0xFF, m.custom_mode >> 24);
             let r = match (ok, mode) {
                 (true, Some(mode)) => {
@@ -121,7 +125,8 @@ pub fn handle(a: &mut Agent, inbound: Inbound, cx: &mut Ctx<'_>) {
                 }
                 _ => DENIED,
             };
-            a.link.send_ack(MavCmd::MAV_CMD_DO_SET_MODE as u16, r, 0, &h);
+            a.link
+                .send_ack(MavCmd::MAV_CMD_DO_SET_MODE as u16, r, 0, &h);
         }
         MavMessage::SET_POSITION_TARGET_LOCAL_NED(m) => {
             let reference = a.v.shaper.p;
@@ -130,7 +135,10 @@ pub fn handle(a: &mut Agent, inbound: Inbound, cx: &mut Ctx<'_>) {
                     a.take_control();
                     a.v.offboard(sp, yaw, cx.t);
                 }
-                Err(why) => a.dropped(format!("SET_POSITION_TARGET_LOCAL_NED dropped: {why:?}"), cx),
+                Err(why) => a.dropped(
+                    format!("SET_POSITION_TARGET_LOCAL_NED dropped: {why:?}"),
+                    cx,
+                ),
             }
         }
         MavMessage::SET_ATTITUDE_TARGET(m) => {
@@ -168,7 +176,11 @@ pub fn handle(a: &mut Agent, inbound: Inbound, cx: &mut Ctx<'_>) {
                 a.v.mission.version = a.v.mission.version.wrapping_add(1);
                 out.push(a.v.mission.current_msg());
             } else {
-                out.push(super::mission::Mission::ack_to(&h, false, MavMissionType::MAV_MISSION_TYPE_MISSION));
+                out.push(super::mission::Mission::ack_to(
+                    &h,
+                    false,
+                    MavMissionType::MAV_MISSION_TYPE_MISSION,
+                ));
             }
         }
         MavMessage::PARAM_REQUEST_LIST(_) => {
@@ -192,7 +204,8 @@ pub fn handle(a: &mut Agent, inbound: Inbound, cx: &mut Ctx<'_>) {
                 Ok(i) => out.extend(param_value(a, i)),
                 Err(Refused::Unknown) => a.dropped(format!("PARAM_SET of unknown {name:?}"), cx),
                 Err(why) => {
-                    cx.notices.push(format!("PARAM_SET {name} = {}: {why:?}", m.param_value));
+                    cx.notices
+                        .push(format!("PARAM_SET {name} = {}: {why:?}", m.param_value));
                     if let Some(i) = a.v.params.index(&name) {
                         out.extend(param_value(a, i));
                     }
@@ -232,7 +245,14 @@ fn param_value(a: &Agent, i: usize) -> Option<MavMessage> {
     }))
 }
 
-fn command(a: &mut Agent, h: &MavHeader, cmd: MavCmd, p: [f64; 7], frame: Option<MavFrame>, cx: &mut Ctx<'_>) {
+fn command(
+    a: &mut Agent,
+    h: &MavHeader,
+    cmd: MavCmd,
+    p: [f64; 7],
+    frame: Option<MavFrame>,
+    cx: &mut Ctx<'_>,
+) {
     use MavCmd::*;
     let id = cmd as u16;
     let t = cx.t;
@@ -294,10 +314,13 @@ fn command(a: &mut Agent, h: &MavHeader, cmd: MavCmd, p: [f64; 7], frame: Option
         MAV_CMD_DO_REPOSITION if !a.v.armed => DENIED,
         MAV_CMD_DO_REPOSITION => {
             let relative = match frame {
-                None | Some(MavFrame::MAV_FRAME_GLOBAL | MavFrame::MAV_FRAME_GLOBAL_INT) => Some(false),
-                Some(MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) => {
-                    Some(true)
+                None | Some(MavFrame::MAV_FRAME_GLOBAL | MavFrame::MAV_FRAME_GLOBAL_INT) => {
+                    Some(false)
                 }
+                Some(
+                    MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
+                    | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                ) => Some(true),
                 _ => None,
             };
             match relative {
@@ -310,7 +333,11 @@ fn command(a: &mut Agent, h: &MavHeader, cmd: MavCmd, p: [f64; 7], frame: Option
                     let pick = |x: f64, d: f64| if x.is_finite() { x } else { d };
                     let (lat, lon) = (pick(p[4], lat0), pick(p[5], lon0));
                     let alt = if p[6].is_finite() {
-                        if rel { geo.alt + p[6] } else { p[6] }
+                        if rel {
+                            geo.alt + p[6]
+                        } else {
+                            p[6]
+                        }
                     } else {
                         alt0
                     };
@@ -355,8 +382,14 @@ fn command(a: &mut Agent, h: &MavHeader, cmd: MavCmd, p: [f64; 7], frame: Option
             ACCEPTED
         }
         MAV_CMD_SET_MESSAGE_INTERVAL => {
-            let ok = p[0].is_finite() && p[0] >= 0.0 && a.schedule.set(p[0] as u32, p[1] as f32, cx.clock);
-            if ok { ACCEPTED } else { DENIED }
+            let ok = p[0].is_finite()
+                && p[0] >= 0.0
+                && a.schedule.set(p[0] as u32, p[1] as f32, cx.clock);
+            if ok {
+                ACCEPTED
+            } else {
+                DENIED
+            }
         }
         MAV_CMD_GET_MESSAGE_INTERVAL if p[0].is_finite() && p[0] >= 0.0 => {
             let m = p[0] as u32;
@@ -369,7 +402,11 @@ fn command(a: &mut Agent, h: &MavHeader, cmd: MavCmd, p: [f64; 7], frame: Option
         _ if id == CMD_STEP => match cx.lockstep.as_deref_mut() {
             None => DENIED,
             Some(ls) => {
-                let rid = if p[1].is_finite() && p[1].abs() < 2e9 { p[1] as i32 } else { 0 };
+                let rid = if p[1].is_finite() && p[1].abs() < 2e9 {
+                    p[1] as i32
+                } else {
+                    0
+                };
                 let s = p[0];
                 if let Some((_, _, pending)) = ls.pending {
                     if rid != 0 && rid == pending {
@@ -402,4 +439,3 @@ fn command(a: &mut Agent, h: &MavHeader, cmd: MavCmd, p: [f64; 7], frame: Option
     a.link.send_ack(id, r, 0, h);
     a.send_all(&after);
 }
-

@@ -114,8 +114,7 @@ impl ServeConfig {
             }
         };
         let [lat, lon, alt] = file.home;
-        if !((-90.0..=90.0).contains(&lat) && (-180.0..=180.0).contains(&lon) && alt.is_finite())
-        {
+        if !((-90.0..=90.0).contains(&lat) && (-180.0..=180.0).contains(&lon) && alt.is_finite()) {
             bail!("serve.home = {:?}: allowed latitude in [-90, 90], longitude in [-180, 180], a finite altitude", file.home);
         }
         let mut rates = [0.0; 12];

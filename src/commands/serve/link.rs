@@ -338,7 +338,14 @@ mod tests {
         let (mut out, mut stats) = (Vec::new(), Stats::default());
         parse_datagram(&f, &mut out, &mut stats);
         assert!(
-            matches!(out[..], [Inbound::UnknownCommand { command: 60000, target_system: 1, .. }]),
+            matches!(
+                out[..],
+                [Inbound::UnknownCommand {
+                    command: 60000,
+                    target_system: 1,
+                    ..
+                }]
+            ),
             "{out:?}"
         );
     }

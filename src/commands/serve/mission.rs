@@ -146,7 +146,13 @@ pub fn to_int(m: &MISSION_ITEM_DATA) -> MISSION_ITEM_INT_DATA {
 
 impl Mission {
     /// MISSION_COUNT: starts an upload (or clears on 0).
-    pub fn count(&mut self, h: &MavHeader, m: &MISSION_COUNT_DATA, now: Instant, out: &mut Vec<MavMessage>) {
+    pub fn count(
+        &mut self,
+        h: &MavHeader,
+        m: &MISSION_COUNT_DATA,
+        now: Instant,
+        out: &mut Vec<MavMessage>,
+    ) {
         let to = sender(h);
         if m.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
             // geofence and rally points: an empty list is accepted, none are kept
@@ -160,12 +166,20 @@ impl Mission {
         }
         if m.count == 0 {
             self.clear();
-            out.push(ack(to, MavMissionResult::MAV_MISSION_ACCEPTED, m.mission_type));
+            out.push(ack(
+                to,
+                MavMissionResult::MAV_MISSION_ACCEPTED,
+                m.mission_type,
+            ));
             return;
         }
         if m.count > MAX_ITEMS {
             self.upload = None;
-            out.push(ack(to, MavMissionResult::MAV_MISSION_NO_SPACE, m.mission_type));
+            out.push(ack(
+                to,
+                MavMissionResult::MAV_MISSION_NO_SPACE,
+                m.mission_type,
+            ));
             return;
         }
         self.upload = Some(Upload {
@@ -179,7 +193,13 @@ impl Mission {
     }
 
     /// MISSION_ITEM_INT during an upload.
-    pub fn item(&mut self, h: &MavHeader, it: &MISSION_ITEM_INT_DATA, now: Instant, out: &mut Vec<MavMessage>) {
+    pub fn item(
+        &mut self,
+        h: &MavHeader,
+        it: &MISSION_ITEM_INT_DATA,
+        now: Instant,
+        out: &mut Vec<MavMessage>,
+    ) {
         let to = sender(h);
         let Some(up) = self.upload.as_mut() else {
             return;
@@ -204,7 +224,11 @@ impl Mission {
             self.items = done;
             self.current = 0;
             self.version = self.version.wrapping_add(1);
-            out.push(ack(to, MavMissionResult::MAV_MISSION_ACCEPTED, MavMissionType::MAV_MISSION_TYPE_MISSION));
+            out.push(ack(
+                to,
+                MavMissionResult::MAV_MISSION_ACCEPTED,
+                MavMissionType::MAV_MISSION_TYPE_MISSION,
+            ));
             out.push(self.current_msg());
         } else {
             out.push(request(up.partner, next + 1));
@@ -214,7 +238,11 @@ impl Mission {
     /// An item that did not decode ends the upload with MAV_MISSION_UNSUPPORTED.
     pub fn bad_item(&mut self, h: &MavHeader, out: &mut Vec<MavMessage>) {
         if self.upload.take().is_some() {
-            out.push(ack(sender(h), MavMissionResult::MAV_MISSION_UNSUPPORTED, MavMissionType::MAV_MISSION_TYPE_MISSION));
+            out.push(ack(
+                sender(h),
+                MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                MavMissionType::MAV_MISSION_TYPE_MISSION,
+            ));
         }
     }
 
@@ -229,7 +257,11 @@ impl Mission {
         if up.retries >= MAX_RETRIES {
             let to = up.partner;
             self.upload = None;
-            out.push(ack(to, MavMissionResult::MAV_MISSION_OPERATION_CANCELLED, MavMissionType::MAV_MISSION_TYPE_MISSION));
+            out.push(ack(
+                to,
+                MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
+                MavMissionType::MAV_MISSION_TYPE_MISSION,
+            ));
             return;
         }
         up.retries += 1;
@@ -259,7 +291,11 @@ impl Mission {
     pub fn send_item(&self, h: &MavHeader, seq: u16, int: bool, out: &mut Vec<MavMessage>) {
         let to = sender(h);
         let Some(it) = self.items.get(usize::from(seq)) else {
-            out.push(ack(to, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE, MavMissionType::MAV_MISSION_TYPE_MISSION));
+            out.push(ack(
+                to,
+                MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
+                MavMissionType::MAV_MISSION_TYPE_MISSION,
+            ));
             return;
         };
         let mut it = it.clone();
@@ -269,7 +305,11 @@ impl Mission {
         if int {
             out.push(MavMessage::MISSION_ITEM_INT(it));
         } else {
-            let scale = if it.frame == MavFrame::MAV_FRAME_LOCAL_NED { 1e-4 } else { 1e-7 };
+            let scale = if it.frame == MavFrame::MAV_FRAME_LOCAL_NED {
+                1e-4
+            } else {
+                1e-7
+            };
             out.push(MavMessage::MISSION_ITEM(MISSION_ITEM_DATA {
                 param1: it.param1,
                 param2: it.param2,
@@ -374,7 +414,10 @@ mod tests {
             t += RETRY;
             m.tick(t, &mut out);
         }
-        assert_eq!(result(&out), Some(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED));
+        assert_eq!(
+            result(&out),
+            Some(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED)
+        );
         assert_eq!(m.items.len(), 2, "the accepted mission stays");
     }
 }

@@ -30,7 +30,9 @@ use crate::output::{interrupted, write_json, AtomicDir};
 use crate::record::Recorder;
 use crate::Failure;
 use anyhow::{anyhow, Context};
-use mavlink::dialects::common::{MavMessage, MavSeverity, MISSION_ITEM_REACHED_DATA, STATUSTEXT_DATA};
+use mavlink::dialects::common::{
+    MavMessage, MavSeverity, MISSION_ITEM_REACHED_DATA, STATUSTEXT_DATA,
+};
 use mavlink::MavHeader;
 use skyform::metrics::MetricsObserver;
 use skyform::plant::Kinematics;
@@ -116,9 +118,9 @@ impl Agent {
 
 /// `udp:HOST:PORT` → the client's address.
 fn parse_endpoint(s: &str) -> anyhow::Result<SocketAddr> {
-    let rest = s
-        .strip_prefix("udp:")
-        .ok_or_else(|| anyhow!("--mavlink {s}: expected udp:HOST:PORT, e.g. udp:127.0.0.1:14540"))?;
+    let rest = s.strip_prefix("udp:").ok_or_else(|| {
+        anyhow!("--mavlink {s}: expected udp:HOST:PORT, e.g. udp:127.0.0.1:14540")
+    })?;
     let (host, port) = rest
         .rsplit_once(':')
         .ok_or_else(|| anyhow!("--mavlink {s}: expected udp:HOST:PORT"))?;
@@ -147,7 +149,9 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
     let target = parse_endpoint(&args.mavlink).map_err(Failure::input)?;
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0) {
-            return Err(Failure::input(anyhow!("--duration {d}: allowed a number of seconds > 0")));
+            return Err(Failure::input(anyhow!(
+                "--duration {d}: allowed a number of seconds > 0"
+            )));
         }
     }
     let name = if scenario.name.is_empty() {
@@ -161,7 +165,9 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
     let mut world = World::new(file.world_setup());
     let n = world.agents();
     if n > 254 {
-        return Err(Failure::input(anyhow!("{n} agents: MAVLink system ids allow at most 254")));
+        return Err(Failure::input(anyhow!(
+            "{n} agents: MAVLink system ids allow at most 254"
+        )));
     }
     let dt = world.setup().dt;
     let gravity = file.vehicle.gravity;
@@ -169,7 +175,9 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
     let yaw0 = world.setup().controller.yaw_d;
     let offsets: Vec<_> = world.setup().agents.iter().map(|a| a.offset).collect();
     let origin0 = world.kinematics(0).position;
-    let first_local = args.local_port.unwrap_or_else(|| target.port().wrapping_add(40));
+    let first_local = args
+        .local_port
+        .unwrap_or_else(|| target.port().wrapping_add(40));
     let bind_ip: IpAddr = if target.ip().is_loopback() {
         target.ip()
     } else {
@@ -184,10 +192,18 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
             let _ = params.set(k, *v);
         }
         let sysid = (i + 1) as u8;
-        let port = |base: u16| base.checked_add(i as u16).ok_or_else(|| anyhow!("port {base} + {i} is beyond 65535"));
-        let to_port = if args.one_port { target.port() } else { port(target.port()).map_err(Failure::input)? };
+        let port = |base: u16| {
+            base.checked_add(i as u16)
+                .ok_or_else(|| anyhow!("port {base} + {i} is beyond 65535"))
+        };
+        let to_port = if args.one_port {
+            target.port()
+        } else {
+            port(target.port()).map_err(Failure::input)?
+        };
         let local = SocketAddr::new(bind_ip, port(first_local).map_err(Failure::input)?);
-        let link = Link::open(local, SocketAddr::new(target.ip(), to_port), sysid).map_err(Failure::input)?;
+        let link = Link::open(local, SocketAddr::new(target.ip(), to_port), sysid)
+            .map_err(Failure::input)?;
         println!(
             "agent {i}: system id {sysid}, udp {} -> {}:{to_port}",
             link.local(),
@@ -209,7 +225,10 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
         (false, Speed::Max) => "as fast as possible".to_string(),
         (false, Speed::Factor(k)) => format!("{k}x wall clock"),
     };
-    println!("serving {n} vehicle(s) of {name}, {pace}; Ctrl-C stops and writes {}", out.display());
+    println!(
+        "serving {n} vehicle(s) of {name}, {pace}; Ctrl-C stops and writes {}",
+        out.display()
+    );
     let _ = std::io::stdout().flush();
 
     let obstacles = file.planner.map(|_| file.obstacles.clone());
@@ -343,7 +362,11 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
         metrics.observe(&view).map_err(|e| anyhow!(e))?;
         recorder.observe(&view).map_err(|e| anyhow!(e))?;
         // 4. telemetry
-        let clock = if args.lockstep { t } else { wall0.elapsed().as_secs_f64() };
+        let clock = if args.lockstep {
+            t
+        } else {
+            wall0.elapsed().as_secs_f64()
+        };
         let now = Instant::now();
         for (i, a) in agents.iter_mut().enumerate() {
             let thrust = world.samples()[i].thrust;
@@ -355,7 +378,9 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
             let mut out = Vec::new();
             a.v.mission.tick(now, &mut out);
             for seq in std::mem::take(&mut a.v.reached) {
-                out.push(MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq }));
+                out.push(MavMessage::MISSION_ITEM_REACHED(
+                    MISSION_ITEM_REACHED_DATA { seq },
+                ));
                 out.push(a.v.mission.current_msg());
             }
             a.send_all(&out);
@@ -386,8 +411,11 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
     metrics.finish(&outcome).map_err(|e| anyhow!(e))?;
     recorder.finish(&outcome).map_err(|e| anyhow!(e))?;
     drop(recorder);
-    let mut summary = metrics.into_summary().context("internal: no metrics summary")?;
-    summary.vf_activations = crate::report::merge_activations(&summary.vf_activations, file.output.vf_merge_gap);
+    let mut summary = metrics
+        .into_summary()
+        .context("internal: no metrics summary")?;
+    summary.vf_activations =
+        crate::report::merge_activations(&summary.vf_activations, file.output.vf_merge_gap);
     let sf = SummaryFile {
         scenario: &name,
         variant: &variant.name,
@@ -418,7 +446,8 @@ fn flush_notices(agents: &mut [Agent], notices: &mut Vec<(usize, String)>, t: f6
         if !quiet {
             eprintln!("[{t:9.3} s] system {}: {text}", i + 1);
         }
-        let warn = text.starts_with("Failsafe") || text.contains("refused") || text.contains("dropped");
+        let warn =
+            text.starts_with("Failsafe") || text.contains("refused") || text.contains("dropped");
         agents[i].status(&text, warn);
     }
 }
@@ -431,8 +460,15 @@ fn log_stats(agents: &[Agent], t: f64) {
             eprintln!(
                 "[{t:9.3} s] system {}: {} frames; dropped: {} garbage bytes, {} bad checksums, \
                  {} unknown ids, {} undecodable, {} MAVLink 1, {} for other systems, {} refused",
-                a.sysid, s.frames, s.garbage, s.bad_crc, s.unknown_id, s.undecodable, s.v1,
-                a.misaddressed, a.refused
+                a.sysid,
+                s.frames,
+                s.garbage,
+                s.bad_crc,
+                s.unknown_id,
+                s.undecodable,
+                s.v1,
+                a.misaddressed,
+                a.refused
             );
         }
     }

@@ -4,7 +4,9 @@
 
 use super::frames::{euler_from_ned, euler_of, swap_enu_ned, swap_yaw};
 use super::vehicle::{Setpoint, Yaw};
-use mavlink::dialects::common::{MavFrame, SET_ATTITUDE_TARGET_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA};
+use mavlink::dialects::common::{
+    MavFrame, SET_ATTITUDE_TARGET_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA,
+};
 use skyform::math::Vec3;
 use skyform::plant::Kinematics;
 
@@ -137,7 +139,11 @@ pub fn attitude_target(
     let Some([r, p, y]) = euler_of(q) else {
         return Err(Dropped::OutOfRange);
     };
-    let thrust = if bits & 64 != 0 { hover } else { f64::from(m.thrust) };
+    let thrust = if bits & 64 != 0 {
+        hover
+    } else {
+        f64::from(m.thrust)
+    };
     if !thrust.is_finite() {
         return Err(Dropped::NotFinite);
     }
@@ -177,19 +183,31 @@ mod tests {
         };
         let (sp, yaw) = position_target(&m, &origin, &origin, &kin()).expect("valid");
         // NED (5, 0, −2) from the origin = ENU (0, 5, 2)
-        assert_eq!(sp, Setpoint::Position(origin + Vec3::new(0.0, 5.0, 2.0), Vec3::zeros()));
+        assert_eq!(
+            sp,
+            Setpoint::Position(origin + Vec3::new(0.0, 5.0, 2.0), Vec3::zeros())
+        );
         assert!(matches!(yaw, Yaw::Angle(y) if (y - std::f64::consts::FRAC_PI_2).abs() < 1e-12));
         m.x = f32::NAN;
-        assert_eq!(position_target(&m, &origin, &origin, &kin()), Err(Dropped::NotFinite));
+        assert_eq!(
+            position_target(&m, &origin, &origin, &kin()),
+            Err(Dropped::NotFinite)
+        );
         m.x = 1e9;
-        assert_eq!(position_target(&m, &origin, &origin, &kin()), Err(Dropped::OutOfRange));
+        assert_eq!(
+            position_target(&m, &origin, &origin, &kin()),
+            Err(Dropped::OutOfRange)
+        );
         // velocity only, NaN in an ignored field is fine
         m.type_mask = PositionTargetTypemask::from_bits_truncate(0b0000_1101_1100_0111);
         m.vx = 1.0;
         let (sp, _) = position_target(&m, &origin, &origin, &kin()).expect("valid");
         assert_eq!(sp, Setpoint::Velocity(Vec3::new(0.0, 1.0, 0.0)));
         m.coordinate_frame = MavFrame::MAV_FRAME_GLOBAL;
-        assert_eq!(position_target(&m, &origin, &origin, &kin()), Err(Dropped::Frame));
+        assert_eq!(
+            position_target(&m, &origin, &origin, &kin()),
+            Err(Dropped::Frame)
+        );
     }
 
     #[test]
@@ -204,10 +222,7 @@ mod tests {
             Setpoint::Attitude(u) => assert!((u - Vec3::new(0.0, 0.0, 9.81)).norm() < 1e-12),
             other => panic!("{other:?}"),
         }
-        let bad = SET_ATTITUDE_TARGET_DATA {
-            thrust: 2.0,
-            ..m
-        };
+        let bad = SET_ATTITUDE_TARGET_DATA { thrust: 2.0, ..m };
         assert_eq!(attitude_target(&bad, 0.5, 9.81), Err(Dropped::OutOfRange));
     }
 }

@@ -159,7 +159,10 @@ mod tests {
     #[test]
     fn names_fit_and_set_checks_range_and_writability() {
         for s in SPECS {
-            assert!(s.name.len() <= 16 && (s.min..=s.max).contains(&s.default), "{s:?}");
+            assert!(
+                s.name.len() <= 16 && (s.min..=s.max).contains(&s.default),
+                "{s:?}"
+            );
         }
         let mut p = Params::new(0.002, 3);
         assert_eq!(p.get(id::SKY_AGENTS), 3.0);

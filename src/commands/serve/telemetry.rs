@@ -145,7 +145,11 @@ impl Battery {
         } else {
             0.0
         };
-        self.current = if armed { HOVER_CURRENT * ratio.powf(1.5) } else { IDLE_CURRENT };
+        self.current = if armed {
+            HOVER_CURRENT * ratio.powf(1.5)
+        } else {
+            IDLE_CURRENT
+        };
         self.consumed_mah += self.current * dt / 3.6;
     }
 
@@ -177,12 +181,16 @@ fn ms(t: f64) -> u32 {
 }
 
 fn local_ned(v: &View<'_>) -> (Vec3, Vec3) {
-    (swap_enu_ned(&(v.kin.position - v.v.origin)), swap_enu_ned(&v.kin.velocity))
+    (
+        swap_enu_ned(&(v.kin.position - v.v.origin)),
+        swap_enu_ned(&v.kin.velocity),
+    )
 }
 
 /// The HEARTBEAT of a vehicle.
 pub fn heartbeat(v: &Vehicle) -> MavMessage {
-    let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
+    let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
     if v.armed {
         base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
     }

@@ -149,7 +149,13 @@ struct ItemRun {
 
 impl Vehicle {
     /// On the ground, disarmed, in Hold, at `origin`.
-    pub fn new(index: usize, origin: Vec3, geo: super::frames::Geo, yaw: f64, params: Params) -> Self {
+    pub fn new(
+        index: usize,
+        origin: Vec3,
+        geo: super::frames::Geo,
+        yaw: f64,
+        params: Params,
+    ) -> Self {
         Self {
             index,
             armed: false,
@@ -280,7 +286,13 @@ impl Vehicle {
 
     /// Advances the state machine to `t` and the reference over `dt`; returns a thrust
     /// acceleration U when an attitude target flies the vehicle.
-    pub fn step(&mut self, t: f64, dt: f64, kin: &Kinematics, notices: &mut Notices) -> Option<Vec3> {
+    pub fn step(
+        &mut self,
+        t: f64,
+        dt: f64,
+        kin: &Kinematics,
+        notices: &mut Notices,
+    ) -> Option<Vec3> {
         self.detect_landing(t, kin);
         if self.armed {
             self.auto_disarm(t, notices);
@@ -398,7 +410,10 @@ impl Vehicle {
                 self.landed = false;
                 self.landed_since = None;
             }
-        } else if self.shaper.p.z <= self.origin.z + 1e-6 && height < 0.1 && kin.velocity.norm() < 0.2 {
+        } else if self.shaper.p.z <= self.origin.z + 1e-6
+            && height < 0.1
+            && kin.velocity.norm() < 0.2
+        {
             self.landed = true;
             self.landed_since = Some(t);
         }
@@ -447,7 +462,11 @@ impl Vehicle {
     }
 
     /// The local position (skyform frame) of an item; `None` for items without one.
-    pub fn item_position(&self, it: &MISSION_ITEM_INT_DATA, geo: &super::frames::Geo) -> Option<Vec3> {
+    pub fn item_position(
+        &self,
+        it: &MISSION_ITEM_INT_DATA,
+        geo: &super::frames::Geo,
+    ) -> Option<Vec3> {
         use super::frames::swap_enu_ned;
         use MavFrame::*;
         let z = f64::from(it.z);
@@ -466,7 +485,13 @@ impl Vehicle {
         Some(self.origin + swap_enu_ned(&ned))
     }
 
-    fn mission_goal(&mut self, t: f64, kin: &Kinematics, lim: &mut Limits, notices: &mut Notices) -> Goal {
+    fn mission_goal(
+        &mut self,
+        t: f64,
+        kin: &Kinematics,
+        lim: &mut Limits,
+        notices: &mut Notices,
+    ) -> Goal {
         if self.item.version != self.mission.version {
             self.item = ItemRun {
                 version: self.mission.version,
@@ -487,7 +512,10 @@ impl Vehicle {
                 seq: v.item.seq + 1,
                 ..ItemRun::default()
             };
-            v.mission.current = v.item.seq.min(v.mission.items.len().saturating_sub(1) as u16);
+            v.mission.current = v
+                .item
+                .seq
+                .min(v.mission.items.len().saturating_sub(1) as u16);
             v.hold_at = v.shaper.p;
             if usize::from(v.item.seq) >= v.mission.items.len() {
                 notices.push("Mission finished, holding".into());

@@ -117,7 +117,11 @@ mod tests {
         let target = Vec3::new(0.2, 0.0, 0.0);
         let z = Vec3::zeros();
         h.set_external(vec![External::Setpoint {
-            reference: RefPoint { p: target, v: z, a: z },
+            reference: RefPoint {
+                p: target,
+                v: z,
+                a: z,
+            },
             yaw: 0.1,
             u: None,
         }])
