@@ -1,92 +1,72 @@
-//! Predefined-time sliding-mode control (spec §4 and §6, eq 24–30 and 46–53).
+//! Predefined-time sliding-mode control (eq 24–30 and 46–53; docs/model.md §4): the
+//! gains, and the position and attitude laws written once for any [`Real`] from the terms
+//! of [`super::predefined`].
 
+pub use super::predefined::{predefined_gain, PredefinedTime, Reaching, Sliding, EPS_SING};
 use super::{AttitudeControl, AttitudeTarget, PositionControl, Surface};
-use crate::math::{norm, switch3, Vec3};
+use crate::math::{Real, Vec3, V3};
 use crate::plant::{Kinematics, NominalModel};
 use crate::reference::RefPoint;
 use serde::{Deserialize, Serialize};
-use std::f64::consts::PI;
 
-/// Default ε_sing: negative powers of ‖E‖ that multiply anything but E itself are
-/// evaluated at max(‖E‖, ε_sing) (spec §4).
-pub const EPS_SING: f64 = 1e-6;
-
-/// The predefined-time manifold Ψ(E) = k (α V^{−η/2} + β V^{η/2}) E with V = ½‖E‖²
-/// and k = π / (2 η T_c √(αβ)) (eq 25, Lemma 1): Ė = −Ψ(E) reaches 0 within T_c.
+/// The position law's constants (eq 25, 30), computed once per world.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PredefinedTime {
-    /// Gain k.
-    pub k: f64,
-    /// α.
-    pub alpha: f64,
-    /// β.
-    pub beta: f64,
-    /// η ∈ (0, 1).
-    pub eta: f64,
-    /// Singularity guard ε_sing.
-    pub eps: f64,
+pub struct PositionPtsmcLaw {
+    /// Ψ₁ (eq 25).
+    pub manifold: PredefinedTime,
+    /// The reaching term of eq 30.
+    pub reaching: Reaching,
+    /// ε_N.
+    pub epsilon_n: f64,
+    /// δ of `sat(S/δ)`, or exact `sign`.
+    pub boundary_layer: Option<f64>,
 }
 
-impl PredefinedTime {
-    /// The manifold whose reduced dynamics converge within `tc` seconds.
-    pub fn new(tc: f64, alpha: f64, beta: f64, eta: f64, eps: f64) -> Self {
-        Self {
-            k: PI / (2.0 * eta * tc * (alpha * beta).sqrt()),
-            alpha,
-            beta,
-            eta,
-            eps,
-        }
-    }
-
-    /// Ψ(E) = k(αV^{−η/2} + βV^{η/2})E, continuous and exactly 0 at E = 0. One `powf`.
-    ///
-    /// ```
-    /// use skyform::control::PtsmcPosition;
-    /// use skyform::math::Vec3;
-    /// let m = PtsmcPosition::default().manifold();
-    /// assert_eq!(m.psi(&Vec3::zeros()), Vec3::zeros());
-    /// // Ψ points along E
-    /// assert!(m.psi(&Vec3::new(0.1, 0.0, 0.0)).x > 0.0);
-    /// ```
-    pub fn psi(&self, e: &Vec3) -> Vec3 {
-        e * (self.k * power_gain(norm(e), self.alpha, self.beta, self.eta))
-    }
-
-    /// Ψ̇ = k [g′(V)(EᵀĖ) E + g(V) Ė] with V evaluated at max(‖E‖, ε_sing) (spec §4),
-    /// g(V) = αV^{−η/2} + βV^{η/2}, g′(V) = (η/2)(βV^{η/2−1} − αV^{−η/2−1}). One `powf`.
-    pub fn psi_dot(&self, e: &Vec3, e_dot: &Vec3) -> Vec3 {
-        let n = norm(e).max(self.eps);
-        let v = 0.5 * n * n;
-        let h = self.eta / 2.0;
-        let p = v.powf(h); // V^{η/2}
-        let g = self.alpha / p + self.beta * p;
-        let gp = h * (self.beta * p - self.alpha / p) / v;
-        (e * (gp * e.dot(e_dot)) + e_dot * g) * self.k
+impl PositionPtsmcLaw {
+    /// U = −k′(…)S + ξ̈_d + K Ṗ + g e₃ − Ψ̇₁ − f̂ − ε_N sign(S) (eq 30, with the sign
+    /// of the switching term corrected: docs/errata.md).
+    #[inline(always)]
+    pub fn control<R: Real>(
+        &self,
+        model: &NominalModel,
+        s: &Sliding<R>,
+        vel: &V3<R>,
+        a_d: &V3<R>,
+        f_hat: &V3<R>,
+    ) -> V3<R> {
+        let sw = match self.boundary_layer {
+            None => s.s.map(R::sign),
+            Some(d) => s.s.map(|x| x.sat(d)),
+        };
+        self.reaching
+            .term(&s.s)
+            .negate()
+            .plus(a_d)
+            .plus(&V3::splat(&model.drag_per_mass).cmul(vel))
+            .plus(&V3::splat(&model.gravity_vector()))
+            .minus(&self.manifold.psi_dot_of(s))
+            .minus(f_hat)
+            .minus(&sw.scale1(self.epsilon_n))
     }
 }
 
-/// α V^{−η/2} + β V^{η/2} with V = ½n², written so that it never overflows: the caller
-/// multiplies it by a vector of norm n, and n·V^{−η/2} ~ n^{1−η} → 0 as n → 0.
-/// Returns 0 at n = 0 (the product's limit).
-#[inline]
-fn power_gain(n: f64, alpha: f64, beta: f64, eta: f64) -> f64 {
-    if n == 0.0 {
-        return 0.0;
-    }
-    let h = eta / 2.0;
-    if n < 1e-150 {
-        // V would underflow: use V^{±η/2} = 2^{∓η/2} n^{±η}
-        return alpha * 2f64.powf(h) * n.powf(-eta) + beta * 2f64.powf(-h) * n.powf(eta);
-    }
-    let p = (0.5 * n * n).powf(h);
-    alpha / p + beta * p
+/// The attitude law's constants (eq 47, 53).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudePtsmcLaw {
+    /// Ψ_A (eq 47).
+    pub manifold: PredefinedTime,
+    /// The reaching term of eq 53.
+    pub reaching: Reaching,
 }
 
-/// The predefined-time reaching term k′(α V^{−η/2} + c β V^{η/2}) S with V = ½‖S‖²
-/// (eq 30 with c = 2^{η/2}; eq 53 with c = 1). Continuous and 0 at S = 0.
-fn reaching(s: &Vec3, k: f64, alpha: f64, beta: f64, eta: f64, c: f64) -> Vec3 {
-    s * (k * power_gain(norm(s), alpha, c * beta, eta))
+impl AttitudePtsmcLaw {
+    /// τ = Ä_d − Ψ̇_A − k₄′(…)S_A (eq 53 with F_A = 0 for the paper model).
+    #[inline(always)]
+    pub fn control<R: Real>(&self, s: &Sliding<R>, a_ddot: &V3<R>) -> V3<R> {
+        a_ddot
+            .minus(&self.manifold.psi_dot_of(s))
+            .minus(&self.reaching.term(&s.s))
+    }
 }
 
 /// Position-loop PTSMC gains (paper §4.1 values by default).
@@ -143,7 +123,18 @@ impl PtsmcPosition {
 
     /// k₂′ = π / (2 η₂ T_c2 √(α₂β₂)) (eq 30).
     pub fn k2_prime(&self) -> f64 {
-        PI / (2.0 * self.eta2 * self.tc2 * (self.alpha2 * self.beta2).sqrt())
+        self.law().reaching.k
+    }
+
+    /// The law's constants.
+    pub fn law(&self) -> PositionPtsmcLaw {
+        let c = 2f64.powf(self.eta2 / 2.0);
+        PositionPtsmcLaw {
+            manifold: self.manifold(),
+            reaching: Reaching::new(self.tc2, self.alpha2, self.beta2, self.eta2, c),
+            epsilon_n: self.epsilon_n,
+            boundary_layer: self.boundary_layer,
+        }
     }
 }
 
@@ -163,13 +154,17 @@ impl PositionControl for PtsmcPosition {
         d: &RefPoint,
         f_hat: &Vec3,
     ) -> Vec3 {
-        let c = 2f64.powf(self.eta2 / 2.0);
-        let reach = reaching(&s.s, self.k2_prime(), self.alpha2, self.beta2, self.eta2, c);
-        // eq 30 (with the sign of the switching term corrected, errata 1)
-        -reach + d.a + model.drag_per_mass.component_mul(&k.velocity) + model.gravity_vector()
-            - self.manifold().psi_dot(&s.e, &s.e_dot)
-            - f_hat
-            - switch3(&s.s, self.boundary_layer) * self.epsilon_n
+        let law = self.law();
+        let sl = law.manifold.sliding(V3::from(s.e), V3::from(s.e_dot));
+        let sl = sl.with_s(s.s.into());
+        law.control(
+            model,
+            &sl,
+            &k.velocity.into(),
+            &d.a.into(),
+            &(*f_hat).into(),
+        )
+        .into()
     }
 
     fn settling_bound(&self) -> f64 {
@@ -225,7 +220,15 @@ impl PtsmcAttitude {
 
     /// k₄′ = π / (2 η₄ T_c4 √(α₄β₄)) (eq 53).
     pub fn k4_prime(&self) -> f64 {
-        PI / (2.0 * self.eta4 * self.tc4 * (self.alpha4 * self.beta4).sqrt())
+        self.law().reaching.k
+    }
+
+    /// The law's constants.
+    pub fn law(&self) -> AttitudePtsmcLaw {
+        AttitudePtsmcLaw {
+            manifold: self.manifold(),
+            reaching: Reaching::new(self.tc4, self.alpha4, self.beta4, self.eta4, 1.0),
+        }
     }
 }
 
@@ -238,16 +241,10 @@ impl AttitudeControl for PtsmcAttitude {
     }
 
     fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
-        let reach = reaching(
-            &s.s,
-            self.k4_prime(),
-            self.alpha4,
-            self.beta4,
-            self.eta4,
-            1.0,
-        );
-        // eq 53 with F_A = 0 for the paper model
-        r.a_ddot - self.manifold().psi_dot(&s.e, &s.e_dot) - reach
+        let law = self.law();
+        let sl = law.manifold.sliding(V3::from(s.e), V3::from(s.e_dot));
+        let sl = sl.with_s(s.s.into());
+        law.control(&sl, &r.a_ddot.into()).into()
     }
 
     fn settling_bound(&self) -> f64 {
@@ -258,8 +255,10 @@ impl AttitudeControl for PtsmcAttitude {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::norm;
     use crate::plant::VehicleParams;
     use proptest::prelude::*;
+    use std::f64::consts::PI;
 
     /// Integrates Ė = −Ψ(E) with RK4 and a step proportional to ‖E‖/‖Ψ‖; returns the
     /// time at which ‖E‖ < 1e-6.

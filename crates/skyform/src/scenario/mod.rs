@@ -88,7 +88,7 @@ pub struct InitialFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum EstimatorFile {
-    /// RBF neural network (spec §7).
+    /// RBF neural network (docs/model.md §7).
     Rbf(RbfParams),
 }
 
@@ -548,6 +548,8 @@ impl ScenarioFile {
                     eta2: g.eta2,
                     ..PtsmcPosition::default()
                 },
+                // validation requires c_w and the leakage to be set here: these gains
+                // are not read
                 PositionLaw::Ftsmc(_) | PositionLaw::Se3(_) => PtsmcPosition::default(),
             };
             RbfNetwork::new(p, &gains)

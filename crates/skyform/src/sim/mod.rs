@@ -1,13 +1,14 @@
-//! The closed-loop simulation (spec §9): a [`World`] of agents stepped with RK4 (or, as an
+//! The closed-loop simulation (docs/model.md §9.1): a [`World`] of agents stepped with RK4 (or, as an
 //! accuracy check, adaptive Dormand–Prince) under a zero-order hold on the control, and an
 //! [`executor`] that hands each step to observers.
 //!
-//! One step of one agent, following the data flow of spec §0:
+//! One step of one agent, following the data flow of docs/model.md §1.3:
 //! reference → planner → position control (+ RBF estimate) → thrust and A_d → command
 //! filter → attitude control → plant. The control is evaluated once from the state at
 //! the start of the step ([`World::evaluate`]); then plant, filter, planner and RBF
 //! weights advance together over the step ([`World::advance`]).
 
+mod agent;
 pub mod batched;
 pub mod columns;
 pub mod dopri;
@@ -16,10 +17,10 @@ mod external;
 pub mod rk4;
 mod world;
 
+#[cfg(test)]
+pub(crate) use agent::blank_sample;
 pub use executor::{run, Observer, Outcome, SimError, StepView};
 pub use external::External;
-#[cfg(test)]
-pub(crate) use world::blank_sample;
 pub use world::World;
 
 use crate::control::{AttitudeLaw, CommandFilter, CommandGuard, PositionLaw};
@@ -93,7 +94,7 @@ impl Default for Limits {
     }
 }
 
-/// How the state advances over one control interval (spec §9).
+/// How the state advances over one control interval (docs/model.md §9.1).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum IntegratorKind {

@@ -1,4 +1,4 @@
-//! Rotor allocation (beyond the paper; FLIGHT.md §1.4, §3(a)): the map between the four
+//! Rotor allocation (beyond the paper; docs/model.md §10.2, §10.3): the map between the four
 //! rotor thrusts f and the collective thrust and body torque `[T, τx, τy, τz]`, for any
 //! four rotors in the body x–y plane, all thrusting along +z_B.
 //!
@@ -12,7 +12,7 @@
 //! does not fit), then the collective thrust (shifted), then yaw torque (clamped, given up
 //! first) — Faessler, Falanga & Scaramuzza (2017), PX4's sequential desaturation.
 
-use crate::math::Vec3;
+use crate::math::{Real, Vec3, V3};
 use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
@@ -32,6 +32,21 @@ pub enum AllocationMode {
 pub struct Mixer {
     a: Matrix4<f64>,
     inv: Matrix4<f64>,
+}
+
+/// The mixer's forward map A, rows [T, τx, τy, τz].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Forward(pub [[f64; 4]; 4]);
+
+impl Forward {
+    /// [T, τ]ᵀ = A f for one agent or a block: row i is ((A_i0 f_0 + A_i1 f_1) + A_i2 f_2)
+    /// + A_i3 f_3, the order of nalgebra's matrix–vector product.
+    #[inline(always)]
+    pub fn mix_of<R: Real>(&self, f: &[R; 4]) -> (R, V3<R>) {
+        let a = &self.0;
+        let row = |i: usize| ((f[0] * a[i][0] + f[1] * a[i][1]) + f[2] * a[i][2]) + f[3] * a[i][3];
+        (row(0), V3::new(row(1), row(2), row(3)))
+    }
 }
 
 /// What [`Mixer::allocate_prioritised`] had to give up.
@@ -72,10 +87,17 @@ impl Mixer {
         inv.iter().all(|v| v.is_finite()).then_some(Self { a, inv })
     }
 
-    /// Collective thrust and body torque of rotor thrusts `f` (eq FLIGHT §1.3).
+    /// Collective thrust and body torque of rotor thrusts `f` (docs/model.md §2.5, §10.2).
     pub fn mix(&self, f: &[f64; 4]) -> (f64, Vec3) {
-        let w = self.a * Vector4::from(*f);
-        (w[0], Vec3::new(w[1], w[2], w[3]))
+        let (t, tau) = self.forward().mix_of(f);
+        (t, tau.into())
+    }
+
+    /// The forward map A alone (what the plant's derivative needs).
+    pub fn forward(&self) -> Forward {
+        Forward(std::array::from_fn(|i| {
+            std::array::from_fn(|j| self.a[(i, j)])
+        }))
     }
 
     /// f = A⁻¹ [T, τ]ᵀ (RotorPy's `TM_to_f`; no limits).
@@ -89,7 +111,7 @@ impl Mixer {
         [c[0], c[1], c[2], c[3]]
     }
 
-    /// Rotor thrusts inside `[f_min, f_max]` for the wrench (T, τ), FLIGHT.md §3(a). A
+    /// Rotor thrusts inside `[f_min, f_max]` for the wrench (T, τ), docs/model.md §10.3. A
     /// feasible wrench is allocated unchanged (A⁻¹); otherwise
     /// 1. f⁰ = a_T T + a_x τx + a_y τy; if its spread σ exceeds f_max − f_min, (τx, τy) is
     ///    scaled by (f_max − f_min)/σ;
@@ -185,7 +207,7 @@ mod tests {
 
     #[test]
     fn inverse_matches_flight_md_for_px4() {
-        // FLIGHT.md §1.4: first row of A⁻¹ = ¼[1, −1/ℓ, −1/ℓ, −1/κ]
+        // docs/model.md §10.2: first row of A⁻¹ = ¼[1, −1/ℓ, −1/ℓ, −1/κ]
         let f = px4().allocate(1.0, &Vec3::zeros());
         assert!(f.iter().all(|v| (v - 0.25).abs() < 1e-15));
         let f = px4().allocate(0.0, &Vec3::new(1.0, 0.0, 0.0));
