@@ -26,9 +26,9 @@ impl Vehicle {
     pub fn item_position(
         &self,
         it: &MISSION_ITEM_INT_DATA,
-        geo: &super::frames::Geo,
+        geo: &super::super::frames::Geo,
     ) -> Option<Vec3> {
-        use super::frames::swap_enu_ned;
+        use super::super::frames::swap_enu_ned;
         use MavFrame::*;
         let z = f64::from(it.z);
         let ned = match it.frame {
