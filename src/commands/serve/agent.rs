@@ -45,7 +45,7 @@ impl Agent {
     /// Counts a refused input; logs the first and then every thousandth.
     pub fn dropped(&mut self, what: String, cx: &mut Ctx<'_>) {
         self.refused += 1;
-        if self.refused == 1 || self.refused % 1000 == 0 {
+        if self.refused == 1 || self.refused.is_multiple_of(1000) {
             cx.notices.push(format!("{what} ({} so far)", self.refused));
         }
     }

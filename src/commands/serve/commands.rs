@@ -270,11 +270,9 @@ fn command(
         a.take_control();
     }
     let r = match cmd {
-        MAV_CMD_COMPONENT_ARM_DISARM => match p[0] {
-            x if x == 1.0 => result(a.v.arm(true, t), cx),
-            x if x == 0.0 => result(a.v.arm(false, t), cx),
-            _ => DENIED,
-        },
+        MAV_CMD_COMPONENT_ARM_DISARM if p[0] == 1.0 => result(a.v.arm(true, t), cx),
+        MAV_CMD_COMPONENT_ARM_DISARM if p[0] == 0.0 => result(a.v.arm(false, t), cx),
+        MAV_CMD_COMPONENT_ARM_DISARM => DENIED,
         MAV_CMD_NAV_TAKEOFF => {
             let alt = p[6];
             if alt.is_nan() {

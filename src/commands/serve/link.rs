@@ -321,8 +321,10 @@ mod tests {
 
     #[test]
     fn an_unknown_command_id_is_reported_with_its_id() {
-        let mut cmd = COMMAND_LONG_DATA::default();
-        cmd.target_system = 1;
+        let cmd = COMMAND_LONG_DATA {
+            target_system: 1,
+            ..Default::default()
+        };
         let mut f = frame(&MavMessage::COMMAND_LONG(cmd));
         // rewrite the command id to 60000 (not in the dialect) and fix the checksum
         let plen = usize::from(f[1]);
