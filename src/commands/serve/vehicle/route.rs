@@ -98,7 +98,12 @@ impl Vehicle {
             }
             MavCmd::MAV_CMD_NAV_LAND => {
                 let p = self.shaper.p;
-                let xy = target.map_or(p, |g| Vec3::new(g.x, g.y, p.z));
+                // lat/lon (x/y) 0: land here
+                let here = it.x == 0 && it.y == 0;
+                let xy = match target {
+                    Some(g) if !here => Vec3::new(g.x, g.y, p.z),
+                    _ => p,
+                };
                 if (p.x - xy.x).hypot(p.y - xy.y) > 0.05 {
                     return Goal::Point(Vec3::new(xy.x, xy.y, p.z));
                 }
