@@ -142,7 +142,8 @@ pub struct ServeArgs {
     /// Simulated seconds per wall-clock second, or `max` (as fast as it can).
     #[arg(long, default_value = "1", value_name = "FACTOR|max", value_parser = parse_speed)]
     pub speed: Speed,
-    /// Advance only when a client sends MAV_CMD_USER_1 (31010) with param1 = seconds.
+    /// Advance only when a client sends MAV_CMD_USER_1 (31010): param1 = seconds, param2 = a
+    /// request id (docs/mavlink.md).
     #[arg(long, conflicts_with = "speed")]
     pub lockstep: bool,
     /// Stop after this many simulated seconds [default: until Ctrl-C].
