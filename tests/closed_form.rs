@@ -47,8 +47,8 @@ fn record(f: &ScenarioFile) -> Vec<(f64, RefPoint, RefPoint)> {
 ///   e(t) = −v t e^{−t},  ė(t) = −v (1 − t) e^{−t},  ξ̈_d = ë(t) = v (2 − t) e^{−t}.
 ///
 /// The plan is integrated by RK4 at dt = 1 ms on a time scale of 1 s: a global error of
-/// order dt⁴ ≈ 1e-12 relative. The bound 1e-9 m (and m/s, m/s²) is three orders above
-/// that and far below any wrong constant (c₂ = 2.2 changes e(1) by ≈ 7e-3 m).
+/// order dt⁴ ≈ 1e-12 relative (measured: 2.5e-14 m). The bound 1e-11 m (and m/s,
+/// m/s²) is far below any wrong constant (c₂ = 2.2 changes e(1) by 0.023 m per m/s of v).
 #[test]
 fn line_reference_plan_lags_by_minus_v_t_exp_minus_t() {
     let v = Vec3::new(1.0, 0.5, -0.25);
@@ -74,7 +74,7 @@ fn line_reference_plan_lags_by_minus_v_t_exp_minus_t() {
         worst[1],
         worst[2]
     );
-    assert!(worst.iter().all(|w| *w < 1e-9), "{worst:?}");
+    assert!(worst.iter().all(|w| *w < 1e-11), "{worst:?}");
     // at a few times, the numbers themselves (e(1) = −v/e: the largest lag)
     for (t, want) in [
         (0.5, 0.5 * (-0.5f64).exp()),
