@@ -76,7 +76,7 @@ fn results_encounter_tables_match_a_fresh_run() {
 }
 
 #[test]
-fn a_readme_without_encounter_blocks_is_refused_before_anything_runs() {
+fn a_file_without_encounter_blocks_is_refused_before_anything_runs() {
     let dir = tempfile::tempdir().expect("tempdir");
     let file = dir.path().join("notes.md");
     std::fs::write(&file, "no blocks\n").unwrap();

@@ -371,7 +371,7 @@ fn keep_right_flies_paper_43_no_worse_than_head_on() {
 }
 
 #[test]
-fn the_issues_two_cases_pass_with_the_default_rule() {
+fn the_deadlock_and_capture_cases_pass_with_the_default_rule() {
     // the head-on swap and the 90° crossing as shipped, no rule set: the default
     // (keep-right) neither deadlocks nor is captured, and the pair passes (the encounter
     // closes); under `head-on` the first deadlocks and the second is captured (tests

@@ -282,7 +282,7 @@ fn detour_43_gets_everybody_round_without_a_stall() {
 /// distances ±0.005 m (two decimals printed), offsets left behind ±0.5 m, offsets back on
 /// the reference below 1e-9 m.
 #[test]
-fn planner_checks_match_the_readme_table() {
+fn planner_checks_match_the_results_table() {
     #[rustfmt::skip]
     let table: [(&str, bool, f64, f64, f64); 4] = [
         ("head-on", false, 98.8, 10.74, 101.0),

@@ -138,7 +138,7 @@ fn flown(file: &skyform::scenario::ScenarioFile) -> Vec<skyform::math::Vec3> {
 /// Tolerances: settling times ±2 ms (read at the 1 ms step), divergence times ±2 ms,
 /// steady errors ±0.05 mm (the table prints 0.1 mm), rotor demands ±0.1 %.
 #[test]
-fn rigid_body_numbers_match_the_readme() {
+fn rigid_body_numbers_match_the_results_table() {
     use skyform::control::{AttitudeLaw, FtsmcAttitude, FtsmcPosition, PositionLaw};
     let s = scenario("rigid-4.1.toml");
     let file = |name: &str| {

@@ -74,7 +74,7 @@ fn run(rule: Option<&str>) -> Totals {
 /// Tolerances: distances ±0.005 m and accelerations/offsets ±0.05 (docs/results.md prints
 /// two or three digits); counts exact (a changed count is a changed behaviour).
 #[test]
-fn swarm_numbers_match_the_readme() {
+fn swarm_numbers_match_the_results_table() {
     let close = |v: f64, want: f64, tol: f64, what: &str| {
         assert!(
             (v - want).abs() <= tol,
