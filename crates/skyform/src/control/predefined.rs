@@ -47,14 +47,6 @@ pub struct Sliding<R> {
     p: R,
 }
 
-impl<R: Copy> Sliding<R> {
-    /// The same errors with the sliding variable `s` computed elsewhere (bit for bit the
-    /// same S: the one-agent laws keep the [`super::Surface`] the estimator read).
-    pub fn with_s(self, s: V3<R>) -> Self {
-        Self { s, ..self }
-    }
-}
-
 impl PredefinedTime {
     /// The manifold whose reduced dynamics converge within `tc` seconds.
     pub fn new(tc: f64, alpha: f64, beta: f64, eta: f64, eps: f64) -> Self {
@@ -97,10 +89,22 @@ impl PredefinedTime {
     pub fn sliding<R: Real>(&self, e: V3<R>, e_dot: V3<R>) -> Sliding<R> {
         let n = e.norm();
         let psi = e.scale(power_gain(n, self.alpha, self.beta, self.eta) * self.k);
+        self.at(e, e_dot, e_dot.plus(&psi), n)
+    }
+
+    /// The same for a sliding variable `s` computed already (the one-agent laws keep the
+    /// [`super::Surface`] the estimator read): only ‖E‖ and the power Ψ̇ reuses.
+    #[inline(always)]
+    pub fn sliding_with<R: Real>(&self, e: V3<R>, e_dot: V3<R>, s: V3<R>) -> Sliding<R> {
+        self.at(e, e_dot, s, e.norm())
+    }
+
+    #[inline(always)]
+    fn at<R: Real>(&self, e: V3<R>, e_dot: V3<R>, s: V3<R>, n: R) -> Sliding<R> {
         Sliding {
             e,
             e_dot,
-            s: e_dot.plus(&psi),
+            s,
             n,
             p: self.power_at(n),
         }

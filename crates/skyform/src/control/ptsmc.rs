@@ -155,8 +155,9 @@ impl PositionControl for PtsmcPosition {
         f_hat: &Vec3,
     ) -> Vec3 {
         let law = self.law();
-        let sl = law.manifold.sliding(V3::from(s.e), V3::from(s.e_dot));
-        let sl = sl.with_s(s.s.into());
+        let sl = law
+            .manifold
+            .sliding_with(s.e.into(), s.e_dot.into(), s.s.into());
         law.control(
             model,
             &sl,
@@ -242,8 +243,9 @@ impl AttitudeControl for PtsmcAttitude {
 
     fn control(&self, s: &Surface, r: &AttitudeTarget) -> Vec3 {
         let law = self.law();
-        let sl = law.manifold.sliding(V3::from(s.e), V3::from(s.e_dot));
-        let sl = sl.with_s(s.s.into());
+        let sl = law
+            .manifold
+            .sliding_with(s.e.into(), s.e_dot.into(), s.s.into());
         law.control(&sl, &r.a_ddot.into()).into()
     }
 

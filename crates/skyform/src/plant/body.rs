@@ -59,9 +59,9 @@ impl BodyDynamics {
         }
     }
 
-    /// Collective thrust and body torque from the rotors' acting state `r`.
+    /// Collective thrust and body torque from the rotors' acting state `r` (the mixer).
     #[inline(always)]
-    fn wrench<R: Real>(&self, r: &[R; 4]) -> (R, V3<R>) {
+    pub fn wrench<R: Real>(&self, r: &[R; 4]) -> (R, V3<R>) {
         match &self.rotors {
             Rotors::Thrust {
                 arm: l,
@@ -233,10 +233,34 @@ mod tests {
                 );
                 let f = Vec3::new(0.1, -0.3, 0.2);
                 let want = match plant.as_rigid() {
-                    Some(rb) => nalgebra_derivative(p, |f| rb.mix(f), &x, &u.rotors, &f),
+                    Some(_) => {
+                        // the "+" mixer as nalgebra sums it
+                        let (l, k) = (p.arm, p.rotors.yaw_coefficient);
+                        let plus = |f: &[f64; 4]| {
+                            let tau = Vec3::new(
+                                l * (f[1] - f[3]),
+                                l * (f[2] - f[0]),
+                                k * (f[0] - f[1] + f[2] - f[3]),
+                            );
+                            (f.iter().sum(), tau)
+                        };
+                        nalgebra_derivative(p, plus, &x, &u.rotors, &f)
+                    }
                     None => {
-                        let m = crate::plant::rotor::mixer_of(p).expect("mixer");
-                        let th = |w: &[f64; 4]| m.mix(&w.map(|w| speeds * w * w));
+                        // A = [[1, …], [y_i], [−x_i], [κ d_i]] by nalgebra's product
+                        let pos = crate::plant::rotor::rotor_positions(p);
+                        let r = &p.rotors;
+                        let kappa = r.moment_coefficient / r.thrust_coefficient;
+                        let a = nalgebra::Matrix4::from_fn(|i, j| match i {
+                            0 => 1.0,
+                            1 => pos[j][1],
+                            2 => -pos[j][0],
+                            _ => kappa * r.directions[j],
+                        });
+                        let th = |w: &[f64; 4]| {
+                            let y = a * nalgebra::Vector4::from(w.map(|w| speeds * w * w));
+                            (y[0], Vec3::new(y[1], y[2], y[3]))
+                        };
                         nalgebra_derivative(p, th, &x, &u.rotors, &f)
                     }
                 };

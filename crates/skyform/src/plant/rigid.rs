@@ -188,18 +188,11 @@ impl RigidQuadrotor {
         [a - c + d, a + b - d, a + c + d, a - b - d]
     }
 
-    /// Total thrust and body torque produced by rotor thrusts `f` (the mixer).
+    /// Total thrust and body torque produced by rotor thrusts `f` (the mixer,
+    /// [`BodyDynamics::wrench`]).
     pub fn mix(&self, f: &[f64; 4]) -> (f64, Vec3) {
-        let l = self.params.arm;
-        let k = self.rotors().yaw_coefficient;
-        (
-            f.iter().sum(),
-            Vec3::new(
-                l * (f[1] - f[3]),
-                l * (f[2] - f[0]),
-                k * (f[0] - f[1] + f[2] - f[3]),
-            ),
-        )
+        let (t, tau) = self.dynamics().wrench(f);
+        (t, tau.into())
     }
 }
 
