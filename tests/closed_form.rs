@@ -4,7 +4,6 @@
 use crate::common::simulate;
 use skyform::math::Vec3;
 use skyform::metrics::{Bounds, FormationMetrics, MetricsConfig, MetricsObserver, RunSummary};
-use skyform::planner::VfMode;
 use skyform::plant::Kinematics;
 use skyform::reference::RefPoint;
 use skyform::scenario::{Scenario, ScenarioFile};
@@ -177,28 +176,15 @@ fn formation(s: &RunSummary, agent: usize) -> FormationMetrics {
 /// A synthetic sample: agent `agent` flown at `position`, planning `desired`, with
 /// reference `reference`; everything else zero.
 fn sample(agent: usize, position: Vec3, reference: RefPoint, desired: RefPoint) -> Sample {
-    let z = Vec3::zeros();
     Sample {
         agent,
         kin: Kinematics::at_rest(position),
         reference,
         desired,
         e: position - desired.p,
-        s: z,
         u: Vec3::new(0.0, 0.0, 9.81),
         thrust: 1.1 * 9.81,
-        attitude_cmd: z,
-        attitude_ref: z,
-        attitude_err: z,
-        tau: z,
-        disturbance: z,
-        f_hat: z,
-        weight_max: 0.0,
-        guarded: false,
-        infeasible: false,
-        rotor_demand: 0.0,
-        rotor_clamped: false,
-        vf: VfMode::default(),
+        ..Sample::blank()
     }
 }
 

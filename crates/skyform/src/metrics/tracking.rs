@@ -468,7 +468,7 @@ mod tests {
                     .map(|i| {
                         let decay = (-(t * 40.0 * (i % 4) as f64)).exp();
                         let mut r = |s: f64| rng.random_range(-s..s) * decay;
-                        let mut s = crate::sim::blank_sample();
+                        let mut s = crate::sim::Sample::blank();
                         s.agent = i;
                         s.e = Vec3::new(r(0.1), r(0.02), r(0.5));
                         s.attitude_err = Vec3::new(r(0.1), r(0.1), r(0.001));

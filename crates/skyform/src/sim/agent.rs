@@ -51,34 +51,6 @@ pub(super) fn put(x: &mut [f64], i: usize, v: &Vec3) {
     x[i..i + 3].copy_from_slice(v.as_slice());
 }
 
-/// A sample of zeros (the buffers before the first evaluation; tests).
-pub(crate) fn blank_sample() -> Sample {
-    let z = Vec3::zeros();
-    let r = RefPoint { p: z, v: z, a: z };
-    Sample {
-        agent: 0,
-        kin: Kinematics::at_rest(z),
-        reference: r,
-        desired: r,
-        e: z,
-        s: z,
-        u: z,
-        thrust: 0.0,
-        attitude_cmd: z,
-        attitude_ref: z,
-        attitude_err: z,
-        tau: z,
-        disturbance: z,
-        f_hat: z,
-        weight_max: 0.0,
-        guarded: false,
-        infeasible: false,
-        rotor_demand: 0.0,
-        rotor_clamped: false,
-        vf: VfMode::default(),
-    }
-}
-
 pub(super) fn non_finite(v: &Vec3) -> Option<f64> {
     v.iter().copied().find(|x| !x.is_finite())
 }

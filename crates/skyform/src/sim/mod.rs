@@ -18,8 +18,6 @@ pub mod rk4;
 pub mod stepped;
 mod world;
 
-#[cfg(test)]
-pub(crate) use agent::blank_sample;
 pub use executor::{run, Observer, Outcome, SimError, StepView};
 pub use external::External;
 pub use world::World;
@@ -244,4 +242,35 @@ pub struct Sample {
     pub rotor_clamped: bool,
     /// Virtual forces active over the coming step.
     pub vf: VfMode,
+}
+
+impl Sample {
+    /// A sample of zeros, agent 0 at rest at the origin (the buffers before the first
+    /// evaluation; synthetic samples in tests).
+    pub fn blank() -> Self {
+        let z = Vec3::zeros();
+        let r = RefPoint { p: z, v: z, a: z };
+        Sample {
+            agent: 0,
+            kin: Kinematics::at_rest(z),
+            reference: r,
+            desired: r,
+            e: z,
+            s: z,
+            u: z,
+            thrust: 0.0,
+            attitude_cmd: z,
+            attitude_ref: z,
+            attitude_err: z,
+            tau: z,
+            disturbance: z,
+            f_hat: z,
+            weight_max: 0.0,
+            guarded: false,
+            infeasible: false,
+            rotor_demand: 0.0,
+            rotor_clamped: false,
+            vf: VfMode::default(),
+        }
+    }
 }

@@ -2,7 +2,7 @@
 //! the two phases of a step — [`World::evaluate`] (the control chain, from the state at
 //! the start of the step) and [`World::advance`] (one RK4 step under zero-order hold).
 
-use super::agent::{advance_agent, blank_sample, evaluate_agent, put, v3, Held, Layout};
+use super::agent::{advance_agent, evaluate_agent, put, v3, Held, Layout};
 use super::batched::{self, Batched, Isa, L};
 use super::{Divergence, External, Kernel, Sample, Scratch, WorldSetup};
 use crate::control::FilterStart;
@@ -100,7 +100,7 @@ impl World {
             step: 0,
             held: vec![Held::default(); n],
             drive: vec![0.0; n * nodes.max(1)],
-            samples: vec![blank_sample(); n],
+            samples: vec![Sample::blank(); n],
             scratch: Scratch::new(layout.dim),
             planned: vec![Vec3::zeros(); n],
             planned_v: vec![Vec3::zeros(); n],
