@@ -277,3 +277,61 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod lane_tests {
+    use super::*;
+    use crate::math::lanes::F;
+    use crate::plant::presets::Preset;
+    use crate::plant::{Actuation, Kinematics, Plant, RotorSpeedQuadrotor};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The rotor-speed body in lanes (as the batched kernel steps it) gives each lane the
+    /// one-agent derivative's bits, on every preset.
+    #[test]
+    fn rotor_speed_lanes_give_the_one_agent_bits() {
+        let mut r = ChaCha8Rng::seed_from_u64(12);
+        for preset in [Preset::Crazyflie, Preset::Hummingbird, Preset::Px4Quadx] {
+            let plant = RotorSpeedQuadrotor::new(preset.params());
+            let body = plant.body().expect("a rigid body");
+            let mut xs = [[0.0; DIM]; 8];
+            let mut cmds = [[0.0; 4]; 8];
+            for k in 0..8 {
+                let mut v = |s: f64| Vec3::from_fn(|_, _| r.random_range(-s..s));
+                let kin = Kinematics {
+                    position: v(5.0),
+                    velocity: v(3.0),
+                    attitude: v(1.0),
+                    attitude_rate: v(3.0),
+                };
+                plant.init(&kin, &mut xs[k]);
+                xs[k][13] *= 1.1;
+                cmds[k] = plant.hold(&xs[k], &Actuation::new(5.0, v(2.0))).rotors;
+            }
+            let x: Vec<F<8>> = (0..DIM)
+                .map(|i| F(std::array::from_fn(|k| xs[k][i])))
+                .collect();
+            let cmd: [F<8>; 4] = std::array::from_fn(|j| F(std::array::from_fn(|k| cmds[k][j])));
+            let f = V3::splat(&Vec3::new(0.1, -0.2, 0.3));
+            let mut dx = vec![F::<8>::zero(); DIM];
+            body.derivative(&x, &cmd, &f, &mut dx);
+            for k in 0..8 {
+                let mut want = [0.0; DIM];
+                body.derivative(
+                    &xs[k],
+                    &cmds[k],
+                    &Vec3::new(0.1, -0.2, 0.3).into(),
+                    &mut want,
+                );
+                for i in 0..DIM {
+                    assert_eq!(
+                        dx[i].0[k].to_bits(),
+                        want[i].to_bits(),
+                        "{preset:?} lane {k} entry {i}"
+                    );
+                }
+            }
+        }
+    }
+}
