@@ -18,6 +18,7 @@ mod paper42;
 mod paper43;
 mod reliability;
 mod rigid;
+mod rotorpy_live;
 mod serve;
 mod swarm;
 mod view;

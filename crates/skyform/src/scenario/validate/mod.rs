@@ -6,6 +6,7 @@ mod controller;
 use super::{ScenarioFile, MAX_AGENTS, MAX_STEPS};
 use crate::disturbance::DisturbanceTerm;
 use crate::reference::Reference;
+use crate::sim::IntegratorKind;
 use controller::check_controller;
 use std::fmt;
 
@@ -236,13 +237,20 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     c.non_negative("vehicle.mismatch.drag", v.mismatch.drag, "");
     let r = &v.rotors;
     c.positive("vehicle.rotors.yaw_coefficient", r.yaw_coefficient, "m");
-    // RK4 on ḟ = (f_cmd − f)/τ_m is stable and meaningful only for τ_m ≥ dt
+    // one RK4 step of ḟ = (f_cmd − f)/τ_m per dt is stable and meaningful only for τ_m ≥ dt;
+    // dopri5 adapts its sub-steps to the lag, so any τ_m > 0 is integrated accurately
     let (tm, dt) = (r.time_constant, f.simulation.dt);
-    if !(tm == 0.0 || (tm.is_finite() && tm >= dt)) {
-        c.push(
+    match f.simulation.integrator {
+        IntegratorKind::Rk4 if !(tm == 0.0 || (tm.is_finite() && tm >= dt)) => c.push(
             "vehicle.rotors.time_constant",
-            format!("= {tm} s is out of range; allowed 0 (no lag) or [{dt}, inf) s (at least simulation.dt)"),
-        );
+            format!(
+                "= {tm} s is out of range; allowed 0 (no lag) or [{dt}, inf) s (at least \
+                 simulation.dt with integrator = \"rk4\"; integrator = \"dopri5\" takes any \
+                 lag > 0)"
+            ),
+        ),
+        IntegratorKind::Dopri5 => c.non_negative("vehicle.rotors.time_constant", tm, "s"),
+        IntegratorKind::Rk4 => {}
     }
     if let Some(lo) = r.min_thrust {
         c.finite("vehicle.rotors.min_thrust", lo, "N");
