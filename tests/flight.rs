@@ -175,6 +175,12 @@ fn bad_airframe_input_exits_2_naming_field_and_range() {
         "[vehicle]\npreset = \"hummingbird\"\n[vehicle.rotors]\ntime_constant = -0.01\n",
         &["vehicle.rotors.time_constant", "-0.01", "allowed 0"],
     );
+    // hummingbird's τ_m = 5 ms under one RK4 step of 10 ms: refused, and the fix named
+    // (dopri5 takes it: tests/rotorpy_live.rs flies exactly this)
+    bad(
+        "[simulation]\ndt = 0.01\n[vehicle]\npreset = \"hummingbird\"\n",
+        &["vehicle.rotors.time_constant", "0.005", "[0.01, inf)", "dopri5"],
+    );
     bad(
         "[vehicle]\nmodel = \"rotor-speed\"\n[vehicle.rotors]\nthrust_coefficient = 0.0\n",
         &["vehicle.rotors.thrust_coefficient", "(0, inf)"],
