@@ -179,7 +179,12 @@ fn bad_airframe_input_exits_2_naming_field_and_range() {
     // (dopri5 takes it: tests/rotorpy_live.rs flies exactly this)
     bad(
         "[simulation]\ndt = 0.01\n[vehicle]\npreset = \"hummingbird\"\n",
-        &["vehicle.rotors.time_constant", "0.005", "[0.01, inf)", "dopri5"],
+        &[
+            "vehicle.rotors.time_constant",
+            "0.005",
+            "[0.01, inf)",
+            "dopri5",
+        ],
     );
     bad(
         "[vehicle]\nmodel = \"rotor-speed\"\n[vehicle.rotors]\nthrust_coefficient = 0.0\n",
@@ -347,30 +352,36 @@ fn fly_file(f: &skyform::scenario::ScenarioFile, t_after: f64) -> (Option<f64>, 
     (None, emax, frac, clipped as f64 / after.max(1) as f64)
 }
 
+/// Every baseline variant of the flight files, pinned at the precision it is printed
+/// (deterministic runs: RK4 at 1 ms, the files' seeded Dryden wind). `None` = completes with
+/// that max per-axis |e| after 2 s (m, ± 5e-5); `Some(t)` = diverges at t (s, ± 5e-4).
 #[test]
-fn flight_scenarios_se3_flies_every_preset_and_the_paper_law_does_not() {
-    for name in ["crazyflie", "hummingbird", "px4-quadx"] {
-        let file = format!("flight-{name}.toml");
-        for variant in ["paper", "se3", "ftsmc"] {
-            let (div, e, frac, share) = fly(&file, variant, 2.0);
-            eprintln!(
-                "{name} {variant}: diverged {div:?}, max |e| after 2 s {e:.4} m, \
-                 peak demand {frac:.2} ω_max, clipped {:.1} % of steps after 1 s",
-                100.0 * share
-            );
-            if variant == "se3" {
-                // measured 0.054 / 0.100 / 0.030 m in the Dryden wind of the files (RMS
-                // ≈ 0.65 m/s): SE(3) has no integral action against the mean wind's drag;
-                // 0.15 m fails a controller that loses the helix
-                assert!(div.is_none(), "{name} se3 diverged at {div:?}");
-                assert!(e < 0.15, "{name} se3: {e} m");
-            }
-        }
-        // the paper's PTSMC on a heavy-lag, rotor-limited airframe: diverges (measured
-        // 0.21 s hummingbird, 0.33 s px4-quadx)
-        if name != "crazyflie" {
-            let (div, ..) = fly(&file, "paper", 2.0);
-            assert!(div.is_some_and(|t| t < 1.0), "{name} paper: {div:?}");
+fn flight_scenarios_every_baseline_variant_pinned() {
+    const MEASURED: [(&str, &str, Option<f64>, f64); 9] = [
+        // the paper's PTSMC: on the crazyflie it is not stopped by the 1 km divergence
+        // limit but ends ≈ 600 m off the helix (a runaway that "completes")
+        ("crazyflie", "paper", None, 598.9568),
+        ("crazyflie", "se3", None, 0.0535),
+        ("crazyflie", "ftsmc", Some(0.968), 0.0),
+        ("hummingbird", "paper", Some(0.211), 0.0),
+        ("hummingbird", "se3", None, 0.0996),
+        ("hummingbird", "ftsmc", Some(0.174), 0.0),
+        ("px4-quadx", "paper", Some(0.325), 0.0),
+        // SE(3) has no integral action against the mean wind's drag: 3-10 cm
+        ("px4-quadx", "se3", None, 0.0300),
+        ("px4-quadx", "ftsmc", Some(1.001), 0.0),
+    ];
+    for (name, variant, div_at, e_at) in MEASURED {
+        let (div, e, frac, share) = fly(&format!("flight-{name}.toml"), variant, 2.0);
+        eprintln!(
+            "{name} {variant}: diverged {div:?}, max |e| after 2 s {e:.4} m, \
+             peak demand {frac:.2} ω_max, clipped {:.1} % of steps after 1 s",
+            100.0 * share
+        );
+        match (div, div_at) {
+            (Some(t), Some(at)) => assert!((t - at).abs() < 5e-4, "{name} {variant}: {t} s"),
+            (None, None) => assert!((e - e_at).abs() < 5e-5, "{name} {variant}: {e} m"),
+            _ => panic!("{name} {variant}: diverged {div:?}, measured {div_at:?}"),
         }
     }
 }
@@ -382,8 +393,8 @@ fn flight_scenarios_se3_flies_every_preset_and_the_paper_law_does_not() {
 fn skyform_design_flies_every_preset_within_2_cm() {
     // measured (RK4 at 1 ms, 20 s): max |e| after the bound T_c1 + T_c2 = 6 s
     for (name, measured) in [
-        ("crazyflie", 0.00354),
-        ("hummingbird", 0.00581),
+        ("crazyflie", 0.003541),
+        ("hummingbird", 0.005807),
         ("px4-quadx", 0.000553),
     ] {
         let (div, e, frac, share) = fly(&format!("flight-{name}.toml"), "skyform", 6.0);
@@ -393,13 +404,10 @@ fn skyform_design_flies_every_preset_within_2_cm() {
             100.0 * share
         );
         assert!(div.is_none(), "{name} diverged at {div:?}");
-        // the target is 2 cm; the pin is the measured number ± 20 % (the run is
-        // deterministic: a change of design or plant moves it by more)
+        // the target is 2 cm; the pin is the measured number at its printed precision
+        // (the run is deterministic)
         assert!(e <= 0.02, "{name}: {e} m > 2 cm");
-        assert!(
-            (e - measured).abs() <= 0.2 * measured,
-            "{name}: {e} m vs {measured} m"
-        );
+        assert!((e - measured).abs() < 5e-7, "{name}: {e} m vs {measured} m");
         assert!(
             frac < 1.0 && share == 0.0,
             "{name}: demand {frac}, clipped {share}"
@@ -463,20 +471,88 @@ fn skyform_ingredients_each_measured() {
             got.insert((name, off), r);
         }
     }
-    // the measured effects docs/flight.md reports from the §4.1 start (each would fail if
-    // the ingredient did nothing): the paper's Euler attitude PTSMC with the command filter
-    // instead of the SO(3) loop loses the crazyflie (5.17 s); without the integrator the
-    // hummingbird's wind error doubles (0.0058 → 0.0126 m); without the governor the
-    // px4-quadx ends 0.0132 m off (0.0006 m) and clips rotors on 2.2 % of the steps
-    assert!(got[&("crazyflie", "SO(3) attitude")].0.is_some());
-    assert!(got[&("hummingbird", "integrator")].1 > 1.5 * got[&("hummingbird", "none")].1);
-    let g = got[&("px4-quadx", "governor")];
-    assert!(
-        g.1 > 10.0 * got[&("px4-quadx", "none")].1 && g.3 > 0.0,
-        "{g:?}"
-    );
-    for name in ["crazyflie", "hummingbird", "px4-quadx"] {
-        assert!(got[&(name, "none")].1 <= 0.02);
+    // docs/flight.md's table, every cell at its printed precision: max |e| after 6 s (m,
+    // ± 5e-5), peak demand (ω_max, ± 0.005), clipped share (%, ± 0.05); or the divergence
+    // time (s, ± 0.005). Each effect it reports would fail here if the ingredient did
+    // nothing: the paper's Euler attitude PTSMC loses the crazyflie (5.17 s); without the
+    // integrator the hummingbird's wind error doubles; without the governor the px4-quadx
+    // ends 13 mm off and clips rotors.
+    type Cell = (Option<f64>, f64, f64, f64);
+    let table: [(&str, [Cell; 3]); 7] = [
+        (
+            "none",
+            [
+                (None, 0.0035, 0.74, 0.0),
+                (None, 0.0058, 0.33, 0.0),
+                (None, 0.0006, 0.72, 0.0),
+            ],
+        ),
+        (
+            "linear zones",
+            [
+                (None, 0.0045, 0.75, 0.0),
+                (None, 0.0046, 0.34, 0.0),
+                (None, 0.0038, 0.92, 0.0),
+            ],
+        ),
+        (
+            "limit",
+            [
+                (None, 0.0035, 0.74, 0.0),
+                (None, 0.0058, 0.33, 0.0),
+                (None, 0.0006, 0.72, 0.0),
+            ],
+        ),
+        (
+            "governor",
+            [
+                (None, 0.0073, 0.75, 0.0),
+                (None, 0.0062, 0.34, 0.0),
+                (None, 0.0132, 2.37, 2.2),
+            ],
+        ),
+        (
+            "prioritised allocation",
+            [
+                (None, 0.0035, 0.74, 0.0),
+                (None, 0.0058, 0.33, 0.0),
+                (None, 0.0006, 0.72, 0.0),
+            ],
+        ),
+        (
+            "SO(3) attitude",
+            [
+                (Some(5.17), 0.0, 0.0, 0.0),
+                (None, 0.0058, 0.33, 0.0),
+                (None, 0.0003, 0.79, 0.0),
+            ],
+        ),
+        (
+            "integrator",
+            [
+                (None, 0.0071, 0.74, 0.0),
+                (None, 0.0126, 0.33, 0.0),
+                (None, 0.0008, 0.72, 0.0),
+            ],
+        ),
+    ];
+    for (off, row) in table {
+        for (name, want) in ["crazyflie", "hummingbird", "px4-quadx"]
+            .into_iter()
+            .zip(row)
+        {
+            let (div, e, frac, share) = got[&(name, off)];
+            match (div, want.0) {
+                (Some(t), Some(at)) => assert!((t - at).abs() < 5e-3, "{name} {off}: {t} s"),
+                (None, None) => assert!(
+                    (e - want.1).abs() < 5e-5
+                        && (frac - want.2).abs() < 5e-3
+                        && (100.0 * share - want.3).abs() < 0.05,
+                    "{name} {off}: {e} m, {frac} ω_max, {share} clipped; table {want:?}"
+                ),
+                _ => panic!("{name} {off}: diverged {div:?}, table {:?}", want.0),
+            }
+        }
     }
 }
 
@@ -500,41 +576,86 @@ fn bad_skyform_design_input_exits_2_naming_field_and_range() {
     );
 }
 
-/// The skyform design's Monte Carlo on the files' `[montecarlo]` draws (initial error up to
-/// 10 m, mass ±20 %, inertia ±30 %, τ_m ±50 %, wind seed), a small slice of the 1 000-sample
-/// certificate that docs/flight.md reports (`skyform montecarlo scenarios/flight-<preset>.toml`):
-/// the first 40 samples of seed 13 per preset. Measured: 40/40 complete and 40/40 settle
-/// (2 cm) within the 6 s bound on every preset; the bound asserted is the 95 %
-/// target (38 of 40), so one or two misses would still pass and three would not.
+/// P(X ≤ k) and P(X ≥ k) for X ~ Binomial(n, p): the two tails of an observed count.
+fn binomial_tails(n: u32, p: f64, k: u32) -> (f64, f64) {
+    let pmf = |i: u32| {
+        let ln_choose: f64 = (1..=i).map(|j| ((n - i + j) as f64 / j as f64).ln()).sum();
+        (ln_choose + i as f64 * p.ln() + (n - i) as f64 * (1.0 - p).ln()).exp()
+    };
+    let pmf = |i: u32| match (p, i) {
+        (p, 0) if p <= 0.0 => 1.0,
+        (p, i) if p >= 1.0 && i == n => 1.0,
+        (p, _) if p <= 0.0 || p >= 1.0 => 0.0,
+        _ => pmf(i),
+    };
+    ((0..=k).map(pmf).sum(), (k..=n).map(pmf).sum())
+}
+
+/// Every variant's Monte Carlo on the files' `[montecarlo]` draws (initial error up to
+/// 10 m, mass ±20 %, inertia ±30 %, τ_m ±50 %, wind seed, each variant at its own bound):
+/// the first 40 samples of seed 13 per preset, a slice of the 1 000-sample certificate
+/// docs/flight.md reports (`skyform montecarlo scenarios/flight-<preset>.toml`). Two checks:
+/// the counts are pinned exactly (deterministic), and each is a plausible draw of 40 from
+/// the documented 1 000-sample rate (both binomial tails ≥ 0.1 %), so the slice and the
+/// certificate cannot drift apart.
 #[test]
-fn skyform_design_monte_carlo_slice() {
+fn every_variant_monte_carlo_slice() {
     use skyform::montecarlo::{checked_draw, fly as fly_sample, spec_for, Drawer};
-    for name in ["crazyflie", "hummingbird", "px4-quadx"] {
+    // (preset, variant, completed of 40, within the bound of 40, docs' 1 000-sample rates)
+    const MEASURED: [(&str, &str, u32, u32, f64, f64); 12] = [
+        ("crazyflie", "skyform", 40, 40, 1.0, 1.0),
+        ("crazyflie", "se3", SE3[0].0, SE3[0].1, 0.466, 0.0),
+        ("crazyflie", "paper", PAPER[0].0, PAPER[0].1, 0.869, 0.0),
+        ("crazyflie", "ftsmc", FTSMC[0].0, FTSMC[0].1, 0.333, 0.001),
+        ("hummingbird", "skyform", 40, 40, 1.0, 1.0),
+        ("hummingbird", "se3", SE3[1].0, SE3[1].1, 0.634, 0.0),
+        ("hummingbird", "paper", PAPER[1].0, PAPER[1].1, 0.002, 0.002),
+        ("hummingbird", "ftsmc", FTSMC[1].0, FTSMC[1].1, 0.110, 0.015),
+        ("px4-quadx", "skyform", 40, 40, 1.0, 1.0),
+        ("px4-quadx", "se3", SE3[2].0, SE3[2].1, 0.436, 0.012),
+        ("px4-quadx", "paper", PAPER[2].0, PAPER[2].1, 0.001, 0.0),
+        ("px4-quadx", "ftsmc", FTSMC[2].0, FTSMC[2].1, 0.0, 0.0),
+    ];
+    const SE3: [(u32, u32); 3] = [(22, 0), (31, 0), (22, 1)];
+    const PAPER: [(u32, u32); 3] = [(33, 0), (1, 1), (0, 0)];
+    const FTSMC: [(u32, u32); 3] = [(16, 0), (8, 0), (0, 0)];
+    let mut bad = Vec::new();
+    for (name, variant, done_at, within_at, p_done, p_within) in MEASURED {
         let s = crate::common::scenario(&format!("flight-{name}.toml"));
         let spec = spec_for(&s, None, Some(40)).expect("montecarlo table");
-        let v = s.variants.iter().find(|v| v.name == "skyform").unwrap();
+        let v = s.variants.iter().find(|v| v.name == variant).unwrap();
         let drawer = Drawer::new(&spec, &v.file);
         let (mut done, mut within) = (0, 0);
         for i in 0..40 {
-            let (_, f) = checked_draw(&drawer, "skyform", spec.seed, i).expect("valid draw");
+            let (_, f) = checked_draw(&drawer, variant, spec.seed, i).expect("valid draw");
             let flight = fly_sample(&f, &mut []).expect("runs");
             done += flight.divergence.is_none() as u32;
             within += flight.within_bound() as u32;
         }
-        eprintln!("{name}: {done}/40 complete, {within}/40 within the bound");
-        assert!(done == 40, "{name}: {done}/40 completed (measured 40)");
-        assert!(
-            within >= 38,
-            "{name}: {within}/40 within the bound (measured 40)"
-        );
+        eprintln!("{name} {variant}: {done}/40 complete, {within}/40 within the bound");
+        if (done, within) != (done_at, within_at) {
+            bad.push(format!(
+                "{name} {variant}: {done}, {within} (pinned {done_at}, {within_at})"
+            ));
+        }
+        for (k, p, what) in [(done, p_done, "completed"), (within, p_within, "within")] {
+            let (lo, hi) = binomial_tails(40, p, k);
+            if lo < 1e-3 || hi < 1e-3 {
+                bad.push(format!(
+                    "{name} {variant}: {k}/40 {what} against the documented {p}"
+                ));
+            }
+        }
     }
+    assert!(bad.is_empty(), "{bad:#?}");
 }
 
 /// §4.3 on px4-quadx airframes (scenarios/flight-px4-quadx-4.3.toml), skyform's design:
 /// completes and no sphere is entered (target met); the leader's max |P − ξ_d| after the
 /// bound is 0.39 m, not ≤ 0.05 m (target missed, docs/flight.md: the detour plan's Γ
 /// switches between ±2 m/s² every ≈ 0.3 s after the first obstacle and the airframe's
-/// tilt and rotor limits cannot follow). The pin is the measured number ± 10 %.
+/// tilt and rotor limits cannot follow). The pin is the measured number at its printed
+/// precision (0.3896 m).
 #[test]
 fn px4_quadx_43_completes_outside_the_spheres() {
     let s = crate::common::scenario("flight-px4-quadx-4.3.toml");
@@ -556,5 +677,8 @@ fn px4_quadx_43_completes_outside_the_spheres() {
     }
     let e = sum.agents[0].max_position_error_after_bound();
     eprintln!("leader max |P - xi_d| after the bound: {e} m");
-    assert!((e - 0.39).abs() <= 0.039, "leader: {e} m (measured 0.39 m)");
+    assert!(
+        (e - 0.3896).abs() < 5e-5,
+        "leader: {e} m (measured 0.3896 m)"
+    );
 }
