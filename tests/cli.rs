@@ -149,6 +149,20 @@ fn bad_scenarios_exit_2_with_field_and_range_and_write_nothing() {
     );
     bad("[vehicle]\nmasss = 1.0\n", &["masss", "unknown field"]);
     bad("[simulation\n", &["line 1"]);
+    // the link between the agents (docs/scenarios.md `[communication]`)
+    let link = "[simulation]\nduration = 2.0\n[formation]\noffsets = [[3.0, 0.0, 0.0]]\n[planner]\n[communication]\n";
+    bad(
+        &format!("{link}rate = 0.0\n"),
+        &["communication.rate", "= 0 Hz"],
+    );
+    bad(
+        &format!("{link}latency = 5.0\n"),
+        &["communication.latency", "[0, 2) s"],
+    );
+    bad(
+        &format!("{link}topology = {{ edges = [[0, 7]] }}\n"),
+        &["communication.topology.edges[0][1]", "= 7 names no agent"],
+    );
 }
 
 #[test]

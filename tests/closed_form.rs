@@ -216,6 +216,7 @@ fn metrics(cfg: MetricsConfig, steps: usize, at: impl Fn(usize) -> Vec<Sample>) 
             t: k as f64 * DT,
             dt: DT,
             samples: &samples,
+            link: None,
         };
         m.observe(&view).expect("observes");
     }

@@ -8,10 +8,12 @@
 //! [`reference`] → [`planner`] (APF with virtual force) → [`control`] (position PTSMC
 //! with the [`estimator`] of f_z, thrust and attitude extraction, command filter,
 //! attitude PTSMC) → [`plant`] → [`sim`] (RK4 with zero-order hold, executor and
-//! observers). [`metrics`] turns a run into numbers, [`montecarlo`] draws and judges
+//! observers); [`communication`] carries the agents' states to each other's planners
+//! (ideal unless a scenario has `[communication]`). [`metrics`] turns a run into numbers, [`montecarlo`] draws and judges
 //! random samples of a scenario, [`scenario`] parses and validates
 //! scenario files (from text: the crate does no I/O).
 
+pub mod communication;
 pub mod control;
 pub mod disturbance;
 pub mod estimator;

@@ -222,6 +222,9 @@ pub struct RunSummary {
     pub safety_distance: Option<f64>,
     /// [skyform] Every inter-agent encounter (`null`-free, empty without a planner).
     pub encounters: Vec<Encounter>,
+    /// [skyform] Message counts and ages with `[communication]` (absent with the ideal link).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub communication: Option<crate::communication::CommunicationMetrics>,
 }
 
 impl AgentMetrics {
@@ -306,6 +309,7 @@ pub struct MetricsObserver {
     safety: f64,
     encounters: encounter::EncounterTracker,
     tracks: Vec<encounter::Track>,
+    link: Option<crate::communication::CommunicationMetrics>,
 }
 
 impl MetricsObserver {
@@ -339,6 +343,7 @@ impl MetricsObserver {
             safety: cfg.safety_distance_for(crate::plant::VehicleParams::default().arm),
             encounters: Default::default(),
             tracks: Vec::new(),
+            link: None,
         }
     }
 
@@ -468,9 +473,15 @@ impl Observer for MetricsObserver {
                 }
                 self.encounters
                     .see(t, i as usize, j as usize, d, &self.tracks);
+                if let Some(net) = step.link {
+                    let (i, j) = (i as usize, j as usize);
+                    let ages = [net.age(i, j), net.age(j, i)];
+                    self.encounters.see_messages(i, j, ages, net.stale_after());
+                }
             }
             self.encounters.close_stale(t, &self.tracks, self.safety);
         }
+        self.link = step.link.map(crate::communication::Network::metrics);
         Ok(())
     }
 
@@ -512,6 +523,7 @@ impl Observer for MetricsObserver {
             vf_activations: std::mem::take(&mut self.activations),
             safety_distance: self.obstacles.as_ref().map(|_| self.safety),
             encounters: std::mem::take(&mut self.encounters).finish(&self.tracks, self.safety),
+            communication: self.link,
         });
         Ok(())
     }

@@ -287,6 +287,7 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
             t,
             dt,
             samples: world.samples(),
+            link: world.network(),
         };
         metrics.observe(&view).map_err(|e| anyhow!(e))?;
         recorder.observe(&view).map_err(|e| anyhow!(e))?;

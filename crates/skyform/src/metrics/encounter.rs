@@ -39,6 +39,29 @@ pub struct Encounter {
     pub delay: [f64; 2],
     /// Still open at the end of the run.
     pub open_at_end: bool,
+    /// [skyform] With `[communication]`: what each knew of the other during the
+    /// encounter (absent with the ideal link).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub messages: Option<EncounterMessages>,
+}
+
+/// What the two agents of an encounter knew of each other, per direction: index 0 is
+/// what agent i held of j, index 1 what j held of i.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EncounterMessages {
+    /// The oldest message held at any step of the encounter (s; `null`: none received).
+    pub max_age: [Option<f64>; 2],
+    /// Share of the encounter's steps at which the held message was stale (older than
+    /// `communication.stale_after`) or none had arrived.
+    pub stale_share: [f64; 2],
+}
+
+/// The running message counts of an open encounter.
+#[derive(Debug, Clone, Copy, Default)]
+struct MessageAcc {
+    steps: u64,
+    stale: [u64; 2],
+    max_age: [Option<f64>; 2],
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -48,6 +71,7 @@ struct Open {
     t_closest: f64,
     closest: f64,
     lag_start: [f64; 2],
+    messages: Option<MessageAcc>,
 }
 
 /// Tracks the open encounters of a run (pairs in ascending (i, j): deterministic).
@@ -83,11 +107,28 @@ impl EncounterTracker {
             t_closest: t,
             closest: d,
             lag_start: [track[i].lag, track[j].lag],
+            messages: None,
         });
         e.last_seen = t;
         if d < e.closest {
             e.closest = d;
             e.t_closest = t;
+        }
+    }
+
+    /// Records the ages (s) of the messages i holds of j and j of i at this step of the
+    /// open encounter (i, j), seen at this step; `stale_after` (s) is the age beyond
+    /// which a message is stale.
+    pub fn see_messages(&mut self, i: usize, j: usize, ages: [Option<f64>; 2], stale_after: f64) {
+        if let Some(e) = self.open.get_mut(&(i as u32, j as u32)) {
+            let m = e.messages.get_or_insert_with(MessageAcc::default);
+            m.steps += 1;
+            for (k, a) in ages.iter().enumerate() {
+                m.stale[k] += u64::from(a.is_none_or(|a| a > stale_after));
+                if let Some(a) = *a {
+                    m.max_age[k] = Some(m.max_age[k].map_or(a, |x| x.max(a)));
+                }
+            }
         }
     }
 
@@ -129,6 +170,10 @@ fn record((i, j): (u32, u32), e: &Open, track: &[Track], safety: f64, open: bool
             delay(&track[j], e.lag_start[1]),
         ],
         open_at_end: open,
+        messages: e.messages.map(|m| EncounterMessages {
+            max_age: m.max_age,
+            stale_share: m.stale.map(|k| k as f64 / m.steps.max(1) as f64),
+        }),
     }
 }
 

@@ -7,6 +7,7 @@ use super::cbf::{self, CbfParams};
 use super::grid::NeighbourGrid;
 use super::keep_right::{self, Gate, ObstacleSlide};
 use super::spheres::SphereIndex;
+use crate::communication::Network;
 use crate::math::{angle_between, norm, Vec3, V3};
 use crate::reference::RefPoint;
 use serde::{Deserialize, Serialize};
@@ -102,16 +103,34 @@ pub struct ApfParams {
     pub cbf: CbfParams,
 }
 
-/// The other agents' planned states, for the inter-agent terms: positions, velocities and
-/// the grid over the positions (cell = R_ς).
+/// The neighbours each agent knows, for the inter-agent terms: with an ideal link every
+/// other agent's planned state at this instant (positions, velocities and the grid over
+/// the positions, cell = R_ς); with `[communication]` what each agent has received.
 #[derive(Debug, Clone, Copy)]
 pub struct Neighbours<'a> {
-    /// Planned positions ξ_j, all agents.
+    /// Planned positions ξ_j, all agents (an agent's own is always known to it).
     pub p: &'a [Vec3],
     /// Planned velocities ξ̇_j, all agents.
     pub v: &'a [Vec3],
     /// Grid over `p` with cell R_ς.
     pub grid: &'a NeighbourGrid,
+    /// The received states (`None`: the ideal link, every agent reads `p` and `v`).
+    pub received: Option<&'a Network>,
+}
+
+impl Neighbours<'_> {
+    /// Calls `f(ξ_j, ξ̇_j)` for every neighbour j that agent i knows within `reach` of
+    /// its own plan: from the grid in its visiting order (ideal link), or from agent i's
+    /// received messages in ascending sender order.
+    #[inline(always)]
+    pub fn for_each(&self, i: usize, reach: f64, mut f: impl FnMut(&Vec3, &Vec3)) {
+        match self.received {
+            None => self
+                .grid
+                .for_each_neighbour(self.p, i, |j| f(&self.p[j], &self.v[j])),
+            Some(net) => net.for_each_known(i, &self.p[i], reach, f),
+        }
+    }
 }
 
 impl Default for ApfParams {
@@ -318,8 +337,8 @@ impl Apf {
         match vf.rule {
             VirtualForceRule::Cbf => {
                 let mut ks = Vec::new();
-                nb.grid.for_each_neighbour(nb.p, i, |j| {
-                    ks.push(self.params.cbf.constraint(p, v, &nb.p[j], &nb.v[j]));
+                nb.for_each(i, self.params.range, |q, w| {
+                    ks.push(self.params.cbf.constraint(p, v, q, w));
                 });
                 let nominal = attract + obstacle_push;
                 let obstacle = self.triggers(v, &attract, &obstacle_push, vf.beta_deg);
@@ -337,10 +356,10 @@ impl Apf {
             VirtualForceRule::KeepRight => {
                 let mut term = Vec3::zeros();
                 let mut lateral = false;
-                nb.grid.for_each_neighbour(nb.p, i, |j| {
-                    let push = self.pair_push(p, &nb.p[j]);
+                nb.for_each(i, self.params.range, |q, w| {
+                    let push = self.pair_push(p, q);
                     let iota = if vf.enabled {
-                        keep_right::lateral(p, v, &attract, &nb.p[j], &nb.v[j], &push, vf.gate)
+                        keep_right::lateral(p, v, &attract, q, w, &push, vf.gate)
                     } else {
                         Vec3::zeros()
                     };
@@ -355,8 +374,7 @@ impl Apf {
             }
             _ => {
                 let mut push = Vec3::zeros();
-                nb.grid
-                    .for_each_neighbour(nb.p, i, |j| push += self.pair_push(p, &nb.p[j]));
+                nb.for_each(i, self.params.range, |q, _| push += self.pair_push(p, q));
                 (push, self.mode(p, v, r, &push, &obstacle_push))
             }
         }

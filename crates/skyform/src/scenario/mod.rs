@@ -170,6 +170,9 @@ pub struct ScenarioFile {
     pub obstacles: Vec<Obstacle>,
     /// Formation.
     pub formation: FormationFile,
+    /// The link between the agents (absent: ideal).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub communication: Option<crate::communication::CommunicationFile>,
     /// Metric settings.
     pub metrics: MetricsConfig,
     /// What `skyform run` records (format, agents, columns).
@@ -202,6 +205,7 @@ impl Default for ScenarioFile {
             planner: None,
             obstacles: Vec::new(),
             formation: FormationFile::default(),
+            communication: None,
             metrics: MetricsConfig::default(),
             output: output::OutputFile::default(),
             montecarlo: None,
@@ -616,6 +620,7 @@ impl ScenarioFile {
             limits: self.simulation.limits,
             parallel: self.simulation.parallel,
             kernel: self.simulation.kernel,
+            communication: self.communication.clone().map(|c| (c, self.seed)),
         }
     }
 }

@@ -37,6 +37,8 @@ pub struct StepView<'a> {
     pub dt: f64,
     /// One sample per agent, in agent order.
     pub samples: &'a [Sample],
+    /// The link layer after this step's deliveries (`None`: the ideal link).
+    pub link: Option<&'a crate::communication::Network>,
 }
 
 /// Something that watches a run step by step.
@@ -82,6 +84,7 @@ pub fn run(
             t: world.time(),
             dt,
             samples: world.samples(),
+            link: world.network(),
         };
         for o in observers.iter_mut() {
             o.observe(&view)?;

@@ -184,6 +184,9 @@ pub struct WorldSetup {
     pub parallel: bool,
     /// The kernel asked for.
     pub kernel: Kernel,
+    /// The link between the agents' planners (`None`: ideal, every planner reads every
+    /// other agent's state at the same instant) and the scenario seed of its draws.
+    pub communication: Option<(crate::communication::CommunicationFile, u64)>,
 }
 
 /// Why a run stopped early.

@@ -5,6 +5,7 @@
 use super::agent::{advance_agent, evaluate_agent, put, v3, Held, Layout};
 use super::batched::{self, Batched, Isa, L};
 use super::{Divergence, External, Kernel, Sample, Scratch, WorldSetup};
+use crate::communication::Network;
 use crate::control::FilterStart;
 use crate::estimator::rbf::MAX_NODES;
 use crate::estimator::RbfNetwork;
@@ -34,6 +35,11 @@ pub struct World {
     batched: Result<Batched, &'static str>,
     /// Its stage buffers for serial stepping.
     buffers: batched::Buffers,
+    /// The link between the planners (`None`: ideal).
+    network: Option<Network>,
+    /// What each agent broadcasts this step, and where its vehicle is (for the range).
+    broadcast: Vec<(Vec3, Vec3)>,
+    flown: Vec<Vec3>,
 }
 
 /// One agent's slice of the world during [`World::evaluate`].
@@ -111,8 +117,54 @@ impl World {
                 Kernel::Scalar => Err("simulation.kernel = \"scalar\""),
                 Kernel::Batched => Batched::new(&setup),
             },
+            network: match (&setup.communication, &setup.planner) {
+                (Some((link, seed)), Some(apf)) => Some(Network::new(
+                    link,
+                    n,
+                    setup.dt,
+                    apf.params.range,
+                    *seed,
+                    setup.parallel,
+                )),
+                _ => None,
+            },
+            broadcast: Vec::new(),
+            flown: Vec::new(),
             state,
             setup,
+        }
+    }
+
+    /// The link layer (`None`: the ideal link).
+    pub fn network(&self) -> Option<&Network> {
+        self.network.as_ref()
+    }
+
+    /// The state agent `i` broadcasts to the others' planners: its planned position and
+    /// velocity (ξ_i^d, ξ̇_i^d), the state the inter-agent terms read (docs/model.md §3.4).
+    fn broadcast_state(&self, i: usize) -> (Vec3, Vec3) {
+        (self.planned[i], self.planned_v[i])
+    }
+
+    /// Runs the link layer's step: broadcasts, deliveries, ages.
+    fn communicate(&mut self) {
+        let Some(net) = &self.network else {
+            return;
+        };
+        let n = self.agents();
+        if net.sends_at(self.step) {
+            let l = self.layout;
+            let plant = &self.setup.plant;
+            self.flown = self
+                .state
+                .chunks(l.dim)
+                .map(|x| plant.kinematics(&x[..l.filter]).position)
+                .collect();
+        }
+        let states: Vec<(Vec3, Vec3)> = (0..n).map(|i| self.broadcast_state(i)).collect();
+        self.broadcast = states;
+        if let Some(net) = &mut self.network {
+            net.step(self.step, &self.broadcast, &self.flown);
         }
     }
 
@@ -242,13 +294,17 @@ impl World {
                 *p = v3(x, l.plan);
                 *v = v3(x, l.plan + 3);
             }
-            self.grid.build(&self.planned, apf.params.range);
+            match self.network {
+                None => self.grid.build(&self.planned, apf.params.range),
+                Some(_) => self.communicate(),
+            }
         }
         let setup = &self.setup;
         let nb = Neighbours {
             p: &self.planned,
             v: &self.planned_v,
             grid: &self.grid,
+            received: self.network.as_ref(),
         };
         let nodes = self.nodes;
         let external = &self.external;

@@ -478,6 +478,22 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     if let Some(d) = m.safety_distance {
         c.positive("metrics.safety_distance", d, "m");
     }
+    if let Some(link) = &f.communication {
+        let agents = match &f.formation.lattice {
+            Some(l) => l.count.iter().try_fold(1u64, |n, c| n.checked_mul(*c)),
+            None => Some(f.formation.offsets.len() as u64 + 1),
+        }
+        .unwrap_or(u64::MAX);
+        for (path, message) in link.check(s.dt, s.duration, agents) {
+            c.push(&path, message);
+        }
+        if f.planner.is_none() {
+            c.push(
+                "communication",
+                "is given but there is no [planner] whose inter-agent terms would use it; add a [planner] table".into(),
+            );
+        }
+    }
     if let Some(mc) = &f.montecarlo {
         for (path, message) in mc.check(f) {
             c.push(&path, message);

@@ -14,8 +14,8 @@ use crate::planner::{Apf, Gate, Neighbours, VfMode, VirtualForceRule};
 /// The neighbour lists of one block (reused across blocks: no allocation per step).
 #[derive(Debug, Default)]
 pub(in crate::sim) struct Lists {
-    /// every lane's neighbours, lane after lane
-    js: Vec<u32>,
+    /// every lane's neighbours' states, lane after lane
+    js: Vec<(Vec3, Vec3)>,
 }
 
 /// Whether [`interaction`] handles `apf`'s rule (all but `cbf`).
@@ -44,8 +44,8 @@ pub(super) fn interaction<const W: usize>(
     let mut end = [0usize; W];
     for lane in 0..W {
         if live[lane] {
-            nb.grid.for_each_neighbour(nb.p, first + lane, |j| {
-                lists.js.push(j as u32);
+            nb.for_each(first + lane, apf.params.range, |q, w| {
+                lists.js.push((*q, *w));
             });
         }
         end[lane] = lists.js.len();
@@ -65,9 +65,9 @@ pub(super) fn interaction<const W: usize>(
         let (mut q, mut w) = (*p, *v);
         for k in 0..W {
             if start[k] + slot < end[k] {
-                let j = lists.js[start[k] + slot] as usize;
-                q.set_lane(k, &nb.p[j]);
-                w.set_lane(k, &nb.v[j]);
+                let (qj, wj) = &lists.js[start[k] + slot];
+                q.set_lane(k, qj);
+                w.set_lane(k, wj);
             }
         }
         let push = pair_push(apf, p, &q);
@@ -238,6 +238,7 @@ mod tests {
                         p: &ps,
                         v: &vs,
                         grid: &grid,
+                        received: None,
                     };
                     let mut lists = Lists::default();
                     for first in (0..n).step_by(8) {
