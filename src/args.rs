@@ -117,6 +117,15 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Write a run folder as MCAP for Foxglove: poses, transforms, paths, obstacles and the
+    /// signals as plottable messages (docs/foxglove.md).
+    Export {
+        /// A run folder with `summary.json` and a time series (one variant's folder).
+        run_dir: PathBuf,
+        /// The MCAP file to write; an existing file is replaced.
+        #[arg(long, value_name = "FILE")]
+        mcap: PathBuf,
+    },
 }
 
 /// `skyform serve SCENARIO --mavlink udp:HOST:PORT …` (docs/mavlink.md).

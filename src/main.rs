@@ -3,6 +3,7 @@
 
 mod args;
 mod commands;
+mod foxglove;
 mod output;
 mod plot;
 mod record;

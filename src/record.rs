@@ -1,12 +1,15 @@
-//! The time series on disk: `timeseries.csv` (shortest round-trip numbers) or
-//! `timeseries.parquet` (typed, Snappy-compressed columns), with the agents and columns
-//! of `[output]`; and reading either back into memory (for `skyform plot` and tests).
+//! The time series on disk: `timeseries.csv` (shortest round-trip numbers),
+//! `timeseries.parquet` (typed, Snappy-compressed columns) or `timeseries.mcap` (Foxglove,
+//! src/foxglove), with the agents and columns of `[output]`; and reading any of them back
+//! into memory (for `skyform plot` and tests).
 
+use crate::foxglove::McapSink;
 use anyhow::{bail, Context, Result};
 use parquet::basic::Compression;
 use parquet::data_type::{BoolType, DoubleType, Int32Type};
 use parquet::file::properties::WriterProperties;
 use parquet::file::writer::SerializedFileWriter;
+use skyform::planner::apf::Obstacle;
 use skyform::scenario::output::{OutputFile, OutputFormat, COLUMNS, FLAG_COLUMNS};
 use skyform::sim::{Observer, SimError, StepView};
 use std::fs;
@@ -35,6 +38,10 @@ enum Sink {
         line: String,
     },
     Parquet(Box<ParquetSink>),
+    Mcap {
+        sink: Option<Box<McapSink>>,
+        values: Vec<f64>,
+    },
 }
 
 struct ParquetSink {
@@ -58,25 +65,37 @@ pub fn file_name(format: OutputFormat) -> &'static str {
     match format {
         OutputFormat::Csv => "timeseries.csv",
         OutputFormat::Parquet => "timeseries.parquet",
+        OutputFormat::Mcap => "timeseries.mcap",
     }
 }
 
 impl Recorder {
-    /// Creates `dir/timeseries.{csv,parquet}` for `output`, one row per agent every
-    /// `every` steps.
-    pub fn create(dir: &Path, every: u64, output: &OutputFile) -> Result<Self> {
+    /// Creates `dir/timeseries.{csv,parquet,mcap}` for `output`, one row per agent every
+    /// `every` steps (the MCAP file also draws `obstacles`).
+    pub fn create(
+        dir: &Path,
+        every: u64,
+        output: &OutputFile,
+        obstacles: &[Obstacle],
+    ) -> Result<Self> {
         let path = dir.join(file_name(output.format));
+        let cols = output.column_indices();
+        if output.format == OutputFormat::Mcap {
+            let names: Vec<&str> = cols.iter().map(|k| COLUMNS[*k]).collect();
+            let sink = McapSink::create(&path, &names, obstacles)?;
+            return Ok(Self {
+                sink: Sink::Mcap {
+                    sink: Some(Box::new(sink)),
+                    values: Vec::with_capacity(cols.len()),
+                },
+                every,
+                agents: Self::mask(output),
+                cols,
+            });
+        }
         let f =
             fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
-        let cols = output.column_indices();
-        let agents = output.agents.as_ref().map(|list| {
-            let n = list.iter().max().map_or(0, |m| *m as usize + 1);
-            let mut mask = vec![false; n];
-            for a in list {
-                mask[*a as usize] = true;
-            }
-            mask
-        });
+        let agents = Self::mask(output);
         let sink = match output.format {
             OutputFormat::Csv => {
                 let mut out = BufWriter::with_capacity(1 << 20, f);
@@ -122,12 +141,25 @@ impl Recorder {
                     flags: vec![Vec::new(); flag_cols.count()],
                 }))
             }
+            OutputFormat::Mcap => unreachable!("returned above"),
         };
         Ok(Self {
             sink,
             every,
             agents,
             cols,
+        })
+    }
+
+    /// Which agents `output.agents` records (None = all).
+    fn mask(output: &OutputFile) -> Option<Vec<bool>> {
+        output.agents.as_ref().map(|list| {
+            let n = list.iter().max().map_or(0, |m| *m as usize + 1);
+            let mut mask = vec![false; n];
+            for a in list {
+                mask[*a as usize] = true;
+            }
+            mask
         })
     }
 }
@@ -224,6 +256,14 @@ impl Observer for Recorder {
                         p.flush_group().map_err(io_err)?;
                     }
                 }
+                Sink::Mcap { sink, values } => {
+                    values.clear();
+                    values.extend(self.cols.iter().map(|k| v[*k]));
+                    if let Some(m) = sink.as_mut() {
+                        m.frame(step.t, s.agent as u64, values)
+                            .map_err(|e| SimError::Observer(e.into()))?;
+                    }
+                }
             }
         }
         Ok(())
@@ -239,6 +279,13 @@ impl Observer for Recorder {
                 }
                 Ok(())
             }
+            Sink::Mcap { sink, .. } => match sink.take() {
+                Some(m) => m
+                    .finish()
+                    .map(|_| ())
+                    .map_err(|e| SimError::Observer(e.into())),
+                None => Ok(()),
+            },
         }
     }
 }
@@ -262,17 +309,20 @@ impl Table {
     }
 }
 
-/// Reads `dir/timeseries.csv` or `dir/timeseries.parquet`, whichever exists.
+/// Reads `dir/timeseries.csv`, `.parquet` or `.mcap`, whichever exists (in that order).
 pub fn read_dir(dir: &Path) -> Result<Table> {
     let csv = dir.join(file_name(OutputFormat::Csv));
     let pq = dir.join(file_name(OutputFormat::Parquet));
+    let mcap = dir.join(file_name(OutputFormat::Mcap));
     if csv.exists() {
         read_csv(&csv)
     } else if pq.exists() {
         read_parquet(&pq)
+    } else if mcap.exists() {
+        crate::foxglove::read_mcap(&mcap)
     } else {
         bail!(
-            "{} has no timeseries.csv or timeseries.parquet",
+            "{} has no timeseries.csv, timeseries.parquet or timeseries.mcap",
             dir.display()
         )
     }

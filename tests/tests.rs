@@ -10,6 +10,7 @@ mod encounter_table;
 mod encounters;
 mod everyday;
 mod flight;
+mod foxglove;
 mod golden;
 mod montecarlo;
 mod paper;

@@ -1,6 +1,7 @@
 //! The subcommands. Each composes the library's executor with observers from `output`.
 
 pub mod encounters;
+pub mod export;
 pub mod montecarlo;
 pub mod paper;
 pub mod plot;
@@ -60,6 +61,7 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
         Command::Montecarlo(args) => montecarlo::dispatch(args),
         Command::Serve(args) => serve::serve(args),
         Command::View { run_dir, out } => view::view(&run_dir, out),
+        Command::Export { run_dir, mcap } => export::export(&run_dir, mcap),
         Command::Plot { dirs, out, force } => plot::plot(&dirs, out, force),
     }
 }
@@ -215,6 +217,7 @@ pub fn run_variant_with(
             d,
             file.simulation.output_every,
             &file.output,
+            &file.obstacles,
         )?),
         None => None,
     };

@@ -141,7 +141,10 @@ pub fn fly_and_replay(dir: &Path, scenario: &str, v: &Variant) -> Result<(), Fai
 pub fn check_replayable(v: &Variant) -> Result<(), Failure> {
     let o = &v.file.output;
     let why = if o.format != skyform::scenario::output::OutputFormat::Csv {
-        Some("sets output.format = \"parquet\"; the replay reads timeseries.csv".to_string())
+        Some(format!(
+            "sets output.format = \"{}\"; the replay reads timeseries.csv",
+            crate::record::file_name(o.format).trim_start_matches("timeseries.")
+        ))
     } else if o.agents.is_some() {
         Some("sets output.agents; the replay needs every agent".to_string())
     } else {

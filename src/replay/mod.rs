@@ -2,7 +2,7 @@
 //! checks it, and decimates it in time to fit [`BUDGET_BYTES`] (docs/viewer.md).
 
 mod frames;
-mod summary;
+pub(crate) mod summary;
 
 use anyhow::{bail, Result};
 use base64::Engine;

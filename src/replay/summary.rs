@@ -7,42 +7,42 @@ use skyform::planner::apf::Obstacle;
 use std::path::Path;
 
 #[derive(Deserialize)]
-pub(super) struct Summary {
-    pub(super) scenario: String,
-    pub(super) variant: String,
-    pub(super) status: String,
-    pub(super) divergence: Option<serde_json::Value>,
-    pub(super) t_end: f64,
-    pub(super) steps: u64,
-    pub(super) dt: f64,
-    pub(super) agents: Vec<serde::de::IgnoredAny>,
-    pub(super) vf_activations: Vec<Activation>,
-    pub(super) parameters: Parameters,
+pub(crate) struct Summary {
+    pub(crate) scenario: String,
+    pub(crate) variant: String,
+    pub(crate) status: String,
+    pub(crate) divergence: Option<serde_json::Value>,
+    pub(crate) t_end: f64,
+    pub(crate) steps: u64,
+    pub(crate) dt: f64,
+    pub(crate) agents: Vec<serde::de::IgnoredAny>,
+    pub(crate) vf_activations: Vec<Activation>,
+    pub(crate) parameters: Parameters,
 }
 
 #[derive(Deserialize)]
-pub(super) struct Activation {
-    pub(super) agent: usize,
-    pub(super) kind: String,
-    pub(super) start: f64,
-    pub(super) end: f64,
+pub(crate) struct Activation {
+    pub(crate) agent: usize,
+    pub(crate) kind: String,
+    pub(crate) start: f64,
+    pub(crate) end: f64,
 }
 
 #[derive(Deserialize)]
-pub(super) struct Parameters {
-    pub(super) simulation: Simulation,
-    pub(super) obstacles: Vec<Obstacle>,
-    pub(super) planner: Option<Planner>,
+pub(crate) struct Parameters {
+    pub(crate) simulation: Simulation,
+    pub(crate) obstacles: Vec<Obstacle>,
+    pub(crate) planner: Option<Planner>,
 }
 
 #[derive(Deserialize)]
-pub(super) struct Simulation {
-    pub(super) output_every: u64,
+pub(crate) struct Simulation {
+    pub(crate) output_every: u64,
 }
 
 #[derive(Deserialize)]
-pub(super) struct Planner {
-    pub(super) range: f64,
+pub(crate) struct Planner {
+    pub(crate) range: f64,
 }
 
 fn in_range(ok: bool, field: &str, value: impl std::fmt::Display, allowed: &str) -> Result<()> {
@@ -53,7 +53,7 @@ fn in_range(ok: bool, field: &str, value: impl std::fmt::Display, allowed: &str)
     }
 }
 
-pub(super) fn read_summary(path: &Path) -> Result<Summary> {
+pub(crate) fn read_summary(path: &Path) -> Result<Summary> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let de = &mut serde_json::Deserializer::from_str(&text);

@@ -162,7 +162,12 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
 
     let obstacles = file.planner.map(|_| file.obstacles.clone());
     let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles);
-    let mut recorder = Recorder::create(dir.path(), file.simulation.output_every, &file.output)?;
+    let mut recorder = Recorder::create(
+        dir.path(),
+        file.simulation.output_every,
+        &file.output,
+        &file.obstacles,
+    )?;
     let max_steps = args.duration.map(|d| (d / dt).round().max(1.0) as u64);
     let wall0 = Instant::now();
     let mut inbound: Vec<Inbound> = Vec::new();

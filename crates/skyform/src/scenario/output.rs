@@ -58,13 +58,20 @@ pub enum OutputFormat {
     Csv,
     /// `timeseries.parquet`: typed, compressed columns.
     Parquet,
+    /// `timeseries.mcap`: Foxglove's well-known schemas, JSON-encoded (docs/foxglove.md).
+    Mcap,
 }
+
+/// The most agents `format = "mcap"` records (two MCAP channels each).
+pub const MCAP_MAX_AGENTS: u64 = 10_000;
+/// The columns `format = "mcap"` needs for its poses.
+pub const MCAP_COLUMNS: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
 
 /// The `[output]` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputFile {
-    /// `"csv"` (default) or `"parquet"`.
+    /// `"csv"` (default), `"parquet"` or `"mcap"`.
     pub format: OutputFormat,
     /// Agents to record in the time series (indices); absent = all. Metrics and
     /// `summary.json` always cover every agent.
@@ -157,6 +164,37 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
                     format!("= \"{c}\" is listed twice"),
                 ));
             }
+        }
+    }
+    if o.format == OutputFormat::Mcap {
+        if let Some(cols) = &o.columns {
+            let missing: Vec<&str> = MCAP_COLUMNS
+                .iter()
+                .filter(|c| !cols.iter().any(|x| x == *c))
+                .copied()
+                .collect();
+            if !missing.is_empty() {
+                errors.push(FieldError::new(
+                    "output.columns",
+                    format!(
+                        "lacks {}, which output.format = \"mcap\" needs for the poses",
+                        missing.join(", ")
+                    ),
+                ));
+            }
+        }
+        let recorded = o
+            .agents
+            .as_ref()
+            .map_or_else(|| agent_count(f), |a| a.len() as u64);
+        if recorded > MCAP_MAX_AGENTS {
+            errors.push(FieldError::new(
+                "output.format",
+                format!(
+                    "= \"mcap\" records at most {MCAP_MAX_AGENTS} agents and this run records \
+                     {recorded}; choose some with output.agents or use \"csv\" / \"parquet\""
+                ),
+            ));
         }
     }
     errors
