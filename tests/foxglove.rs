@@ -89,7 +89,7 @@ fn export_and_output_format_mcap_write_the_same_bytes_and_plot_reads_them() {
 fn bad_export_input_exits_2_naming_it_and_writes_nothing() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("o.mcap");
-    let cases: Vec<(std::path::PathBuf, &str)> = vec![
+    let cases = [
         (dir.path().join("nowhere"), "no such directory"),
         (dir.path().to_path_buf(), "not a skyform run folder"),
     ];

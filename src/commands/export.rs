@@ -70,21 +70,20 @@ fn write_table(
     let mut agents = std::collections::BTreeSet::new();
     let mut frames = 0usize;
     let mut last_t = f64::NAN;
-    for row in 0..t.len() {
-        for (k, v) in values.iter_mut().enumerate() {
-            *v = table.columns[k + 2][row];
+    for (row, (&time, &a)) in t.iter().zip(agent).enumerate() {
+        for (v, col) in values.iter_mut().zip(&table.columns[2..]) {
+            *v = col[row];
         }
-        let a = agent[row];
         if !(a >= 0.0 && a.fract() == 0.0) {
             bail!("row {}: agent {a} is not an agent index", row + 2);
         }
-        if t[row] != last_t {
+        if time != last_t {
             frames += 1;
-            last_t = t[row];
+            last_t = time;
         }
         agents.insert(a as u64);
-        sink.frame(t[row], a as u64, &values)
-            .with_context(|| format!("row {} (t = {} s)", row + 2, t[row]))?;
+        sink.frame(time, a as u64, &values)
+            .with_context(|| format!("row {} (t = {time} s)", row + 2))?;
     }
     let messages = sink.finish()?;
     Ok((agents.len(), frames, messages))

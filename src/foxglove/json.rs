@@ -245,8 +245,8 @@ mod tests {
             y.sin() * p.sin() * r.cos() - y.cos() * r.sin(),
             p.cos() * r.cos(),
         ];
-        for k in 0..3 {
-            assert!((re3[k] - want[k]).abs() < 1e-12, "{k}: {re3:?} vs {want:?}");
+        for (a, b) in re3.iter().zip(&want) {
+            assert!((a - b).abs() < 1e-12, "{re3:?} vs {want:?}");
         }
         assert!(((x * x + qy * qy + z * z + w * w) - 1.0).abs() < 1e-12);
     }

@@ -102,7 +102,7 @@ pub struct McapSink {
 
 /// Nanoseconds of simulated time `t` (s, ≥ 0).
 fn nanos(t: f64) -> Result<u64> {
-    if !(t.is_finite() && t >= 0.0 && t < 1.8e10) {
+    if !(t.is_finite() && (0.0..1.8e10).contains(&t)) {
         bail!("time {t} s cannot be an MCAP timestamp (allowed 0 to 1.8e10 s)");
     }
     Ok((t * 1e9).round() as u64)
