@@ -575,7 +575,7 @@ fn without_a_table_the_initial_error_is_drawn_log_uniform_in_0_01_to_10_m() {
     assert_eq!(mc["bins"].as_array().unwrap().len(), 10);
     let rs = rows(&out.join("samples.csv"));
     // only the position is drawn: three columns between the fixed ones and the tail
-    assert_eq!(rs[0].len(), 5 + 3 + 2);
+    assert_eq!(rs[0].len(), 6 + 3 + 2);
     for r in &rs {
         let e0: f64 = r["e0"].parse().unwrap();
         assert!(

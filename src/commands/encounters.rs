@@ -101,7 +101,7 @@ const INGREDIENTS: &[Row] = &[
 struct RunRow {
     /// `file/variant`.
     case: String,
-    /// "completed" or "diverged".
+    /// "completed", "lost" or "diverged".
     status: String,
     deadlocked: usize,
     captured: usize,
@@ -137,8 +137,9 @@ impl RunRow {
             path_overhead: path / reference - 1.0,
         }
     }
+    /// Ran to the end (a lost run is judged by its deadlocks and captures).
     fn completed(&self) -> bool {
-        self.status == "completed"
+        self.status != "diverged"
     }
     /// What failed, if anything ("diverged", "deadlock", "capture", "violation").
     fn failures(&self) -> Vec<&'static str> {

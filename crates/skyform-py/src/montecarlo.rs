@@ -67,15 +67,16 @@ fn row<'py>(py: Python<'py>, cols: &[String], r: &SampleResult) -> PyResult<Boun
     let d = PyDict::new(py);
     d.set_item(&cols[0], r.sample)?;
     d.set_item(&cols[1], r.e0)?;
-    d.set_item(&cols[2], if r.completed { "completed" } else { "diverged" })?;
+    d.set_item(&cols[2], r.outcome.as_str())?;
     d.set_item(&cols[3], r.settling_time)?;
     d.set_item(&cols[4], r.within_bound)?;
-    for (c, v) in cols[5..].iter().zip(&r.values) {
+    d.set_item(&cols[5], r.miss_distance)?;
+    for (c, v) in cols[6..].iter().zip(&r.values) {
         d.set_item(c, *v)?;
     }
     // then divergence_t, divergence_quantity, and for random encounters the
     // ENCOUNTER_COLUMNS (None where the sample diverged), in `columns` order
-    let n = 5 + r.values.len();
+    let n = 6 + r.values.len();
     d.set_item(&cols[n], r.divergence.as_ref().map(|(t, _)| *t))?;
     d.set_item(&cols[n + 1], r.divergence.as_ref().map(|(_, q)| q.clone()))?;
     if let Some(names) = cols.get(n + 2..n + 8) {

@@ -5,10 +5,12 @@
 
 pub mod encounter;
 mod formation;
+pub mod outcome;
 pub mod pairs;
 mod tracking;
 
 pub use encounter::{Encounter, ENCOUNTER_GAP};
+pub use outcome::{Miss, RunOutcome};
 
 use crate::math::Vec3;
 use crate::planner::{Obstacle, SphereIndex};
@@ -51,6 +53,9 @@ pub struct MetricsConfig {
     /// airframes touch below it. Default 2 (vehicle.arm + propeller_radius), filled in
     /// when the scenario is read.
     pub safety_distance: Option<f64>,
+    /// [skyform] A run that ran to its end is `lost` when an agent is farther than this
+    /// from its plan after the position bound (m; [`outcome`]). Default 1.
+    pub lost_distance: f64,
 }
 
 impl MetricsConfig {
@@ -75,6 +80,7 @@ impl Default for MetricsConfig {
             capture_time: 20.0,
             propeller_radius: 0.127,
             safety_distance: None,
+            lost_distance: 1.0,
         }
     }
 }
@@ -185,6 +191,11 @@ pub struct AgentMetrics {
     pub peak_rotor_demand: f64,
     /// Steps on which a rotor command was clamped to its limits.
     pub rotor_clamped_steps: u64,
+    /// [skyform] max ‖P − ξ_d‖ after the position bound (the last ‖P − ξ_d‖ if the run
+    /// ended before it; m): how far the agent misses its plan.
+    pub miss_distance: f64,
+    /// [skyform] `miss_distance` exceeds `metrics.lost_distance`.
+    pub lost: bool,
     /// Formation numbers (only with a planner).
     pub formation: Option<FormationMetrics>,
 }
@@ -201,7 +212,7 @@ pub struct Bounds {
 /// Everything `summary.json` holds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunSummary {
-    /// "completed" or "diverged".
+    /// The outcome class: "completed", "lost" or "diverged" ([`RunOutcome`]).
     pub status: &'static str,
     /// What diverged, when, where.
     pub divergence: Option<Divergence>,
@@ -310,6 +321,7 @@ pub struct MetricsObserver {
     encounters: encounter::EncounterTracker,
     tracks: Vec<encounter::Track>,
     link: Option<crate::communication::CommunicationMetrics>,
+    misses: Vec<Miss>,
 }
 
 impl MetricsObserver {
@@ -344,6 +356,7 @@ impl MetricsObserver {
             encounters: Default::default(),
             tracks: Vec::new(),
             link: None,
+            misses: Vec::new(),
         }
     }
 
@@ -378,6 +391,8 @@ impl MetricsObserver {
             infeasible_steps: tr.infeasible,
             peak_rotor_demand: tr.rotor_demand,
             rotor_clamped_steps: tr.rotor_clamped,
+            miss_distance: self.misses[i].distance(),
+            lost: self.misses[i].distance() > self.cfg.lost_distance,
             formation: self.obstacles.as_ref().map(|_| FormationMetrics {
                 min_obstacle_center_distance: a.min_obstacle.iter().map(|m| m[0]).collect(),
                 min_obstacle_surface_distance: a.min_obstacle.iter().map(|m| m[1]).collect(),
@@ -416,7 +431,11 @@ impl Observer for MetricsObserver {
                 };
                 step.samples.len()
             ];
+            self.misses = vec![Miss::default(); step.samples.len()];
             self.t_first = t;
+        }
+        for (m, s) in self.misses.iter_mut().zip(step.samples) {
+            m.add(t, s.e, self.bounds.position);
         }
         self.t_last = t;
         self.dt = step.dt;
@@ -508,10 +527,13 @@ impl Observer for MetricsObserver {
             .enumerate()
             .map(|(i, a)| self.agent_metrics(i, a))
             .collect();
-        let (status, divergence) = match outcome {
-            Outcome::Completed { .. } => ("completed", None),
-            Outcome::Diverged(d) => ("diverged", Some(d.clone())),
+        let divergence = match outcome {
+            Outcome::Completed { .. } => None,
+            Outcome::Diverged(d) => Some(d.clone()),
         };
+        let miss = self.misses.iter().map(Miss::distance).fold(0.0, f64::max);
+        let status =
+            RunOutcome::classify(divergence.is_some(), miss, self.cfg.lost_distance).as_str();
         self.summary = Some(RunSummary {
             status,
             divergence,

@@ -93,6 +93,7 @@ fn table(c: &Certificate, samples: u64, seed: u64) -> String {
             pct(t.wilson95[1])
         )
     }));
+    s.push_str(&row("lost", &|t| t.lost.to_string()));
     s.push_str(&row("diverged", &|t| t.diverged.to_string()));
     s.push_str(&row("bound (s)", &|t| format!("{}", t.bound)));
     s.push_str(&row("largest e0 bin with ≥ 99 %", &|t| {

@@ -8,6 +8,7 @@ use crate::output::write_json;
 use crate::Failure;
 use anyhow::{anyhow, Context};
 use serde::{Deserialize, Serialize};
+use skyform::metrics::RunOutcome;
 use skyform::montecarlo::{
     bin_edges, pair_counts, worst_order, PairCounts, PositionError, SampleResult, Tally,
 };
@@ -89,13 +90,16 @@ impl Certificate {
     /// A printable summary.
     pub(crate) fn table(&self) -> String {
         let mut s = String::from(
-            "variant              samples  within  rate     wilson 95 %         bound   rate >= 99 % up to e0\n",
+            "variant              samples  completed  lost  diverged  within  rate     wilson 95 %         bound   rate >= 99 % up to e0\n",
         );
         for (name, t) in &self.variants {
             let _ = writeln!(
                 s,
-                "{name:<20} {:>7} {:>7}  {:<8} [{:.3}, {:.3}]      {:>5} s  {}",
+                "{name:<20} {:>7} {:>10} {:>5} {:>9} {:>7}  {:<8} [{:.3}, {:.3}]      {:>5} s  {}",
                 t.samples,
+                t.completed,
+                t.lost,
+                t.diverged,
                 t.within_bound,
                 pct(t.rate),
                 t.wilson95[0],
@@ -137,9 +141,10 @@ fn write_samples(path: &Path, header: &[String], rows: &[SampleResult]) -> Resul
         let mut rec: Vec<String> = vec![
             r.sample.to_string(),
             r.e0.to_string(),
-            if r.completed { "completed" } else { "diverged" }.to_string(),
+            r.outcome.as_str().to_string(),
             r.settling_time.map_or(String::new(), |s| s.to_string()),
             r.within_bound.to_string(),
+            r.miss_distance.to_string(),
         ];
         rec.extend(r.values.iter().map(f64::to_string));
         match &r.divergence {
@@ -216,21 +221,23 @@ fn read_samples(path: &Path, header: &[String]) -> Result<Vec<SampleResult>, Fai
         let sample = rec[0]
             .parse()
             .map_err(|_| bad(format!("`{}` is not a sample index", &rec[0])))?;
-        let completed = match &rec[2] {
-            "completed" => true,
-            "diverged" => false,
-            s => return Err(bad(format!("unknown status `{s}`"))),
+        let Some(outcome) = RunOutcome::parse(&rec[2]) else {
+            return Err(bad(format!(
+                "unknown status `{}`; allowed completed, lost, diverged",
+                &rec[2]
+            )));
         };
         rows.push(SampleResult {
             sample,
             e0: f(&rec[1], "e0")?,
-            completed,
+            outcome,
+            miss_distance: f(&rec[5], "miss_distance")?,
             settling_time: match &rec[3] {
                 "" => None,
                 s => Some(f(s, "settling_time")?),
             },
             within_bound: &rec[4] == "true",
-            values: (5..n - 2)
+            values: (6..n - 2)
                 .map(|k| f(&rec[k], &header[k]))
                 .collect::<Result<_, _>>()?,
             divergence: match &rec[n - 2] {
@@ -363,10 +370,16 @@ fn write_worst(vdir: &Path, plan: &Plan, v: usize, rows: &[SampleResult]) -> Res
             "sample {} of `skyform montecarlo` (seed {}) of {}, variant {}",
             r.sample, plan.seed, plan.name, vp.name
         ));
+        let class = r.outcome.as_str();
+        let miss = r.miss_distance;
         let outcome = match (&r.divergence, r.settling_time) {
             (Some((t, q)), _) => format!("diverged at t = {t} s ({q})"),
-            (None, Some(s)) => format!("completed, settling time {s} s"),
-            (None, None) => "completed, never settled".to_string(),
+            (None, Some(s)) => format!(
+                "{class} (misses its plan by {miss} m after the bound), settling time {s} s"
+            ),
+            (None, None) => {
+                format!("{class} (misses its plan by {miss} m after the bound), never settled")
+            }
         };
         let body = toml::to_string(&file)
             .map_err(|e| Failure::from(anyhow!("cannot write sample {} as TOML: {e}", r.sample)))?;

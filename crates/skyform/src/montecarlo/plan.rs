@@ -66,8 +66,8 @@ pub fn checked_draw(
     }
 }
 
-/// The columns of `samples.csv`: sample, e0, status, settling_time, within_bound, the
-/// drawn quantities, divergence_t, divergence_quantity, and for random encounters
+/// The columns of `samples.csv`: sample, e0, status (`completed`, `lost` or `diverged`),
+/// settling_time, within_bound, miss_distance, the drawn quantities, divergence_t, divergence_quantity, and for random encounters
 /// [`ENCOUNTER_COLUMNS`].
 pub fn columns(drawer: &Drawer) -> Vec<String> {
     let extra: &[&str] = if drawer.encounter() {
@@ -75,13 +75,20 @@ pub fn columns(drawer: &Drawer) -> Vec<String> {
     } else {
         &[]
     };
-    ["sample", "e0", "status", "settling_time", "within_bound"]
-        .into_iter()
-        .map(str::to_string)
-        .chain(drawer.columns().iter().cloned())
-        .chain(["divergence_t", "divergence_quantity"].map(str::to_string))
-        .chain(extra.iter().map(|c| c.to_string()))
-        .collect()
+    [
+        "sample",
+        "e0",
+        "status",
+        "settling_time",
+        "within_bound",
+        "miss_distance",
+    ]
+    .into_iter()
+    .map(str::to_string)
+    .chain(drawer.columns().iter().cloned())
+    .chain(["divergence_t", "divergence_quantity"].map(str::to_string))
+    .chain(extra.iter().map(|c| c.to_string()))
+    .collect()
 }
 
 /// The last columns of a random-encounter `samples.csv` ([`super::Avoidance`]; empty

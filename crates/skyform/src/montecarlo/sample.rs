@@ -1,7 +1,7 @@
 //! Flying one sample: the run with a settling observer only (the same per-axis settling
-//! times as `summary.json`), and its row.
+//! times, miss distance and outcome class as `summary.json`), and its row.
 
-use crate::metrics::{ErrorAcc, MetricsObserver, RunSummary};
+use crate::metrics::{ErrorAcc, MetricsObserver, Miss, RunOutcome, RunSummary};
 use crate::scenario::ScenarioFile;
 use crate::sim::{run, Divergence, Observer, Outcome, SimError, StepView, World};
 
@@ -11,17 +11,20 @@ struct Settling {
     tol: f64,
     bound: f64,
     axes: Vec<[ErrorAcc; 3]>,
+    misses: Vec<Miss>,
 }
 
 impl Observer for Settling {
     fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
         if self.axes.is_empty() {
             self.axes = vec![Default::default(); step.samples.len()];
+            self.misses = vec![Miss::default(); step.samples.len()];
         }
-        for (acc, s) in self.axes.iter_mut().zip(step.samples) {
+        for ((acc, m), s) in self.axes.iter_mut().zip(&mut self.misses).zip(step.samples) {
             for (k, a) in acc.iter_mut().enumerate() {
                 a.add(step.t, s.e[k], self.tol, self.bound);
             }
+            m.add(step.t, s.e, self.bound);
         }
         Ok(())
     }
@@ -35,6 +38,10 @@ impl Settling {
             .map(|a| a.stats().settling_time)
             .try_fold(0.0f64, |m, s| s.map(|s| m.max(s)))
     }
+
+    fn miss(&self) -> f64 {
+        self.misses.iter().map(Miss::distance).fold(0.0, f64::max)
+    }
 }
 
 /// How one sample flew.
@@ -47,6 +54,10 @@ pub struct Flight {
     pub settling_time: Option<f64>,
     /// The position bound it is judged against (s): T_c1 + T_c2 for PTSMC, the FTSMC's own.
     pub bound: f64,
+    /// The worst agent's max ‖P − ξ_d‖ after the bound (m; [`crate::metrics::Miss`]).
+    pub miss_distance: f64,
+    /// `completed`, `lost` (`miss_distance` > `metrics.lost_distance`) or `diverged`.
+    pub outcome: RunOutcome,
     /// With a planner: how the agents avoided each other (else `None`).
     pub avoidance: Option<Avoidance>,
 }
@@ -112,9 +123,9 @@ impl Flight {
         self.divergence.is_none() && self.avoidance.is_some_and(|a| a.ok() && a.violations == 0)
     }
 
-    /// Completed and settled no later than the bound.
+    /// Completed (neither lost nor diverged) and settled no later than the bound.
     pub fn within_bound(&self) -> bool {
-        self.divergence.is_none()
+        self.outcome == RunOutcome::Completed
             && self.settling_time.is_some_and(|s| s <= self.bound)
             && self.avoidance.is_none_or(|a| a.ok())
     }
@@ -127,6 +138,7 @@ pub fn fly(file: &ScenarioFile, extra: &mut [&mut dyn Observer]) -> Result<Fligh
         tol: file.metrics.position_tol,
         bound,
         axes: Vec::new(),
+        misses: Vec::new(),
     };
     let mut world = World::new(file.world_setup());
     let mut metrics = file
@@ -149,7 +161,14 @@ pub fn fly(file: &ScenarioFile, extra: &mut [&mut dyn Observer]) -> Result<Fligh
         Outcome::Completed { .. } => None,
         Outcome::Diverged(d) => Some(d),
     };
+    let miss_distance = settling.miss();
     Ok(Flight {
+        outcome: RunOutcome::classify(
+            divergence.is_some(),
+            miss_distance,
+            file.metrics.lost_distance,
+        ),
+        miss_distance,
         settling_time: if divergence.is_some() {
             None
         } else {
@@ -168,8 +187,10 @@ pub struct SampleResult {
     pub sample: u64,
     /// Initial position error (m).
     pub e0: f64,
-    /// Completed (else diverged).
-    pub completed: bool,
+    /// `completed`, `lost` or `diverged` ([`Flight::outcome`]).
+    pub outcome: RunOutcome,
+    /// See [`Flight::miss_distance`] (m).
+    pub miss_distance: f64,
     /// See [`Flight::settling_time`].
     pub settling_time: Option<f64>,
     /// See [`Flight::within_bound`].
@@ -188,7 +209,8 @@ impl SampleResult {
         Self {
             sample: draw.sample,
             e0: draw.e0,
-            completed: flight.divergence.is_none(),
+            outcome: flight.outcome,
+            miss_distance: flight.miss_distance,
             settling_time: flight.settling_time,
             within_bound: if draw.encounter {
                 flight.passed()
@@ -230,6 +252,34 @@ mod tests {
         assert_eq!(flight.settling_time, summary.position_settling());
         assert!(flight.settling_time.is_some_and(|t| t > 0.1));
         assert_eq!(flight.bound, 5.5);
+    }
+
+    #[test]
+    fn a_sample_that_ends_100_m_off_is_lost_not_completed() {
+        // a hover 100 m away, flown by an SE(3) loop too weak to come back within 6 s
+        let text = "[simulation]\nduration = 6.0\n[initial]\nposition = [100.0, 0.0, 0.0]\n\
+                    [reference]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n\
+                    [controller.position]\nkind = \"se3\"\nkp = [1e-4, 1e-4, 15.0]\nkd = [4.0, 4.0, 9.0]\n";
+        let s = Scenario::from_toml(text).unwrap();
+        let f = &s.variants[0].file;
+        let flight = fly(f, &mut []).unwrap();
+        assert!(flight.divergence.is_none());
+        assert_eq!(flight.bound, 2.0);
+        // P barely moves: max ‖P − ξ_d‖ after the 2 s bound is the 100 m start
+        assert!(
+            (flight.miss_distance - 100.0).abs() < 0.1,
+            "{}",
+            flight.miss_distance
+        );
+        assert_eq!(flight.outcome, RunOutcome::Lost);
+        assert!(!flight.within_bound());
+        let mut world = World::new(f.world_setup());
+        let mut m = MetricsObserver::new(f.metrics, f.bounds(), None);
+        run(&mut world, f.steps(), &mut [&mut m]).unwrap();
+        let summary = m.into_summary().unwrap();
+        assert_eq!(summary.status, "lost");
+        assert_eq!(summary.agents[0].miss_distance, flight.miss_distance);
+        assert!(summary.agents[0].lost);
     }
 
     #[test]

@@ -3,6 +3,7 @@
 
 use super::sample::SampleResult;
 use super::spec::PositionError;
+use crate::metrics::RunOutcome;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 
@@ -86,8 +87,10 @@ pub struct Bin {
 pub struct Tally {
     /// Samples flown.
     pub samples: u64,
-    /// Of which completed.
+    /// Of which completed (ran to the end, within `metrics.lost_distance` after the bound).
     pub completed: u64,
+    /// Of which lost (ran to the end, farther than `metrics.lost_distance` after the bound).
+    pub lost: u64,
     /// Of which diverged.
     pub diverged: u64,
     /// Completed and settled no later than the bound.
@@ -145,12 +148,13 @@ impl Tally {
             .find(|b| ok(b))
             .map(|b| [b.e0_min, b.e0_max]);
         let samples = rows.len() as u64;
-        let completed = rows.iter().filter(|r| r.completed).count() as u64;
+        let count = |o: RunOutcome| rows.iter().filter(|r| r.outcome == o).count() as u64;
         let within = rows.iter().filter(|r| r.within_bound).count() as u64;
         Self {
             samples,
-            completed,
-            diverged: samples - completed,
+            completed: count(RunOutcome::Completed),
+            lost: count(RunOutcome::Lost),
+            diverged: count(RunOutcome::Diverged),
             within_bound: within,
             rate: if samples > 0 {
                 within as f64 / samples as f64
@@ -166,17 +170,24 @@ impl Tally {
     }
 }
 
-/// Badness order: diverged first (earliest first), then never settled, then the longest
-/// settling; ties by sample index.
+/// Badness order: diverged first (earliest first), then by how far the sample misses its
+/// plan after the bound (farthest first), then never settled before settled, then the
+/// longest settling; ties by sample index.
 fn badness(a: &SampleResult, b: &SampleResult) -> Ordering {
-    let key = |r: &SampleResult| match (&r.divergence, r.settling_time) {
-        (Some((t, _)), _) => (0, *t),
-        (None, None) => (1, 0.0),
-        (None, Some(s)) => (2, -s),
+    let key = |r: &SampleResult| match &r.divergence {
+        Some((t, _)) => (0, *t, 0, 0.0),
+        None => (
+            1,
+            -r.miss_distance,
+            u8::from(r.settling_time.is_some()),
+            -r.settling_time.unwrap_or(0.0),
+        ),
     };
     let (ka, kb) = (key(a), key(b));
     ka.0.cmp(&kb.0)
         .then(ka.1.total_cmp(&kb.1))
+        .then(ka.2.cmp(&kb.2))
+        .then(ka.3.total_cmp(&kb.3))
         .then(a.sample.cmp(&b.sample))
 }
 
@@ -248,7 +259,8 @@ mod tests {
         SampleResult {
             sample,
             e0,
-            completed: true,
+            outcome: RunOutcome::Completed,
+            miss_distance: if within { 0.001 } else { 0.05 },
             settling_time: Some(if within { 1.0 } else { 9.0 }),
             within_bound: within,
             values: Vec::new(),
@@ -271,7 +283,7 @@ mod tests {
         let mut rows = vec![row(0, 0.0, true), row(1, 0.0, false), row(2, 0.0, false)];
         rows[0].avoidance = Some(a(0, 1.0));
         rows[1].avoidance = Some(a(1, 3.0));
-        rows[2].completed = false;
+        rows[2].outcome = RunOutcome::Diverged;
         let r = EncounterRates::of(&rows).unwrap();
         assert_eq!(
             (r.deadlock.count, r.capture.count, r.passed.count),
@@ -301,6 +313,30 @@ mod tests {
         assert_eq!(t.largest_bin_rate99, Some([10.0, 100.0]));
         assert_eq!((t.within_bound, t.samples, t.rate), (4, 5, 0.8));
         assert_eq!(worst_order(&rows, 2), vec![3, 0]);
+    }
+
+    #[test]
+    fn the_worst_are_diverged_first_then_the_farthest_miss() {
+        // a 2 cm wander that never settles, a lost 100 m runaway, a 1 m miss that settles
+        // late, a diverged sample and a good one
+        let mut rows = vec![
+            row(0, 1.0, false),
+            row(1, 1.0, false),
+            row(2, 1.0, false),
+            row(3, 1.0, false),
+            row(4, 1.0, true),
+        ];
+        rows[0].settling_time = None;
+        rows[0].miss_distance = 0.02;
+        rows[1].outcome = RunOutcome::Lost;
+        rows[1].settling_time = None;
+        rows[1].miss_distance = 100.0;
+        rows[2].miss_distance = 1.0;
+        rows[3].outcome = RunOutcome::Diverged;
+        rows[3].divergence = Some((2.5, "speed".into()));
+        assert_eq!(worst_order(&rows, 5), vec![3, 1, 2, 0, 4]);
+        let t = Tally::new(&rows, &[0.01, 10.0], 6.0);
+        assert_eq!((t.completed, t.lost, t.diverged), (3, 1, 1));
     }
 
     #[test]

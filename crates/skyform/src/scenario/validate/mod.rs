@@ -474,6 +474,7 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     c.positive("metrics.pair_range", m.pair_range, "m");
     c.positive("metrics.capture_distance", m.capture_distance, "m");
     c.positive("metrics.capture_time", m.capture_time, "s");
+    c.positive("metrics.lost_distance", m.lost_distance, "m");
     c.non_negative("metrics.propeller_radius", m.propeller_radius, "m");
     if let Some(d) = m.safety_distance {
         c.positive("metrics.safety_distance", d, "m");
