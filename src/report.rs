@@ -15,7 +15,7 @@ pub use sweep::{sweep_columns, sweep_csv, sweep_table, Measures, SweepColumn, Sw
 pub struct VariantRow {
     /// Variant name.
     pub name: String,
-    /// "completed" or "diverged".
+    /// "completed", "lost" or "diverged".
     pub status: &'static str,
     /// Number of agents observed (0 when the run diverged at its first sample).
     pub agents: usize,
