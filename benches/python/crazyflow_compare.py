@@ -117,7 +117,9 @@ def lattice(n: int, planner: bool, preset: bool = False) -> skyform.Scenario:
     if planner:
         text += "[planner]\n"
     if preset:
+        # the law measured in docs/performance.md (a preset alone defaults to the skyform design)
         text += '[vehicle]\npreset = "crazyflie"\n'
+        text += '[controller.position]\nkind = "ptsmc"\n[controller.attitude]\nkind = "ptsmc"\n'
 
     return skyform.Scenario.from_toml(text, name=f"lattice-{n}")
 

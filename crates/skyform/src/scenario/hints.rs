@@ -12,9 +12,36 @@ const DEFAULT_KINDS: &[(&[&str], &str)] = &[
     (&["controller", "estimator"], "rbf"),
 ];
 
+/// The controller kind an airframe preset flies with by default: the paper's PTSMC
+/// diverges on every preset (docs/flight.md), skyform's design flies them.
+const PRESET_KIND: &str = "skyform";
+
 /// Writes the default `kind` into every partial table of [`DEFAULT_KINDS`] present in
-/// `root` (the merged file of one variant).
+/// `root` (the merged file of one variant). With `vehicle.preset` the position and
+/// attitude laws default to [`PRESET_KIND`] instead, written even where the file has no
+/// such table.
 pub(super) fn fill_default_kinds(root: &mut toml::Table) {
+    let preset = root
+        .get("vehicle")
+        .and_then(toml::Value::as_table)
+        .is_some_and(|v| v.get("preset").is_some_and(toml::Value::is_str));
+    if preset {
+        let controller = root
+            .entry("controller")
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        if let Some(c) = controller.as_table_mut() {
+            for law in ["position", "attitude"] {
+                if let Some(t) = c
+                    .entry(law)
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                    .as_table_mut()
+                {
+                    t.entry("kind")
+                        .or_insert_with(|| toml::Value::String(PRESET_KIND.into()));
+                }
+            }
+        }
+    }
     fn table_at<'a>(t: &'a mut toml::Table, path: &[&str]) -> Option<&'a mut toml::Table> {
         match path.split_first() {
             None => Some(t),
@@ -55,9 +82,15 @@ pub(super) fn created_sections(
     created: &[Vec<String>],
     explicit: &[&str],
 ) -> Option<String> {
+    // an optional section is one that is absent by default inside a table that is
+    // always there: `planner` and `controller.estimator`, not `planner.virtual_force`,
+    // which exists with its defaults whenever the planner does
     let first = created.iter().find(|c| {
         let parts: Vec<&str> = c.iter().map(String::as_str).collect();
-        !always_present(&parts) && !explicit.contains(&c.join(".").as_str())
+        let parent = &parts[..parts.len().saturating_sub(1)];
+        !always_present(&parts)
+            && always_present(parent)
+            && !explicit.contains(&c.join(".").as_str())
     })?;
     let name = first.join(".");
     Some(format!(
@@ -96,6 +129,18 @@ pub(super) fn radian_looking(f: &ScenarioFile) -> Vec<String> {
 /// Rewords serde's messages where they hide the mistake, and puts an unknown key of an
 /// internally tagged table (a disturbance term) into the path so it can be located.
 pub(super) fn explain(mut fe: FieldError) -> FieldError {
+    // serde names Rust types; a scenario's reader knows numbers
+    for (rust, words) in [
+        ("expected f64", "expected a number"),
+        ("expected u64", "expected a whole number >= 0"),
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected u32", "expected a whole number >= 0"),
+        ("expected i64", "expected a whole number"),
+    ] {
+        if fe.message.contains(rust) {
+            fe.message = fe.message.replace(rust, words);
+        }
+    }
     let list_sections = ["disturbance", "obstacles", "formation.references"];
     if fe
         .message
@@ -135,5 +180,32 @@ mod tests {
         assert!(!always_present(&["planner"]));
         assert!(!always_present(&["controller", "estimator"]));
         assert!(!always_present(&["formation", "lattice"]));
+    }
+
+    #[test]
+    fn a_subsection_of_an_existing_planner_is_not_created() {
+        let planner = vec![vec!["planner".to_string()]];
+        let vf = vec![vec!["planner".to_string(), "virtual_force".to_string()]];
+        // the file has [planner]: only the always-present virtual_force table is added
+        assert_eq!(
+            created_sections("planner.virtual_force.rule=detour", &vf, &[]),
+            None
+        );
+        // the file has no planner: the planner is switched on
+        let both = [planner[0].clone(), vf[0].clone()];
+        let w = created_sections("planner.virtual_force.rule=detour", &both, &[]);
+        assert!(w.is_some_and(|w| w.contains("[planner]")));
+    }
+
+    #[test]
+    fn type_errors_name_numbers_not_rust_types() {
+        let fe = FieldError::new(
+            "vehicle.mass",
+            "invalid type: string \"1\", expected f64".into(),
+        );
+        assert_eq!(
+            explain(fe).message,
+            "invalid type: string \"1\", expected a number"
+        );
     }
 }

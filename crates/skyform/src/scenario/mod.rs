@@ -6,6 +6,7 @@
 //! comparison runs every variant on the same vehicle, reference, disturbance and seed.
 //! Errors name the field path, the value, the allowed range and the line and column.
 
+pub mod checks;
 mod hints;
 mod locate;
 pub mod output;
@@ -184,6 +185,9 @@ pub struct ScenarioFile {
     /// other commands).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub serve: Option<toml::Table>,
+    /// What the load-time plausibility checks accept (`[checks]`, ours).
+    #[serde(skip_serializing_if = "checks::ChecksFile::is_default")]
+    pub checks: checks::ChecksFile,
     /// Variants, each deep-merged over the rest of the file (read separately).
     #[serde(skip_serializing)]
     pub variants: Vec<toml::Table>,
@@ -210,6 +214,7 @@ impl Default for ScenarioFile {
             output: output::OutputFile::default(),
             montecarlo: None,
             serve: None,
+            checks: checks::ChecksFile::default(),
             variants: Vec::new(),
         }
     }
@@ -401,7 +406,9 @@ impl Scenario {
                         continue;
                     }
                 };
-            for mut fe in validate::check(&file) {
+            let invalid = validate::check(&file);
+            let valid = invalid.is_empty();
+            for mut fe in invalid {
                 blame(&mut fe);
                 errors.push(fe);
             }
@@ -409,6 +416,22 @@ impl Scenario {
             // the safety distance of the vehicle flown, when not given (metrics.safety_distance)
             let arm = file.vehicle.arm;
             file.metrics.safety_distance = Some(file.metrics.safety_distance_for(arm));
+            if valid {
+                let found = checks::check(&file, &file.start_positions());
+                for mut fe in found.errors {
+                    blame(&mut fe);
+                    errors.push(fe);
+                }
+                for w in found.warnings {
+                    let w = match k {
+                        Some(_) => format!("{w} (variant \"{name}\")"),
+                        None => w,
+                    };
+                    if !warnings.contains(&w) {
+                        warnings.push(w);
+                    }
+                }
+            }
             for w in hints::radian_looking(&file) {
                 let w = match k {
                     Some(_) => format!("{w} (variant \"{name}\")"),
@@ -514,6 +537,35 @@ impl ScenarioFile {
             .collect()
     }
 
+    /// Where each agent starts (m): `initial.position` plus its offset, or with
+    /// `initial.from_reference` its own reference's ξ_r(0) plus its offset.
+    pub fn start_positions(&self) -> Vec<Vec3> {
+        self.agent_offsets()
+            .into_iter()
+            .enumerate()
+            .map(|(i, offset)| self.agent_start(i, offset).1)
+            .collect()
+    }
+
+    /// The reference and the start position of agent `i` with formation offset `offset`.
+    fn agent_start(&self, i: usize, offset: Vec3) -> (Reference, Vec3) {
+        let reference = match i {
+            0 => self.reference,
+            _ => self
+                .formation
+                .references
+                .get(i - 1)
+                .copied()
+                .unwrap_or(self.reference),
+        };
+        let position = if self.initial.from_reference {
+            reference.eval(0.0).p + offset
+        } else {
+            Vec3::from(self.initial.position) + offset
+        };
+        (reference, position)
+    }
+
     /// Number of steps to simulate.
     pub fn steps(&self) -> u64 {
         (self.simulation.duration / self.simulation.dt).round() as u64
@@ -578,20 +630,7 @@ impl ScenarioFile {
             .into_iter()
             .enumerate()
             .map(|(i, offset)| {
-                let reference = match i {
-                    0 => self.reference,
-                    _ => self
-                        .formation
-                        .references
-                        .get(i - 1)
-                        .copied()
-                        .unwrap_or(self.reference),
-                };
-                let position = if init.from_reference {
-                    reference.eval(0.0).p + offset
-                } else {
-                    Vec3::from(init.position) + offset
-                };
+                let (reference, position) = self.agent_start(i, offset);
                 (i, offset, reference, position)
             })
             .map(|(i, offset, reference, position)| AgentSetup {
