@@ -15,8 +15,7 @@ pub struct Cli {
 /// Options shared by every command that writes results.
 #[derive(Debug, clap::Args)]
 pub struct OutputArgs {
-    /// Output directory [default: ./out/<scenario file stem> for run, ./out/sweep-<stem>
-    /// for sweep, ./out/paper for paper].
+    /// Output directory [default: ./out/<scenario file stem>].
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Replace the output directory if it exists.
@@ -50,8 +49,16 @@ pub enum Command {
         /// Also write `replay.html` (an offline 3-D replay, see `skyform view`) per variant.
         #[arg(long)]
         replay: bool,
+        /// Treat the scenario's warnings (implausible mass, starts inside the safety
+        /// distance, …) as errors: exit 2 and write nothing.
+        #[arg(long)]
+        strict: bool,
+        /// Run even when the projected output does not fit on the disk.
+        #[arg(long)]
+        yes: bool,
     },
     /// Reproduce the paper: §4.1–§4.3, figures 4–13, report.md with every claim.
+    #[command(mut_arg("out", |a| a.help("Output directory [default: ./out/paper]")))]
     Paper {
         /// Output options.
         #[command(flatten)]
@@ -63,6 +70,7 @@ pub enum Command {
     },
     /// Fly the shipped encounter benchmark (scenarios/encounter-*.toml) under every planner
     /// rule and print its table (docs/encounters.md).
+    #[command(mut_arg("out", |a| a.help("Output directory [default: ./out/encounters]")))]
     Encounters {
         /// Output options.
         #[command(flatten)]
@@ -90,6 +98,9 @@ pub enum Command {
         force: bool,
     },
     /// Run a scenario once per value of a field and tabulate the results.
+    #[command(mut_arg("out", |a| {
+        a.help("Output directory [default: ./out/sweep-<scenario file stem>]")
+    }))]
     Sweep {
         /// Scenario file (TOML).
         scenario: PathBuf,
@@ -191,6 +202,12 @@ fn parse_speed(s: &str) -> Result<Speed, String> {
 /// `skyform montecarlo SCENARIO …` or `skyform montecarlo merge DIR… --out DIR`.
 #[derive(Debug, clap::Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+#[command(mut_arg("out", |a| {
+    a.help(
+        "Output directory [default: ./out/montecarlo-<scenario file stem>, or the stem alone \
+         when it starts with `montecarlo`; ./out/montecarlo-<stem>-shard-K-of-M with --shard]",
+    )
+}))]
 pub struct MonteCarloArgs {
     /// Combine shards.
     #[command(subcommand)]
@@ -220,6 +237,9 @@ pub struct MonteCarloArgs {
 #[derive(Debug, Subcommand)]
 pub enum MonteCarloCommand {
     /// Combine the shard directories of one certificate into the unsharded result.
+    #[command(mut_arg("out", |a| {
+        a.help("Output directory [default: ./out/montecarlo-<scenario name>, as montecarlo's]")
+    }))]
     Merge {
         /// Shard directories (every shard 0..M-1 exactly once).
         #[arg(required = true)]

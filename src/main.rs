@@ -13,13 +13,13 @@ mod report;
 use std::process::ExitCode;
 
 /// Exit codes: 0 success, 1 unexpected failure, 2 bad input, 3 a run diverged,
-/// 130 interrupted.
+/// 128 + the signal's number when stopped by one (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
 pub mod exit {
     /// Bad input: scenario, arguments, output directory.
     pub const BAD_INPUT: u8 = 2;
     /// At least one run diverged (results were written).
     pub const DIVERGED: u8 = 3;
-    /// Ctrl-C.
+    /// Ctrl-C (SIGTERM and SIGHUP give 143 and 129: `output::interrupt_code`).
     pub const INTERRUPTED: u8 = 130;
 }
 

@@ -6,23 +6,102 @@ use skyform::sim::{Observer, SimError, StepView};
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
 
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// The terminating signal received (0: none yet).
+static SIGNAL: OnceLock<Arc<AtomicUsize>> = OnceLock::new();
 
-/// Makes Ctrl-C set a flag that [`Interrupt`] turns into a clean stop. On failure the
-/// caller says so: Ctrl-C then kills the process (the partial directory's name still
-/// says it is not a result, but it stays behind).
-pub fn install_interrupt_handler() -> Result<()> {
-    ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst)).context(
-        "cannot install the Ctrl-C handler; Ctrl-C will kill skyform and leave its \
-         hidden .partial directory behind",
-    )
+fn signal_flag() -> &'static Arc<AtomicUsize> {
+    SIGNAL.get_or_init(|| Arc::new(AtomicUsize::new(0)))
 }
 
-/// Whether Ctrl-C was pressed.
+/// The signals that stop a run cleanly: Ctrl-C, and SIGTERM and SIGHUP (what `timeout`,
+/// `kill`, Slurm, Kubernetes and a closed terminal send).
+#[cfg(unix)]
+const TERMINATING: [i32; 3] = [
+    signal_hook::consts::SIGINT,
+    signal_hook::consts::SIGTERM,
+    signal_hook::consts::SIGHUP,
+];
+#[cfg(not(unix))]
+const TERMINATING: [i32; 2] = [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM];
+
+/// Makes Ctrl-C, SIGTERM and SIGHUP set a flag that [`Interrupt`] turns into a clean stop
+/// (the partial directory removed, exit 128 + the signal's number). On failure the caller
+/// says so: the signal then kills the process (the partial directory's name still says
+/// it is not a result, and the next run removes it).
+pub fn install_interrupt_handler() -> Result<()> {
+    for sig in TERMINATING {
+        signal_hook::flag::register_usize(sig, Arc::clone(signal_flag()), sig as usize)
+            .with_context(|| {
+                format!(
+                    "cannot install the handler of signal {sig}; it will kill skyform and \
+                     leave its hidden .partial directory behind"
+                )
+            })?;
+    }
+    Ok(())
+}
+
+/// Whether Ctrl-C, SIGTERM or SIGHUP was received.
 pub fn interrupted() -> bool {
-    INTERRUPTED.load(Ordering::SeqCst)
+    signal_flag().load(Ordering::SeqCst) != 0
+}
+
+/// The exit code of a process stopped by signal `sig`: 128 + its number, as a shell
+/// reports it (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
+fn exit_code_of(sig: usize) -> u8 {
+    u8::try_from(128 + sig).unwrap_or(crate::exit::INTERRUPTED)
+}
+
+/// The exit code of the signal received ([`crate::exit::INTERRUPTED`] if none).
+pub fn interrupt_code() -> u8 {
+    match signal_flag().load(Ordering::SeqCst) {
+        0 => crate::exit::INTERRUPTED,
+        sig => exit_code_of(sig),
+    }
+}
+
+/// The marker file inside a partial directory: the process id that writes it. Only a
+/// directory named `.<name>.partial-<pid>` that holds this marker with the same pid,
+/// whose process has ended, is removed as stale.
+const PARTIAL_MARKER: &str = ".skyform-partial";
+
+/// Whether process `pid` is running (Linux: `/proc/<pid>`; elsewhere assumed running,
+/// so nothing is removed).
+fn alive(pid: u32) -> bool {
+    let proc = Path::new("/proc");
+    !proc.join("self").exists() || proc.join(pid.to_string()).exists()
+}
+
+/// Removes the partial directories `.<name>.partial-<pid>` in `parent` left by skyform
+/// processes that have ended (killed before they could clean up): only directories
+/// that hold skyform's marker with that pid. Returns the removed paths.
+fn remove_stale_partials(parent: &Path, name: &str) -> Vec<PathBuf> {
+    let prefix = format!(".{name}.partial-");
+    let mut removed = Vec::new();
+    let Ok(entries) = fs::read_dir(parent) else {
+        return removed;
+    };
+    for e in entries.flatten() {
+        let file = e.file_name();
+        let Some(pid) = file
+            .to_str()
+            .and_then(|f| f.strip_prefix(&prefix))
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let path = e.path();
+        let ours = e.file_type().is_ok_and(|t| t.is_dir())
+            && fs::read_to_string(path.join(PARTIAL_MARKER))
+                .is_ok_and(|m| m.trim() == pid.to_string());
+        if ours && pid != std::process::id() && !alive(pid) && fs::remove_dir_all(&path).is_ok() {
+            removed.push(path);
+        }
+    }
+    removed
 }
 
 /// An output directory that appears under its final name only when complete: results
@@ -60,12 +139,20 @@ impl AtomicDir {
             .unwrap_or(Path::new("."));
         fs::create_dir_all(parent)
             .with_context(|| format!("cannot create {}", parent.display()))?;
+        for stale in remove_stale_partials(parent, name) {
+            eprintln!(
+                "removed {}, left by a skyform run that was killed",
+                stale.display()
+            );
+        }
         let temp = parent.join(format!(".{name}.partial-{}", std::process::id()));
         if temp.exists() {
             fs::remove_dir_all(&temp)
                 .with_context(|| format!("cannot remove stale {}", temp.display()))?;
         }
         fs::create_dir(&temp).with_context(|| format!("cannot create {}", temp.display()))?;
+        fs::write(temp.join(PARTIAL_MARKER), std::process::id().to_string())
+            .with_context(|| format!("cannot write into {}", temp.display()))?;
         Ok(Self {
             final_path: path.to_path_buf(),
             temp,
@@ -81,6 +168,8 @@ impl AtomicDir {
 
     /// Moves the finished directory into place.
     pub fn commit(mut self) -> Result<PathBuf> {
+        fs::remove_file(self.temp.join(PARTIAL_MARKER))
+            .with_context(|| format!("cannot finish {}", self.temp.display()))?;
         write_manifest(&self.temp)?;
         if self.final_path.exists() || self.final_path.is_symlink() {
             if !self.force {
@@ -445,11 +534,37 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_failed_handler_registration_is_an_error_not_ignored() {
-        // the second registration fails (ctrlc allows one handler per process), and the
-        // failure is returned, not dropped
-        let _ = install_interrupt_handler();
-        let e = install_interrupt_handler().expect_err("a second handler cannot be installed");
-        assert!(format!("{e:#}").contains("Ctrl-C"), "{e:#}");
+    fn a_signal_exits_with_128_plus_its_number() {
+        assert_eq!(exit_code_of(2), 130);
+        assert_eq!(exit_code_of(15), 143);
+        assert_eq!(exit_code_of(1), 129);
+        assert_eq!(exit_code_of(500), crate::exit::INTERRUPTED);
+    }
+
+    #[test]
+    fn only_marked_partials_of_ended_processes_are_removed() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        // a pid above the kernel's pid_max (4 194 304) never runs
+        let dead = 4_194_305u32;
+        let mine = std::process::id();
+        let make = |n: &str, marker: Option<u32>| {
+            let p = dir.path().join(n);
+            fs::create_dir(&p).unwrap();
+            if let Some(m) = marker {
+                fs::write(p.join(PARTIAL_MARKER), m.to_string()).unwrap();
+            }
+            p
+        };
+        let stale = make(&format!(".run.partial-{dead}"), Some(dead));
+        let unmarked = make(&format!(".run.partial-{}", dead + 1), None);
+        let other_name = make(&format!(".other.partial-{dead}"), Some(dead));
+        let running = make(&format!(".run.partial-{mine}"), Some(mine));
+        let wrong_pid = make(&format!(".run.partial-{}", dead + 2), Some(dead));
+        let removed = remove_stale_partials(dir.path(), "run");
+        assert_eq!(removed, vec![stale.clone()]);
+        assert!(!stale.exists());
+        for kept in [unmarked, other_name, running, wrong_pid] {
+            assert!(kept.exists(), "{} was removed", kept.display());
+        }
     }
 }

@@ -4,7 +4,7 @@ mod console;
 mod number;
 mod sweep;
 
-pub use console::table;
+pub use console::{limit_cycle_hint, table};
 pub use number::{sig3, significant};
 use serde::Serialize;
 use skyform::metrics::{AgentMetrics, RunSummary};

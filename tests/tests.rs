@@ -9,6 +9,7 @@ mod crosscheck;
 mod encounter_table;
 mod encounters;
 mod everyday;
+mod first_hour;
 mod flight;
 mod foxglove;
 mod golden;

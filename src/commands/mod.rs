@@ -1,5 +1,6 @@
 //! The subcommands. Each composes the library's executor with observers from `output`.
 
+pub mod cost;
 pub mod encounters;
 pub mod export;
 pub mod montecarlo;
@@ -14,7 +15,7 @@ use crate::args::{Cli, Command};
 use crate::output::write_json;
 use crate::output::{Interrupt, Progress};
 use crate::record::Recorder;
-use crate::{exit, Failure};
+use crate::Failure;
 use anyhow::{anyhow, Context};
 use serde::Serialize;
 use skyform::metrics::{MetricsObserver, RunSummary};
@@ -30,10 +31,19 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             output,
             set,
             replay,
+            strict,
+            yes,
         } => {
             set_threads(output.threads)?;
             set_progress(&output)?;
-            run::run(&scenario, output.out, output.force, &set, replay)
+            run::run(
+                &scenario,
+                output.out,
+                output.force,
+                &set,
+                replay,
+                run::Confirm { strict, yes },
+            )
         }
         Command::Paper { output, readme } => {
             set_threads(output.threads)?;
@@ -233,7 +243,7 @@ pub fn run_variant_with(
     match outcome {
         Err(SimError::Interrupted) => {
             return Err(Failure {
-                code: exit::INTERRUPTED,
+                code: crate::output::interrupt_code(),
                 error: anyhow!("interrupted; no results were kept"),
             })
         }

@@ -6,6 +6,15 @@ use crate::report;
 use crate::{exit, Failure};
 use std::path::{Path, PathBuf};
 
+/// What the user confirmed on the command line.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Confirm {
+    /// Warnings are errors (`--strict`).
+    pub strict: bool,
+    /// Run even if the output does not fit on the disk (`--yes`).
+    pub yes: bool,
+}
+
 /// Runs the scenario at `path`; returns the exit code (3 if any variant diverged).
 pub fn run(
     path: &Path,
@@ -13,6 +22,7 @@ pub fn run(
     force: bool,
     set: &[String],
     replay: bool,
+    confirm: Confirm,
 ) -> Result<u8, Failure> {
     let mut overrides = Vec::new();
     for s in set {
@@ -21,7 +31,19 @@ pub fn run(
         overrides.push((k, value));
     }
     let scenario = load(path, &overrides)?;
+    if confirm.strict && !scenario.warnings.is_empty() {
+        return Err(Failure::input(anyhow::anyhow!(
+            "--strict: {} warning{} above; nothing was run",
+            scenario.warnings.len(),
+            if scenario.warnings.len() == 1 {
+                ""
+            } else {
+                "s"
+            }
+        )));
+    }
     let out = default_out(out, &stem(path));
+    super::cost::check(&scenario.variants, &out, confirm.yes)?;
     let dir = AtomicDir::create(&out, force).map_err(Failure::input)?;
     let name = if scenario.name.is_empty() {
         stem(path)
@@ -54,6 +76,18 @@ pub fn run(
     }
     let final_path = dir.commit()?;
     println!("{}", report::table(&name, &results));
+    let ptsmc: Vec<bool> = scenario
+        .variants
+        .iter()
+        .map(|v| {
+            let c = &v.file.controller;
+            matches!(c.position, skyform::control::PositionLaw::Ptsmc(_))
+                && matches!(c.attitude, skyform::control::AttitudeLaw::Ptsmc(_))
+        })
+        .collect();
+    if let Some(hint) = report::limit_cycle_hint(&results, &ptsmc) {
+        println!("{hint}");
+    }
     println!("results written to {}", final_path.display());
     Ok(if results.iter().any(|(_, s)| s.divergence.is_some()) {
         exit::DIVERGED

@@ -127,12 +127,9 @@ pub fn write_all<P: AsRef<Path>>(
 }
 
 /// Flies `v` into `dir` (`timeseries.csv`, `summary.json`) and writes its replay there
-/// (`skyform montecarlo`'s worst samples).
-pub fn fly_and_replay(dir: &Path, scenario: &str, v: &Variant) -> Result<(), Failure> {
-    let label = dir
-        .file_name()
-        .map_or(String::new(), |n| n.to_string_lossy().into_owned());
-    super::run_into(dir, scenario, v, &label, None)?;
+/// (`skyform montecarlo`'s worst samples); `label` names the run in the progress lines.
+pub fn fly_and_replay(dir: &Path, scenario: &str, v: &Variant, label: &str) -> Result<(), Failure> {
+    super::run_into(dir, scenario, v, label, None)?;
     write(dir, None).map(|_| ())
 }
 

@@ -40,7 +40,8 @@ fn worst_by(
 }
 
 /// Settling over all agents and axes: the latest, or "not settled" if any axis still
-/// exceeded the tolerance at the end of the run.
+/// exceeded the tolerance at the end of the run; marked "†" when it settled after the
+/// bound (the bound is missed).
 fn settling(s: &RunSummary, attitude: bool, bound: f64) -> String {
     let mut latest = 0.0f64;
     for a in &s.agents {
@@ -52,7 +53,8 @@ fn settling(s: &RunSummary, attitude: bool, bound: f64) -> String {
             }
         }
     }
-    format!("{} / {} s", sig3(latest), sig3(bound))
+    let late = if latest > bound { "†" } else { "" };
+    format!("{} / {} s{late}", sig3(latest), sig3(bound))
 }
 
 /// Lays out a table: columns padded to their widest cell, the first `left` columns
@@ -113,6 +115,7 @@ pub fn table(scenario: &str, results: &[(String, RunSummary)]) -> String {
     let steady = |r: &RunSummary| worst_by(&r.agents, |a| a.steady_max_abs_ez, true);
     let base = results.first().and_then(|(_, r)| steady(r)).map(|v| v.0);
     let mut unsettled = false;
+    let mut late = false;
     let mut lines = Vec::new();
     for (name, r) in results {
         if let Some(d) = &r.divergence {
@@ -126,6 +129,7 @@ pub fn table(scenario: &str, results: &[(String, RunSummary)]) -> String {
         let pos = settling(r, false, r.bounds.position);
         let att = settling(r, true, r.bounds.attitude);
         unsettled |= pos.contains('*') || att.contains('*');
+        late |= pos.contains('†') || att.contains('†');
         let after = if r.t_end > r.bounds.position {
             worst_by(
                 &r.agents,
@@ -167,6 +171,13 @@ pub fn table(scenario: &str, results: &[(String, RunSummary)]) -> String {
              settled (e.g. a limit cycle larger than the tolerance); see max|e| after bound"
         );
     }
+    if late {
+        let _ = writeln!(
+            s,
+            "† settled after its bound: the predefined-time bound is missed (settled = every \
+             axis within metrics.position_tol / attitude_tol for good)"
+        );
+    }
     let _ = writeln!(
         s,
         "numbers are the worst over all agents and axes; cmd T is the thrust the controller \
@@ -178,6 +189,45 @@ pub fn table(scenario: &str, results: &[(String, RunSummary)]) -> String {
         }
     }
     s
+}
+
+/// Torque total variation (rad/s² per s) above which a run of the paper's PTSMC is
+/// taken to show its limit cycle (ours: 9 642 on §4.1, ≤ 200 for the skyform design).
+const LIMIT_CYCLE_TV: f64 = 1000.0;
+
+/// A note for each completed variant that flies the paper's PTSMC and shows its ≈ 5.7 Hz
+/// limit cycle (torque variation above [`LIMIT_CYCLE_TV`]), naming what removes it.
+pub fn limit_cycle_hint(results: &[(String, RunSummary)], ptsmc: &[bool]) -> Option<String> {
+    let shows: Vec<(String, f64)> = results
+        .iter()
+        .zip(ptsmc)
+        .filter(|((_, r), &p)| p && r.divergence.is_none())
+        .filter_map(|((name, r), _)| {
+            let tv = worst_by(
+                &r.agents,
+                |a| Some(a.tau_variation_per_s.iter().copied().fold(0.0, nan_max)),
+                true,
+            )?
+            .0;
+            (tv > LIMIT_CYCLE_TV).then(|| (name.clone(), tv))
+        })
+        .collect();
+    if shows.is_empty() {
+        return None;
+    }
+    let list: Vec<String> = shows
+        .iter()
+        .map(|(n, tv)| format!("{n} (max τ TV/s {})", sig3(*tv)))
+        .collect();
+    Some(format!(
+        "note: {} fl{} the paper's PTSMC, whose ≈ 5.7 Hz limit cycle shows here: plots of the \
+         steady state are an aliased band at the output rate. `kind = \"skyform\"` in \
+         [controller.position] and [controller.attitude] (skyform's design, docs/flight.md) \
+         bounds it away; `controller.filter.omega` (ω_f, 40 rad/s) moves it \
+         (docs/flight.md, \"The ≈ 5.7 Hz limit cycle, measured\")",
+        list.join(", "),
+        if shows.len() == 1 { "ies" } else { "y" }
+    ))
 }
 
 /// The formation / swarm totals of one variant.

@@ -395,7 +395,8 @@ fn write_worst(vdir: &Path, plan: &Plan, v: usize, rows: &[SampleResult]) -> Res
             file,
         };
         let sdir = wdir.join(format!("sample-{}", r.sample));
-        crate::commands::view::fly_and_replay(&sdir, &plan.name, &sample)?;
+        let label = format!("{}/sample-{}", vp.name, r.sample);
+        crate::commands::view::fly_and_replay(&sdir, &plan.name, &sample, &label)?;
     }
     Ok(())
 }

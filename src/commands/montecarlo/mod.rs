@@ -10,7 +10,7 @@ mod files;
 use super::{default_out, parse, parse_assignment, parse_value, set_progress, set_threads, stem};
 use crate::args::{MonteCarloArgs, MonteCarloCommand};
 use crate::output::{progress_mode, AtomicDir, Interrupt};
-use crate::{exit, Failure};
+use crate::Failure;
 use anyhow::{anyhow, Context};
 use rayon::prelude::*;
 use skyform::montecarlo::{checked_draw, fly, spec_for, Drawer, MonteCarloFile, SampleResult};
@@ -37,8 +37,8 @@ pub fn dispatch(args: MonteCarloArgs) -> Result<u8, Failure> {
                 .map_err(Failure::input)?;
             let plan = Plan::new(&path, &stem(&path), text, args.set, args.seed, args.samples)?;
             let default = match args.shard {
-                Some((k, m)) => format!("montecarlo-{}-shard-{k}-of-{m}", stem(&path)),
-                None => format!("montecarlo-{}", stem(&path)),
+                Some((k, m)) => format!("{}-shard-{k}-of-{m}", folder_name(&stem(&path))),
+                None => folder_name(&stem(&path)),
             };
             let out = default_out(args.output.out, &default);
             let dir = AtomicDir::create(&out, args.output.force).map_err(Failure::input)?;
@@ -190,7 +190,7 @@ impl Plan {
                         let t1 = Instant::now();
                         let flight = fly(&file, &mut [&mut Interrupt]).map_err(|e| match e {
                             SimError::Interrupted => Failure {
-                                code: exit::INTERRUPTED,
+                                code: crate::output::interrupt_code(),
                                 error: anyhow!("interrupted; no results were kept"),
                             },
                             e => Failure::from(anyhow!(e).context(format!("sample {i} failed"))),
@@ -320,10 +320,20 @@ impl Progress {
     }
 }
 
+/// The default folder of a certificate of `name` (a scenario stem or name):
+/// `montecarlo-<name>`, or `name` itself when it already starts with `montecarlo`.
+pub(crate) fn folder_name(name: &str) -> String {
+    if name.starts_with("montecarlo") {
+        name.to_string()
+    } else {
+        format!("montecarlo-{name}")
+    }
+}
+
 /// `skyform montecarlo merge DIR… --out DIR`.
 fn merge(dirs: &[PathBuf], out: Option<PathBuf>, force: bool) -> Result<u8, Failure> {
     let (plan, rows) = files::read_shards(dirs)?;
-    let out = default_out(out, &format!("montecarlo-{}", plan.name));
+    let out = default_out(out, &folder_name(&plan.name));
     let dir = AtomicDir::create(&out, force).map_err(Failure::input)?;
     let certificate = files::finalize(dir.path(), &plan, &rows)?;
     let final_path = dir.commit()?;
