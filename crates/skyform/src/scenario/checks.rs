@@ -143,7 +143,7 @@ fn starts_too_close(f: &ScenarioFile, starts: &[Vec3], out: &mut Findings) {
                         } else {
                             continue;
                         }
-                        if closest.map_or(true, |(b, _, _)| d < b) {
+                        if !matches!(closest, Some((b, _, _)) if b <= d) {
                             closest = Some((d, i, j));
                         }
                     }

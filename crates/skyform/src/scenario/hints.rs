@@ -184,7 +184,7 @@ mod tests {
 
     #[test]
     fn a_subsection_of_an_existing_planner_is_not_created() {
-        let planner = vec![vec!["planner".to_string()]];
+        let planner = [vec!["planner".to_string()]];
         let vf = vec![vec!["planner".to_string(), "virtual_force".to_string()]];
         // the file has [planner]: only the always-present virtual_force table is added
         assert_eq!(
