@@ -46,7 +46,9 @@ pub fn estimate(variants: &[Variant], threads: usize) -> Cost {
         let columns = 2 + f.output.column_indices().len();
         let per_value = match f.output.format {
             OutputFormat::Csv => CSV_BYTES,
+            // MCAP's JSON messages: about CSV's size (an estimate)
             OutputFormat::Parquet => PARQUET_BYTES,
+            OutputFormat::Mcap => CSV_BYTES,
         };
         let rows = recorded * (steps / f.simulation.output_every as f64 + 1.0);
         // worlds below 64 agents step on one thread (docs/scenarios.md, `parallel`)
