@@ -290,10 +290,11 @@ def test_apf_paper_rule(tmp_path):
     _apf_case(tmp_path, BOUNCE, {}, "APF paper", {"vf_inter": 50, "vf_obstacle": 10})
 
 
-def _diverges_alike(tmp_path, scen, sets, cols, case):
+def _diverges_alike(tmp_path, scen, sets, cols, case, skyform_only=None):
     """Both sides diverge at the same step and agree on the trajectory up to it (tight
-    tolerances)."""
-    theirs = run_skyform(scen, tmp_path / "run", sets)
+    tolerances). `skyform_only` are settings the independent side has no key for (its
+    reader refuses keys it does not understand)."""
+    theirs = run_skyform(scen, tmp_path / "run", {**sets, **(skyform_only or {})})
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     mine, status = ours(scen, sets)
     print(f"{case}: diverged at {summary['divergence']['t']} s ({summary['divergence']['quantity']}),"
@@ -345,7 +346,10 @@ radius = 2.0
 def test_apf_inside_obstacle_sphere(tmp_path):
     scen = tmp_path / "scenario.toml"
     scen.write_text(INSIDE)
-    _diverges_alike(tmp_path, scen, {}, APF_COLS, "APF inside a sphere")
+    # a start inside a sphere is refused at load time unless allowed: this case is that
+    # start on purpose (the planner's behaviour there is what both sides compare)
+    _diverges_alike(tmp_path, scen, {}, APF_COLS, "APF inside a sphere",
+                    skyform_only={"checks.allow_start_inside": "true"})
 
 
 def test_rigid_body(tmp_path):
