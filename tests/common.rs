@@ -33,3 +33,23 @@ pub fn simulate(file: &ScenarioFile) -> (Outcome, RunSummary) {
     let outcome = run(&mut world, file.steps(), &mut [&mut m]).expect("no observer errors");
     (outcome, m.into_summary().expect("finished"))
 }
+
+/// Runs a RotorPy reference script into `dir` (`python3 SCRIPT DIR`). RotorPy is installed
+/// by `scripts/test` (tests/python/requirements.txt); a missing RotorPy fails the test, in
+/// CI or not: without it the comparison did not happen.
+pub fn run_rotorpy(script: &std::path::Path, dir: &std::path::Path) {
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .arg(dir)
+        .output();
+    if !matches!(&out, Ok(o) if o.status.success()) {
+        let why = match &out {
+            Ok(o) => String::from_utf8_lossy(&o.stderr).to_string(),
+            Err(e) => e.to_string(),
+        };
+        panic!(
+            "RotorPy could not run (pip install rotorpy==3.0.0, or run scripts/test, which \
+             installs tests/python/requirements.txt): {script:?}: {why}"
+        );
+    }
+}

@@ -136,22 +136,7 @@ fn open_loop_matches_rotorpy_reference_files_over_2_s() {
 #[test]
 fn open_loop_matches_rotorpy_run_now() {
     let dir = std::env::temp_dir().join(format!("skyform-rotorpy-{}", std::process::id()));
-    let out = std::process::Command::new("python3")
-        .arg(data("openloop_ref.py"))
-        .arg(&dir)
-        .output();
-    let ok = matches!(&out, Ok(o) if o.status.success());
-    if !ok {
-        let why = match &out {
-            Ok(o) => String::from_utf8_lossy(&o.stderr).to_string(),
-            Err(e) => e.to_string(),
-        };
-        // never a silent pass: without RotorPy the comparison did not happen
-        panic!(
-            "RotorPy could not run (pip install rotorpy==3.0.0, or run scripts/test, which \
-             installs tests/python/requirements.txt): {why}"
-        );
-    }
+    crate::common::run_rotorpy(&data("openloop_ref.py"), &dir);
     for p in Preset::ALL {
         let reference = read_csv(&dir.join(format!("openloop_{}.csv", file_name(p))));
         let (dx, da) = compare(p, &reference);
@@ -578,15 +563,10 @@ fn bad_skyform_design_input_exits_2_naming_field_and_range() {
 
 /// P(X ≤ k) and P(X ≥ k) for X ~ Binomial(n, p): the two tails of an observed count.
 fn binomial_tails(n: u32, p: f64, k: u32) -> (f64, f64) {
+    // C(n, i) pᶦ (1 − p)ⁿ⁻ᶦ; powi(0) = 1 covers p = 0 and p = 1
     let pmf = |i: u32| {
-        let ln_choose: f64 = (1..=i).map(|j| ((n - i + j) as f64 / j as f64).ln()).sum();
-        (ln_choose + i as f64 * p.ln() + (n - i) as f64 * (1.0 - p).ln()).exp()
-    };
-    let pmf = |i: u32| match (p, i) {
-        (p, 0) if p <= 0.0 => 1.0,
-        (p, i) if p >= 1.0 && i == n => 1.0,
-        (p, _) if p <= 0.0 || p >= 1.0 => 0.0,
-        _ => pmf(i),
+        let choose: f64 = (1..=i).map(|j| (n - i + j) as f64 / j as f64).product();
+        choose * p.powi(i as i32) * (1.0 - p).powi((n - i) as i32)
     };
     ((0..=k).map(pmf).sum(), (k..=n).map(pmf).sum())
 }

@@ -77,20 +77,7 @@ fn se3_closed_loop_matches_rotorpy_run_now_on_every_airframe() {
         std::env::temp_dir().join(format!("skyform-rotorpy-se3-{}", std::process::id()));
     let script =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/rotorpy/se3_closedloop.py");
-    let out = std::process::Command::new("python3")
-        .arg(&script)
-        .arg(&dir)
-        .output();
-    if !matches!(&out, Ok(o) if o.status.success()) {
-        let why = match &out {
-            Ok(o) => String::from_utf8_lossy(&o.stderr).to_string(),
-            Err(e) => e.to_string(),
-        };
-        panic!(
-            "RotorPy could not run (pip install rotorpy==3.0.0, or run scripts/test, which \
-             installs tests/python/requirements.txt): {why}"
-        );
-    }
+    crate::common::run_rotorpy(&script, &dir);
     let mut flipped = Vec::new();
     for (file, preset, kp_att, kd_att) in AIRFRAMES {
         for yaw in [0.0, 0.3] {
