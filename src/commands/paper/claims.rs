@@ -575,10 +575,37 @@ pub(super) fn add_sensitivity(claims: &mut [Claim], alternatives: &[Vec<Claim>])
     }
 }
 
+/// The margin to the threshold; where it is positive but the claim fails anyway (a
+/// deadlock, a capture) the cell says why, and where the value is negligible next to the
+/// threshold (the margin prints as the threshold itself) it says so.
 fn margin_text(m: &Measured) -> String {
-    match (m.margin, m.threshold) {
-        (Some(x), Some(t)) => format!("{} (threshold {})", fmt(x), fmt(t)),
-        _ => "—".into(),
+    let (Some(x), Some(t)) = (m.margin, m.threshold) else {
+        return "—".into();
+    };
+    let mut s = format!("{} (threshold {}", fmt(x), fmt(t));
+    if fmt(x) == fmt(t) && m.value != 0.0 {
+        let _ = write!(s, "; the value {} is ≈ 0 next to it", fmt(m.value));
+    }
+    if x >= 0.0 && !m.holds {
+        let why = m
+            .text
+            .split_once(", but ")
+            .map_or("the run failed", |(_, w)| w);
+        let _ = write!(s, "; no, though: {why}");
+    }
+    s.push(')');
+    s
+}
+
+/// A faithful cell: a diverged run's cell is only "diverged at t = … s"; its quantity is
+/// in the Runs table (one long sentence repeated in every row says nothing new).
+fn short_text(m: &Measured) -> String {
+    match m.text.strip_prefix("diverged at t = ") {
+        Some(rest) => format!(
+            "diverged at t = {} (see Runs)",
+            rest.split_once(" (").map_or(rest, |(t, _)| t)
+        ),
+        None => m.text.clone(),
     }
 }
 
@@ -601,7 +628,7 @@ pub(super) fn claims_table(claims: &[Claim]) -> String {
             "| {} | {} | {} | {} | {} | {} | {} / {} / {} |",
             esc(c.claim),
             esc(c.paper),
-            f.map_or("—".into(), |m| esc(&m.text)),
+            f.map_or("—".into(), |m| esc(&short_text(m))),
             esc(&c.robust.text),
             b.map_or("—".into(), |m| esc(&m.text)),
             margin_text(&c.robust),
@@ -674,7 +701,7 @@ pub(super) fn report_md(
     }
     s.push_str("\n## Sensitivity\n\nEach [choice] of ours that could flip a verdict, changed one at a time in the robust and beyond runs (`runs/sensitivity/<alternative>/`); \"yes\"/\"no\" is the verdict under that alternative. An alternative a run does not have (ε_N of FTSMC, υ without an estimator) leaves that run as it is.\n\n");
     s.push_str(&sensitivity_table(claims));
-    s.push_str("\n## Runs\n\n| run | status | t_end (s) | position bound (s) | attitude bound (s) |\n|---|---|---|---|---|\n");
+    s.push_str("\n## Runs\n\nA diverged run stops at the step whose state is first outside `simulation.limits` (its t is the divergence time); t_end is the last step inside them.\n\n| run | status | t_end (s) | position bound (s) | attitude bound (s) |\n|---|---|---|---|---|\n");
     for (k, r) in results {
         let _ = writeln!(
             s,
@@ -707,7 +734,59 @@ pub(super) fn report_md(
 
 #[cfg(test)]
 mod tests {
-    use super::{fmt, Crit};
+    use super::{fmt, margin_text, short_text, Crit, Measured};
+
+    fn measured(value: f64, holds: bool, text: &str, threshold: f64, margin: f64) -> Measured {
+        Measured {
+            value,
+            holds,
+            text: text.into(),
+            source: String::new(),
+            pointer: String::new(),
+            divide_by: None,
+            threshold: Some(threshold),
+            margin: Some(margin),
+            margin_relative: None,
+        }
+    }
+
+    #[test]
+    fn a_positive_margin_with_a_no_says_why_and_a_negligible_value_says_so() {
+        // §4.3 "avoid the obstacles": 0.8069 m clear, but the formation deadlocked
+        let m = measured(
+            0.8069,
+            false,
+            "0.8069 m, but deadlock (3 agents stuck)",
+            0.0,
+            0.8069,
+        );
+        assert_eq!(
+            margin_text(&m),
+            "0.8069 (threshold 0; no, though: deadlock (3 agents stuck))"
+        );
+        // §4.3 "returns to reference": 2.71e-11 m against 0.1 m
+        let m = measured(2.71e-11, true, "2.71e-11 m", 0.1, 0.1 - 2.71e-11);
+        assert_eq!(
+            margin_text(&m),
+            "0.1 (threshold 0.1; the value 2.71e-11 is ≈ 0 next to it)"
+        );
+        let m = measured(1.512, true, "1.512 s", 2.0, 0.488);
+        assert_eq!(margin_text(&m), "0.488 (threshold 2)");
+    }
+
+    #[test]
+    fn a_diverged_cell_is_short() {
+        let m = measured(
+            f64::NAN,
+            false,
+            "diverged at t = 0.073 s (tilt max(abs(roll), abs(pitch)) (deg) = 91.23)",
+            2.0,
+            0.0,
+        );
+        assert_eq!(short_text(&m), "diverged at t = 0.073 s (see Runs)");
+        let m = measured(1.5, true, "1.5 s", 2.0, 0.5);
+        assert_eq!(short_text(&m), "1.5 s");
+    }
 
     #[test]
     fn numbers_have_four_significant_digits_and_no_negative_zero() {

@@ -22,13 +22,29 @@ fn close(name: &str) -> String {
     close_tagged("paper", name)
 }
 
-/// Every block with its markers (what `skyform paper` writes to `readme.md`).
+/// What `skyform paper` writes to `readme.md`: a title, what the file is, and each block
+/// under its own heading (the markers, invisible in a rendered page, stay around each
+/// block so the file can be compared with docs/results.md).
 pub fn render(blocks: &[(&str, String)]) -> String {
-    blocks
+    let mut s = String::from(
+        "# Generated tables\n\nThe tables `skyform paper` measured, as they appear in \
+         docs/results.md (`skyform paper --readme docs/results.md` writes them there). \
+         report.md explains each claim, its criterion and its runs.\n\n",
+    );
+    let body = blocks
         .iter()
-        .map(|(name, body)| format!("{}\n{}{}\n", open(name), body, close_tagged("paper", name)))
+        .map(|(name, body)| {
+            format!(
+                "## {name}\n\n{}\n{}{}\n",
+                open(name),
+                body,
+                close_tagged("paper", name)
+            )
+        })
         .collect::<Vec<_>>()
-        .join("\n")
+        .join("\n");
+    s.push_str(&body);
+    s
 }
 
 /// The body of block `name` in `text`, if both markers are there.
@@ -77,7 +93,11 @@ mod tests {
             "intro\n<!-- skyform paper: a -->\n| new |\n<!-- /skyform paper: a -->\noutro\n"
         );
         assert_eq!(block(&new, "a"), Some("| new |\n"));
-        assert_eq!(block(&render(&blocks), "a"), Some("| new |\n"));
+        let rendered = render(&blocks);
+        assert_eq!(block(&rendered, "a"), Some("| new |\n"));
+        // a readable file: a title, what it is, a heading per table
+        assert!(rendered.starts_with("# Generated tables\n"), "{rendered}");
+        assert!(rendered.contains("## a\n"), "{rendered}");
         assert!(splice("no markers", &blocks).is_err());
     }
 }
