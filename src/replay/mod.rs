@@ -40,12 +40,21 @@ struct Data {
     note: String,
     obstacles: Vec<Obstacle>,
     range: Option<f64>,
+    vehicle: Option<VehicleSize>,
     vf_total: usize,
     p: String,
     att: String,
     xd: String,
     xr: String,
     vf: String,
+}
+
+/// The airframe's drawn size: rotor centre to rotor centre across (2 × `vehicle.arm`) and
+/// the propeller radius (`metrics.propeller_radius`), m.
+#[derive(Serialize)]
+struct VehicleSize {
+    span: f64,
+    propeller_radius: f64,
 }
 
 /// A run folder's data, checked and decimated, as the page's JSON.
@@ -208,6 +217,19 @@ fn read_within(dir: &Path, fixed_bytes: usize, budget: usize) -> Result<RunData>
         note,
         obstacles: s.parameters.obstacles,
         range: s.parameters.planner.map(|p| p.range),
+        vehicle: s
+            .parameters
+            .vehicle
+            .as_ref()
+            .filter(|v| v.arm.is_finite() && v.arm > 0.0)
+            .map(|v| VehicleSize {
+                span: 2.0 * v.arm,
+                propeller_radius: s
+                    .parameters
+                    .metrics
+                    .as_ref()
+                    .map_or(0.0, |m| m.propeller_radius),
+            }),
         vf_total,
         p: b64(&frames.values[0]),
         att: b64(&frames.values[1]),

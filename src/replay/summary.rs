@@ -31,6 +31,10 @@ pub(crate) struct Activation {
 #[derive(Deserialize)]
 pub(crate) struct Parameters {
     pub(crate) simulation: Simulation,
+    #[serde(default)]
+    pub(crate) vehicle: Option<Vehicle>,
+    #[serde(default)]
+    pub(crate) metrics: Option<Metrics>,
     pub(crate) obstacles: Vec<Obstacle>,
     pub(crate) planner: Option<Planner>,
 }
@@ -38,6 +42,16 @@ pub(crate) struct Parameters {
 #[derive(Deserialize)]
 pub(crate) struct Simulation {
     pub(crate) output_every: u64,
+}
+
+#[derive(Deserialize)]
+pub(crate) struct Vehicle {
+    pub(crate) arm: f64,
+}
+
+#[derive(Deserialize)]
+pub(crate) struct Metrics {
+    pub(crate) propeller_radius: f64,
 }
 
 #[derive(Deserialize)]

@@ -76,8 +76,9 @@ def browser(tmp_path_factory):
 class Page:
     """A replay page with every request and console error recorded."""
 
-    def __init__(self, ctx, html):
+    def __init__(self, ctx, html, fragment=""):
         self.url = html.resolve().as_uri()
+        self.fragment = fragment
         self.page = ctx.new_page()
         self.requests = []
         self.errors = []
@@ -97,7 +98,7 @@ class Page:
 
     def open(self, timeout_s):
         start = time.monotonic()
-        self.page.goto(self.url)
+        self.page.goto(self.url + self.fragment)
         self.page.wait_for_function(
             "window.skyformViewer && window.skyformViewer.state().rendered >= 2",
             timeout=timeout_s * 1000,
@@ -255,3 +256,74 @@ def test_a_10000_agent_run_opens(browser, tmp_path):
     assert page.page.inner_text("#pick-id").startswith("agent ")
     assert page.errors == [], page.errors
     assert page.external_requests() == [], page.external_requests()
+
+
+def test_the_replay_has_a_scale_airframes_to_scale_and_every_agent_in_view(browser, detour):
+    summary = json.loads((detour / "summary.json").read_text())
+    arm = summary["parameters"]["vehicle"]["arm"]
+    page = Page(browser, detour / "replay.html", "#paused")
+    page.open(timeout_s=60)
+    v = "window.skyformViewer"
+    assert page.page.evaluate(f"{v}.state().playing") is False
+    # the airframe drawn at its size: rotor centre to rotor centre = 2 × vehicle.arm
+    assert page.page.evaluate(f"{v}.span") == pytest.approx(2 * arm)
+    for i in range(3):
+        assert page.page.evaluate(f"{v}.drawnSpan({i})") == pytest.approx(2 * arm, rel=1e-6)
+    assert f"drawn to scale: {2 * arm:.4f} m" in page.page.inner_text("#note")
+    # the scale bar: its drawn width in CSS px times metres per px is the length it reads
+    text = page.page.evaluate(f"{v}.scaleText()")
+    metres = float(text.split()[0])
+    assert text.endswith(" m") and metres > 0
+    s = page.page.evaluate(f"{v}.scale()")
+    width = page.page.eval_on_selector("#scale-bar", "el => el.getBoundingClientRect().width")
+    # the bar's border adds 4 px to its content width
+    assert abs((width - 4) * s["perPx"] - metres) <= 0.02 * metres, (width, s, metres)
+    assert 1280 / 16 <= width <= 1280 / 3
+    # every agent stays inside the picture all run long (the camera fits all trajectories)
+    t_end = page.page.evaluate(f"{v}.tEnd")
+    outside = []
+    for k in range(0, 41):
+        t = t_end * k / 40
+        page.page.evaluate(f"{v}.seek({t})")
+        for i in range(3):
+            p = page.page.evaluate(f"{v}.screenPosition({i})")
+            if p is None or not (0 <= p["x"] <= 1280 and 0 <= p["y"] <= 800):
+                outside.append((t, i, p))
+    assert outside == [], outside
+    assert page.errors == [], page.errors
+
+
+def test_the_page_goes_idle_when_paused_and_a_headless_screenshot_finishes(browser, detour, tmp_path):
+    page = Page(browser, detour / "replay.html")
+    page.open(timeout_s=60)
+    v = "window.skyformViewer"
+    assert page.page.evaluate(f"{v}.state().looping") is True  # playing: frames requested
+    page.page.click("#play")
+    page.page.wait_for_timeout(300)
+    state = page.page.evaluate(f"{v}.state()")
+    assert state["playing"] is False and state["looping"] is False, state
+    rendered = state["rendered"]
+    page.page.wait_for_timeout(500)
+    assert page.page.evaluate(f"{v}.state().rendered") == rendered  # nothing drawn while idle
+    # a camera move wakes it for one frame, then it is idle again
+    page.page.mouse.move(640, 400)
+    page.page.mouse.wheel(0, -200)
+    page.page.wait_for_timeout(300)
+    state = page.page.evaluate(f"{v}.state()")
+    assert state["rendered"] > rendered and state["looping"] is False, state
+    assert page.errors == [], page.errors
+
+    # Chromium's own headless screenshot ends once the page is idle: with the replay
+    # opened at a time (#t=…, paused) and with it playing to its end
+    require(CHROMIUM.is_file(), f"{CHROMIUM} is missing (apt-get install chromium)")
+    url = (detour / "replay.html").resolve().as_uri()
+    for fragment, budget in (("#t=120", 5000), ("", 60000)):
+        shot = tmp_path / f"shot{len(fragment)}.png"
+        r = subprocess.run(
+            [str(CHROMIUM), "--headless", *FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+             "--window-size=1280,800", f"--virtual-time-budget={budget}",
+             f"--screenshot={shot}", url + fragment],
+            capture_output=True, text=True, timeout=300,
+        )
+        assert r.returncode == 0, r.stderr[-2000:]
+        assert shot.is_file() and shot.stat().st_size > 10_000, r.stderr[-2000:]

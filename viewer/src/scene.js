@@ -23,8 +23,16 @@ export const SWARM = 200;
 /** Above this many agents the leader-follower links are not drawn. */
 export const LINKS_MAX = 64;
 
-function quadrotorGeometry(segments) {
-  // arm span 1 (rotor centre to rotor centre across), nose along body +x
+/** A nice length for a scale: 1, 2 or 5 × 10^k, the largest at most `x`. */
+export function niceLength(x) {
+  const p = 10 ** Math.floor(Math.log10(x));
+  for (const m of [5, 2, 1]) if (m * p <= x) return m * p;
+  return p;
+}
+
+function quadrotorGeometry(segments, rotor) {
+  // span 1 (rotor centre to rotor centre across: 2 × vehicle.arm), nose along body +x;
+  // rotor: propeller radius over the span
   const parts = [];
   for (const angle of [Math.PI / 4, -Math.PI / 4]) {
     const arm = new THREE.BoxGeometry(1, 0.07, 0.04);
@@ -37,10 +45,10 @@ function quadrotorGeometry(segments) {
   parts.push(nose);
   const r = 0.5 / Math.SQRT2;
   for (const [sx, sy] of [[1, 1], [1, -1], [-1, 1], [-1, -1]]) {
-    const rotor = new THREE.CylinderGeometry(0.17, 0.17, 0.02, segments);
-    rotor.rotateX(Math.PI / 2);
-    rotor.translate(sx * r, sy * r, 0.04);
-    parts.push(rotor);
+    const disc = new THREE.CylinderGeometry(rotor, rotor, 0.02, segments);
+    disc.rotateX(Math.PI / 2);
+    disc.translate(sx * r, sy * r, 0.04);
+    parts.push(disc);
   }
   return mergeGeometries(parts.map((g) => g.toNonIndexed()));
 }
@@ -56,22 +64,6 @@ function bounds(d) {
     box.expandByPoint(v.set(o.center[0] + o.radius, o.center[1] + o.radius, o.center[2] + o.radius));
   }
   return box;
-}
-
-// Smallest distance between two agents at frame 0 (a sample of 400 agents for swarms).
-function initialSpacing(d) {
-  let best = Infinity;
-  const step = Math.max(1, Math.floor(d.n / 400));
-  for (let i = 0; i < d.n; i += step) {
-    for (let j = 0; j < d.n; j++) {
-      if (j === i) continue;
-      const a = i * 3;
-      const b = j * 3;
-      const dist = Math.hypot(d.p[a] - d.p[b], d.p[a + 1] - d.p[b + 1], d.p[a + 2] - d.p[b + 2]);
-      if (dist > 0 && dist < best) best = dist;
-    }
-  }
-  return best;
 }
 
 function polyline(d, arr, i, color, dash) {
@@ -104,21 +96,24 @@ export class Viewer {
     this.scene = new THREE.Scene();
     this.scene.background = new THREE.Color(COLORS.background);
 
-    const box = bounds(d);
+    this.box = bounds(d);
+    const box = this.box;
     this.center = box.getCenter(new THREE.Vector3());
     this.extent = Math.max(box.getSize(new THREE.Vector3()).length(), 1);
-    const spacing = d.n > 1 ? initialSpacing(d) : Infinity;
-    // drawn size: visible in the whole scene, but smaller than the gap between agents
-    this.size = Math.max(Math.min(this.extent / 40, 0.45 * spacing), this.extent / 2000);
+    // drawn to scale: rotor centre to rotor centre across = 2 × vehicle.arm (page data)
+    this.span = d.vehicle && d.vehicle.span > 0 ? d.vehicle.span : 0;
+    this.size = this.span || this.extent / 40;
+    this.rotor = d.vehicle && d.vehicle.span > 0 ? Math.min(d.vehicle.propeller_radius / d.vehicle.span, 0.35) : 0.17;
 
-    this.camera = new THREE.PerspectiveCamera(45, 1, this.extent / 5000, this.extent * 20);
+    this.camera = new THREE.PerspectiveCamera(45, 1, Math.min(this.extent / 5000, this.size / 20), this.extent * 20);
     this.camera.up.set(0, 0, 1);
-    this.camera.position.copy(this.center).add(new THREE.Vector3(1.0, -1.3, 0.75).normalize().multiplyScalar(this.extent * 1.15));
+    this.view = new THREE.Vector3(1.0, -1.3, 0.75).normalize();
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
-    this.controls.target.copy(this.center);
     this.controls.enableDamping = false;
-    this.controls.update();
+    this.moved = false; // the user moved the camera: a resize no longer refits it
+    this.controls.addEventListener('start', () => { this.moved = true; });
     this.controls.addEventListener('change', () => { this.dirty = true; });
+    this.onDirty = null;
 
     this.scene.add(new THREE.HemisphereLight(0xdde8ff, 0x303540, 1.6));
     const sun = new THREE.DirectionalLight(0xffffff, 1.6);
@@ -144,13 +139,57 @@ export class Viewer {
     window.addEventListener('resize', () => this.resize());
   }
 
+  get dirty() { return this._dirty; }
+
+  set dirty(v) {
+    this._dirty = v;
+    if (v && this.onDirty) this.onDirty();
+  }
+
+  // Camera along `this.view` at the distance where every corner of the box of all
+  // trajectories and obstacles is inside the picture (5 % margin on each side).
+  fit() {
+    const cam = this.camera;
+    const tanV = Math.tan((cam.fov * Math.PI) / 360) * 0.9;
+    const tanH = tanV * cam.aspect;
+    const f = this.view.clone().negate();
+    const right = new THREE.Vector3().crossVectors(f, cam.up).normalize();
+    const up = new THREE.Vector3().crossVectors(right, f);
+    const b = this.box;
+    const o = new THREE.Vector3();
+    let dist = 0;
+    for (const x of [b.min.x, b.max.x]) for (const y of [b.min.y, b.max.y]) for (const z of [b.min.z, b.max.z]) {
+      o.set(x, y, z).sub(this.center);
+      const along = o.dot(this.view);
+      dist = Math.max(dist, along + Math.abs(o.dot(right)) / tanH, along + Math.abs(o.dot(up)) / tanV);
+    }
+    cam.position.copy(this.center).addScaledVector(this.view, Math.max(dist, this.size * 4));
+    this.controls.target.copy(this.center);
+    this.controls.update();
+    this.dirty = true;
+  }
+
+  // The scale bar: a nice length about 1/8 of the picture's width at the orbit target.
+  scale() {
+    const cam = this.camera;
+    const h = this.renderer.domElement.clientHeight || 1;
+    const dist = cam.position.distanceTo(this.controls.target);
+    const perPx = (2 * dist * Math.tan((cam.fov * Math.PI) / 360)) / h; // m per CSS px
+    const w = this.renderer.domElement.clientWidth || 1;
+    const len = niceLength((w / 8) * perPx);
+    return { metres: len, pixels: len / perPx, perPx };
+  }
+
   addGround(box) {
-    const size = Math.max(box.max.x - box.min.x, box.max.y - box.min.y) * 1.2 || 10;
-    const grid = new THREE.GridHelper(size, 20, 0x3a4456, 0x262d3a);
+    // square cells of a nice length (the legend names it), about 20 across
+    const wide = Math.max(box.max.x - box.min.x, box.max.y - box.min.y) * 1.2 || 10;
+    this.cell = niceLength(wide / 16);
+    const cells = Math.ceil(wide / this.cell);
+    const grid = new THREE.GridHelper(cells * this.cell, cells, 0x3a4456, 0x262d3a);
     grid.rotateX(Math.PI / 2);
     grid.position.set(this.center.x, this.center.y, Math.min(box.min.z, 0));
     this.scene.add(grid);
-    const axes = new THREE.AxesHelper(this.extent / 15);
+    const axes = new THREE.AxesHelper(this.cell); // x red, y green, z blue, one cell long
     axes.position.copy(grid.position);
     this.scene.add(axes);
   }
@@ -185,7 +224,7 @@ export class Viewer {
 
   addAgents() {
     const d = this.d;
-    this.agents = new THREE.InstancedMesh(quadrotorGeometry(d.n > SWARM ? 6 : 20), new THREE.MeshLambertMaterial(), d.n);
+    this.agents = new THREE.InstancedMesh(quadrotorGeometry(d.n > SWARM ? 6 : 20, this.rotor), new THREE.MeshLambertMaterial(), d.n);
     this.agents.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
     this.baseColor = [];
     const c = new THREE.Color();
@@ -198,6 +237,16 @@ export class Viewer {
     }
     this.agents.frustumCulled = false;
     this.scene.add(this.agents);
+    // a dot of fixed screen size on each agent: visible at any zoom (the airframe itself
+    // is drawn to scale, a fraction of a metre)
+    const g = new THREE.BufferGeometry();
+    g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(d.n * 3), 3));
+    const cols = new Float32Array(d.n * 3);
+    for (let i = 0; i < d.n; i++) c.setHex(this.baseColor[i]).toArray(cols, i * 3);
+    g.setAttribute('color', new THREE.BufferAttribute(cols, 3));
+    this.dots = new THREE.Points(g, new THREE.PointsMaterial({ size: d.n > SWARM ? 4 : 8, sizeAttenuation: false, vertexColors: true }));
+    this.dots.frustumCulled = false;
+    this.scene.add(this.dots);
     this.activeKind = new Uint8Array(d.n); // 0 none, 1 inter-agent, 2 obstacle
     this.halo = new THREE.InstancedMesh(
       new THREE.SphereGeometry(1, 20, 10),
@@ -322,6 +371,7 @@ export class Viewer {
     this.renderer.setSize(w, h);
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
+    if (!this.moved) this.fit();
     this.dirty = true;
   }
 
@@ -342,11 +392,13 @@ export class Viewer {
       sample(d, d.att, k, f, i, att);
       e.set(att[0], att[1], att[2], 'ZYX');
       q.setFromEuler(e);
-      const s = this.size * (i === 0 ? 1.5 : 1);
+      const s = this.size;
       m.compose(pos.fromArray(this.cur, i * 3), q, scl.set(s, s, s));
       this.agents.setMatrixAt(i, m);
     }
     this.agents.instanceMatrix.needsUpdate = true;
+    this.dots.geometry.attributes.position.array.set(this.cur);
+    this.dots.geometry.attributes.position.needsUpdate = true;
     this.updateVirtualForces();
     if (this.links) {
       const arr = this.links.geometry.attributes.position.array;
@@ -379,6 +431,7 @@ export class Viewer {
       if (kind[i] !== this.activeKind[i]) {
         c.setHex(kind[i] === 2 ? COLORS.vfObstacle : kind[i] === 1 ? COLORS.vfInter : this.baseColor[i]);
         this.agents.setColorAt(i, c);
+        c.toArray(this.dots.geometry.attributes.color.array, i * 3);
         changed = true;
       }
       if (kind[i]) {
@@ -390,7 +443,10 @@ export class Viewer {
       }
     }
     this.activeKind = kind;
-    if (changed) this.agents.instanceColor.needsUpdate = true;
+    if (changed) {
+      this.agents.instanceColor.needsUpdate = true;
+      this.dots.geometry.attributes.color.needsUpdate = true;
+    }
     this.halo.count = h;
     if (h) {
       this.halo.instanceMatrix.needsUpdate = true;
@@ -431,5 +487,6 @@ export class Viewer {
   render() {
     this.dirty = false;
     this.renderer.render(this.scene, this.camera);
+    if (this.onRender) this.onRender();
   }
 }

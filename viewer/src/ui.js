@@ -23,6 +23,7 @@ export class Ui {
     this.picked = -1;
     this.series = null;
     this.lastFrame = null;
+    this.wake = () => {}; // set by main.js: restarts the animation loop
 
     $('title').textContent = `${d.scenario}${d.variant && d.variant !== 'default' ? ' / ' + d.variant : ''}`;
     const status = d.status === 'diverged' && d.divergence
@@ -30,7 +31,11 @@ export class Ui {
       : d.status;
     $('status').textContent = `${d.n} agent${d.n === 1 ? '' : 's'} · ${d.obstacles.length} obstacle${d.obstacles.length === 1 ? '' : 's'} · ${status}`;
     $('status').className = d.status === 'diverged' ? 'bad' : '';
-    const notes = [d.note, `Quadrotors drawn ${fmt(viewer.size, 'm')} across (not to scale).`];
+    const notes = [d.note];
+    notes.push(viewer.span
+      ? `Quadrotors drawn to scale: ${fmt(viewer.span, 'm')} rotor centre to rotor centre (2 × vehicle.arm); a dot marks each at any zoom.`
+      : `Quadrotors drawn ${fmt(viewer.size, 'm')} across (the run does not give vehicle.arm).`);
+    notes.push(`Grid cells ${fmt(viewer.cell, 'm')}; axes x red, y green, z blue.`);
     if (d.n > ALL_PATHS_MAX) notes.push(`Paths: leader and picked agent only (more than ${ALL_PATHS_MAX} agents).`);
     if (d.n > 64) notes.push('Formation links not drawn (more than 64 agents).');
     $('note').textContent = notes.join(' ');
@@ -105,6 +110,14 @@ export class Ui {
     this.playing = on;
     $('play').textContent = on ? '❚❚' : '▶';
     $('play').title = on ? 'pause (space)' : 'play (space)';
+    if (on) this.wake();
+  }
+
+  // The scale bar: its length on screen and in metres at the orbit target's distance.
+  showScale() {
+    const s = this.v.scale();
+    $('scale-bar').style.width = `${s.pixels.toFixed(1)}px`;
+    $('scale-text').textContent = `${s.metres >= 1 ? s.metres : s.metres.toPrecision(1)} m`;
   }
 
   // One recorded frame forwards or backwards (pauses).
