@@ -8,7 +8,9 @@ pub use console::{limit_cycle_hint, table};
 pub use number::{sig3, significant};
 use serde::Serialize;
 use skyform::metrics::{AgentMetrics, RunSummary};
-pub use sweep::{sweep_columns, sweep_csv, sweep_table, Measures, SweepColumn, SweepRow};
+pub use sweep::{
+    column_label, sweep_columns, sweep_csv, sweep_table, Measures, SweepColumn, SweepRow,
+};
 
 /// One variant in `comparison.json` (numbers of agent 0, the leader).
 #[derive(Debug, Clone, Serialize)]

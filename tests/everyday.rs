@@ -697,10 +697,10 @@ fn paper_figures_have_varied_ticks_and_redraw_from_the_folder() {
         let b = std::fs::read(q.join(format!("{stem}.svg"))).unwrap();
         assert!(a == b, "{stem}.svg differs when redrawn from the folder");
     }
-    // SVG coordinates are finer than whole pixels: drawn at 4x, shown at 1x
+    // SVG coordinates are finer than the PNG's pixels: 4016 across 170 mm (2008 px)
     let svg = std::fs::read_to_string(p.join("fig04_position_error.svg")).unwrap();
     assert!(
-        svg.contains("width=\"1000\"") && svg.contains("viewBox=\"0 0 4000 "),
+        svg.contains("width=\"170.0mm\"") && svg.contains("viewBox=\"0 0 4016 "),
         "{}",
         &svg[..300]
     );

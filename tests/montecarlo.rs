@@ -139,6 +139,7 @@ fn same_seed_gives_identical_files_for_1_and_2_threads_and_merged_shards() {
         "comparison.json",
         "success_vs_e0.png",
         "success_vs_e0.svg",
+        "figures.md",
         "robust/samples.csv",
         "robust/montecarlo.json",
         "faithful/samples.csv",

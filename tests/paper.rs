@@ -58,7 +58,7 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
     ];
     for f in figs {
         let (w, h, px) = decode(&out.join(format!("{f}.png")));
-        assert_eq!(w, 1000, "{f}");
+        assert_eq!(w, 2008, "{f}: 170 mm at 300 dpi");
         assert!(h >= 320, "{f}: height {h}");
         let stride = px.len() / (w * h) as usize;
         let mut colours = std::collections::HashSet::new();
@@ -78,9 +78,14 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
         );
         let svg = std::fs::read_to_string(out.join(format!("{f}.svg"))).expect("svg");
         assert!(
-            svg.contains("<svg") && svg.contains("Fig."),
-            "{f}.svg has no title"
+            svg.contains("<svg width=\"170.0mm\"") && !svg.contains("Fig."),
+            "{f}.svg: 170 mm wide, the caption not drawn"
         );
+    }
+    // the captions are listed beside the figures and under them in report.md
+    let list = std::fs::read_to_string(out.join("figures.md")).expect("figures.md");
+    for f in figs {
+        assert!(list.contains(&format!("- `{f}`: Fig. ")), "{f} has no caption");
     }
 
     let report = std::fs::read_to_string(out.join("report.md")).expect("report");

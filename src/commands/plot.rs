@@ -257,7 +257,7 @@ fn run(r: &Run, out: &Path, prefix: &str) -> Result<()> {
         "disturbance",
         "z disturbance f_z and its estimate f̂_z",
         "f (m/s²)",
-        &[("fz", "f_z (true)"), ("fz_hat", "f̂_z (estimate)")],
+        &[("fz", "f_z (true)"), ("fz_hat", "estimate of f_z")],
         None,
     )?;
     if has("thrust") {
@@ -309,6 +309,7 @@ fn run(r: &Run, out: &Path, prefix: &str) -> Result<()> {
         plot::save_3d(
             out,
             &format!("{prefix}paths_3d"),
+            prefix.trim_end_matches('_'),
             &format!("planned (dashed) and flown paths{who}"),
             &paths,
             &spheres,
@@ -371,8 +372,9 @@ fn sweep(d: &Path, out: &Path) -> Result<()> {
             &format!("sweep_{}", header[m]),
             &Curves {
                 title: format!("{} vs {x_path}", header[m]),
-                x_label: x_path.clone(),
-                y_label: header[m].clone(),
+                x_label: plot::labels::parameter(&x_path),
+                y_label: crate::report::column_label(&header[m])
+                    .map_or_else(|| header[m].clone(), str::to_string),
                 categories: numeric.is_none().then(|| categories.clone()),
                 series: lines,
                 note: "from sweep.csv; gaps: the run diverged or the metric does not apply".into(),

@@ -193,7 +193,7 @@ fn plots(dir: &Path, rows: &[SweepRow], cols: &[&SweepColumn]) -> Result<(), Fai
         }
         let fig = crate::plot::Curves {
             title: format!("{} vs {x_path}", c.label),
-            x_label: x_path.clone(),
+            x_label: crate::plot::labels::parameter(x_path),
             y_label: c.label.to_string(),
             categories: numeric.is_none().then(|| categories.clone()),
             series: lines,

@@ -125,7 +125,7 @@ const ESTIMATOR: &[SweepColumn] = &[
     },
     SweepColumn {
         name: "fz_estimate_rms_error",
-        label: "RMS of f̂_z − f_z (m/s²)",
+        label: "RMS error of the f_z estimate (m/s²)",
         get: |s| worst(s, |a| a.fz_estimate_rms_error),
     },
 ];
@@ -201,6 +201,15 @@ pub struct Measures {
     pub estimator: bool,
     /// Some variant has a planner.
     pub formation: bool,
+}
+
+/// The axis label (meaning and unit) of the metric column `name`, if it is one.
+pub fn column_label(name: &str) -> Option<&'static str> {
+    [CORE, Z_STUDY, ESTIMATOR, FORMATION]
+        .into_iter()
+        .flatten()
+        .find(|c| c.name == name)
+        .map(|c| c.label)
 }
 
 /// The metric columns for what the scenario measures.

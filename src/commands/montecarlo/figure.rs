@@ -1,42 +1,47 @@
 //! `success_vs_e0.png` / `.svg`: the rate within the bound per e0 bin with its Wilson
-//! 95 % band, log e0 axis, one line per variant.
+//! 95 % band, log e0 axis, one line per variant; 85 mm wide at 300 dpi (crate::plot).
 
-use crate::plot::{fonts, PALETTE};
+use crate::plot::{fonts, size_svg, Width, PALETTE, PNG_SCALE, SVG_SCALE};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use skyform::montecarlo::Tally;
 use std::path::Path;
 
+/// Units of the drawing's height.
+const HEIGHT: u32 = 400;
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    title: &str,
     variants: &[(String, Tally)],
+    k: u32,
 ) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {x:?}");
+    let z = |v: u32| (v * k) as i32;
     root.fill(&WHITE).map_err(e)?;
     let bins = variants.first().map_or(&[][..], |(_, t)| &t.bins[..]);
     let lo = bins.first().map_or(0.01, |b| b.e0_min);
     let hi = bins.last().map_or(10.0, |b| b.e0_max).max(lo * 1.01);
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(16)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
+        .margin(z(12))
+        .margin_right(z(16))
+        .x_label_area_size(z(56))
+        .y_label_area_size(z(84))
         .build_cartesian_2d((lo..hi).log_scale(), 0.0..1.02)
         .map_err(e)?;
     chart
         .configure_mesh()
-        .x_desc("initial position error e0 (m, log scale)")
-        .y_desc("within the settling bound (95 % Wilson band)")
-        .label_style(("sans-serif", 14))
+        .x_desc("initial position error e0 (m)")
+        .y_desc("fraction within the bound")
+        .label_style(("sans-serif", z(19)))
+        .axis_desc_style(("sans-serif", z(19)))
         .draw()
         .map_err(e)?;
-    for (k, (name, t)) in variants.iter().enumerate() {
-        let c = PALETTE[k % PALETTE.len()];
+    for (j, (name, t)) in variants.iter().enumerate() {
+        let c = PALETTE[j % PALETTE.len()];
         let filled: Vec<_> = t.bins.iter().filter(|b| b.n > 0).collect();
         // each bin's rate at its geometric centre
         let mid = |b: &&skyform::montecarlo::stats::Bin| (b.e0_min * b.e0_max).sqrt();
@@ -58,19 +63,21 @@ where
             .filter_map(|b| b.rate.map(|r| (mid(b), r)))
             .collect();
         chart
-            .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
+            .draw_series(LineSeries::new(line.clone(), c.stroke_width(2 * k)))
             .map_err(e)?
             .label(format!("{name} (bound {} s)", t.bound))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18 * k as i32, y)], c.stroke_width(2 * k))
+            });
         chart
-            .draw_series(line.into_iter().map(|p| Circle::new(p, 3, c.filled())))
+            .draw_series(line.into_iter().map(|p| Circle::new(p, z(3), c.filled())))
             .map_err(e)?;
     }
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .label_font(("sans-serif", 14))
+        .label_font(("sans-serif", z(19)))
         .position(SeriesLabelPosition::LowerLeft)
         .draw()
         .map_err(e)?;
@@ -78,21 +85,30 @@ where
     Ok(())
 }
 
-/// Writes `success_vs_e0.png` and `.svg` into `dir`.
+/// Writes `success_vs_e0.png` and `.svg` into `dir` (85 mm wide) and its caption into
+/// `figures.md`.
 pub fn success_vs_e0(dir: &Path, scenario: &str, variants: &[(String, Tally)]) -> Result<()> {
     fonts()?;
-    let title = format!("{scenario}: settled within the bound vs initial error");
+    let (w, h) = (Width::Single.units(), HEIGHT);
     let png = dir.join("success_vs_e0.png");
     draw(
-        BitMapBackend::new(&png, (1000, 650)).into_drawing_area(),
-        &title,
+        BitMapBackend::new(&png, (w * PNG_SCALE, h * PNG_SCALE)).into_drawing_area(),
         variants,
+        PNG_SCALE,
     )?;
     let svg = dir.join("success_vs_e0.svg");
     draw(
-        SVGBackend::new(&svg, (1000, 650)).into_drawing_area(),
-        &title,
+        SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
         variants,
+        SVG_SCALE,
     )?;
-    Ok(())
+    size_svg(&svg, w, h)?;
+    crate::plot::caption(
+        dir,
+        "success_vs_e0",
+        &format!(
+            "{scenario}: the fraction of samples settled within the bound against the \
+             initial error e0 (log axis), with its 95 % Wilson band"
+        ),
+    )
 }

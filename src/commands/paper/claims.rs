@@ -727,7 +727,8 @@ pub(super) fn report_md(
     }
     s.push_str("\n## Figures\n\n");
     for (stem, title) in super::figures::FIGURES {
-        let _ = writeln!(s, "![{title}]({stem}.png)\n");
+        // the caption under the image (the images carry none)
+        let _ = writeln!(s, "![{title}]({stem}.png)\n\n*{title}*\n");
     }
     s
 }

@@ -274,7 +274,7 @@ pub(crate) fn figures(root: &Path, out: &Path) -> Result<()> {
                 "f (m/s²)",
                 vec![
                     line("f_z (true)", 0, rb.col(0, "fz")?),
-                    line("f̂_z (RBF estimate)", 1, rb.col(0, "fz_hat")?),
+                    line("RBF estimate of f_z", 1, rb.col(0, "fz_hat")?),
                 ],
             )],
         },
@@ -307,22 +307,24 @@ pub(crate) fn figures(root: &Path, out: &Path) -> Result<()> {
         &[&q, &rb],
         &["ez"],
     )?;
-    for (key, stem, title) in [
+    for (key, stem, label, title) in [
         (
             "4.3",
             "fig09_formation_3d",
+            "head-on rule (the paper's eq 16–17)",
             "Fig. 9: planned (dashed) and flown paths, §4.3, head-on rule",
         ),
         (
             "4.3-detour",
             "fig09b_formation_3d_detour",
+            "detour rule (skyform, beyond the paper)",
             "Fig. 9b: the same with skyform's detour rule (beyond the paper)",
         ),
     ] {
         let run = r(key)?;
         let paths = paths_3d(&run)?;
         let spheres = spheres(&run.summary);
-        plot::save_3d(out, stem, title, &paths, &spheres)?;
+        plot::save_3d(out, stem, label, title, &paths, &spheres)?;
         index.push(FigureIndex {
             figure: stem.into(),
             title: title.into(),

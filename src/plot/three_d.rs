@@ -1,0 +1,292 @@
+//! The 3-D formation view: planned and flown paths among the obstacle spheres, with one
+//! scale on all three axes, 170 mm wide.
+
+use super::legend::{self, Entry, Sample};
+use super::{range, size_svg, tick_label, Width, PNG_SCALE, SVG_SCALE};
+use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// The legend column (units).
+const LEGEND: u32 = 250;
+
+/// A 3-D path.
+pub struct Path3 {
+    /// Legend label.
+    pub name: String,
+    /// Colour.
+    pub color: RGBColor,
+    /// Dashed and light (planned) instead of solid (flown).
+    pub light: bool,
+    /// Points.
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// The three axis ranges widened about their centres to the largest span, so that one
+/// metre is as long along x, y and z (spheres drawn round).
+pub(super) fn equal_ranges(r: [(f64, f64); 3]) -> [(f64, f64); 3] {
+    let span = r.iter().map(|(a, b)| b - a).fold(0.0, f64::max);
+    r.map(|(a, b)| {
+        let c = (a + b) / 2.0;
+        (c - span / 2.0, c + span / 2.0)
+    })
+}
+
+fn draw_3d<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    label: &str,
+    paths: &[Path3],
+    spheres: &[([f64; 3], f64)],
+    k: u32,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {x:?}");
+    let z = |v: u32| (v * k) as i32;
+    root.fill(&WHITE).map_err(e)?;
+    let (root, side) = root.split_horizontally(root.dim_in_pixel().0 as i32 - z(LEGEND));
+    let mut entries: Vec<Entry> = paths
+        .iter()
+        .map(|p| Entry {
+            name: p.name.clone(),
+            color: p.color,
+            sample: if p.light {
+                Sample::Dashed
+            } else {
+                Sample::Solid
+            },
+        })
+        .collect();
+    for (name, color) in [
+        ("○ start, ▲ end", BLACK),
+        ("obstacle spheres", RGBColor(150, 150, 150)),
+    ] {
+        entries.push(Entry {
+            name: name.into(),
+            color,
+            sample: Sample::Solid,
+        });
+    }
+    legend::draw(&side, &entries, 60, 19, k).map_err(e)?;
+    // plotters draws its second coordinate upwards: pass (x, z, y) so that z is up.
+    let all = || paths.iter().flat_map(|p| p.points.iter());
+    let (x0, x1) = range(
+        all()
+            .map(|p| p.0)
+            .chain(spheres.iter().flat_map(|s| [s.0[0] - s.1, s.0[0] + s.1])),
+    );
+    let (y0, y1) = range(
+        all()
+            .map(|p| p.1)
+            .chain(spheres.iter().flat_map(|s| [s.0[1] - s.1, s.0[1] + s.1])),
+    );
+    let (z0, z1) = range(
+        all()
+            .map(|p| p.2)
+            .chain(spheres.iter().flat_map(|s| [s.0[2] - s.1, s.0[2] + s.1])),
+    );
+    let [(x0, x1), (y0, y1), (z0, z1)] = equal_ranges([(x0, x1), (y0, y1), (z0, z1)]);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(label, ("sans-serif", z(20)))
+        .margin(z(20))
+        .margin_left(z(90))
+        .build_cartesian_3d(x0..x1, z0..z1, y0..y1)
+        .map_err(e)?;
+    chart.with_projection(|mut p| {
+        p.pitch = 0.35;
+        p.yaw = 0.7;
+        p.scale = 0.85;
+        p.into_matrix()
+    });
+    chart
+        .configure_axes()
+        .label_style(("sans-serif", z(19)))
+        .x_formatter(&|v| format!("x {} m", tick_label(*v, x0, x1, 5)))
+        .y_formatter(&|v| format!("z {} m", tick_label(*v, z0, z1, 5)))
+        .z_formatter(&|v| format!("y {} m", tick_label(*v, y0, y1, 5)))
+        .draw()
+        .map_err(e)?;
+    let grey = RGBColor(150, 150, 150);
+    for (c, r) in spheres {
+        for ring in sphere_rings(c, *r) {
+            chart
+                .draw_series(LineSeries::new(ring, grey.mix(0.5).stroke_width(k)))
+                .map_err(e)?;
+        }
+    }
+    for p in paths {
+        let c = p.color;
+        let pts = p.points.iter().map(|q| (q.0, q.2, q.1));
+        if p.light {
+            // dashes need segments longer than the dash: about 400 points per path
+            let every = (p.points.len() / 400).max(1);
+            let pts = p
+                .points
+                .iter()
+                .step_by(every)
+                .chain(p.points.last())
+                .map(|q| (q.0, q.2, q.1));
+            chart
+                .draw_series(DashedLineSeries::new(
+                    pts,
+                    z(8),
+                    z(5),
+                    c.mix(0.6).stroke_width(k * 2),
+                ))
+                .map_err(e)?;
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(k)))
+                .map_err(e)?;
+        }
+        if let (Some(a), Some(b)) = (p.points.first(), p.points.last()) {
+            chart
+                .draw_series([Circle::new((a.0, a.2, a.1), z(5), c.stroke_width(k * 2))])
+                .map_err(e)?;
+            chart
+                .draw_series([TriangleMarker::new((b.0, b.2, b.1), z(6), c.filled())])
+                .map_err(e)?;
+        }
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Wireframe of a sphere: 12 meridians and 5 parallels, in plot coordinates (x, z, y).
+fn sphere_rings(c: &[f64; 3], r: f64) -> Vec<Vec<(f64, f64, f64)>> {
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    // each ring: a unit-sphere point for the angle a along it
+    let meridians = (0..12).map(|k| {
+        let lon = k as f64 * PI / 12.0;
+        Box::new(move |a: f64| (a.cos() * lon.cos(), a.cos() * lon.sin(), a.sin()))
+            as Box<dyn Fn(f64) -> (f64, f64, f64)>
+    });
+    let parallels = (1..6).map(|k| {
+        let lat = -FRAC_PI_2 + k as f64 * PI / 6.0;
+        Box::new(move |a: f64| (lat.cos() * a.cos(), lat.cos() * a.sin(), lat.sin()))
+            as Box<dyn Fn(f64) -> (f64, f64, f64)>
+    });
+    meridians
+        .chain(parallels)
+        .map(|unit| {
+            (0..=48)
+                .map(|j| {
+                    let (x, y, z) = unit(j as f64 * TAU / 48.0);
+                    (c[0] + r * x, c[2] + r * z, c[1] + r * y)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Writes the 3-D figure as PNG and SVG, 170 mm wide, with `label` (a short tag such
+/// as the rule flown) drawn above the plot and `caption` listed in `figures.md`.
+pub fn save_3d(
+    dir: &Path,
+    stem: &str,
+    label: &str,
+    caption: &str,
+    paths: &[Path3],
+    spheres: &[([f64; 3], f64)],
+) -> Result<()> {
+    super::fonts()?;
+    let (w, h) = (Width::Double.units(), 800);
+    let png = dir.join(format!("{stem}.png"));
+    draw_3d(
+        BitMapBackend::new(&png, (w * PNG_SCALE, h * PNG_SCALE)).into_drawing_area(),
+        label,
+        paths,
+        spheres,
+        PNG_SCALE,
+    )?;
+    let svg = dir.join(format!("{stem}.svg"));
+    draw_3d(
+        SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
+        label,
+        paths,
+        spheres,
+        SVG_SCALE,
+    )?;
+    size_svg(&svg, w, h)?;
+    super::caption(dir, stem, caption)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_three_ranges_get_one_span_about_their_centres() {
+        let r = equal_ranges([(-100.0, 100.0), (0.0, 200.0), (10.0, 30.0)]);
+        assert_eq!(r, [(-100.0, 100.0), (0.0, 200.0), (-80.0, 120.0)]);
+    }
+
+    /// The drawn outline of one sphere: the extent across and up of its SVG polylines
+    /// (grey at half opacity; the legend's grey sample is opaque).
+    fn sphere_extent(svg: &str) -> (f64, f64) {
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for line in svg.lines().filter(|l| {
+            l.contains("<polyline") && l.contains("#969696") && l.contains("opacity=\"0.5\"")
+        }) {
+            let pts = line
+                .split("points=\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap();
+            for p in pts.split_whitespace() {
+                let (x, y) = p.split_once(',').unwrap();
+                let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+                (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+            }
+        }
+        (x1 - x0, y1 - y0)
+    }
+
+    #[test]
+    fn a_sphere_is_drawn_round_whatever_the_paths_extent() {
+        let dir = tempfile::tempdir().unwrap();
+        // a path 200 m long in x but 20 m in z: unequal scales would squash the sphere
+        let path = Path3 {
+            name: "flown".into(),
+            color: RGBColor(31, 119, 180),
+            light: false,
+            points: (0..=100)
+                .map(|i| (2.0 * i as f64 - 100.0, 0.0, 0.2 * i as f64))
+                .collect(),
+        };
+        save_3d(
+            dir.path(),
+            "s",
+            "label",
+            "caption",
+            &[path],
+            &[([0.0, 0.0, 10.0], 10.0)],
+        )
+        .unwrap();
+        let svg = std::fs::read_to_string(dir.path().join("s.svg")).unwrap();
+        let (w, h) = sphere_extent(&svg);
+        assert!(w > 100.0, "the sphere is drawn ({w} × {h})");
+        assert!(
+            (w / h - 1.0).abs() < 0.03,
+            "outline {w} × {h}: aspect {}",
+            w / h
+        );
+        assert!(svg.contains("width=\"170.0mm\""), "170 mm wide");
+        let md = std::fs::read_to_string(dir.path().join("figures.md")).unwrap();
+        assert!(md.contains("- `s`: caption"), "{md}");
+        let texts = crate::plot::curves::tests::texts(&svg);
+        assert!(
+            texts.iter().any(|t| t == "label"),
+            "the label is drawn: {texts:?}"
+        );
+        assert!(!texts.iter().any(|t| t == "caption"), "the caption is not");
+        let min = crate::plot::curves::tests::font_points(&svg)
+            .into_iter()
+            .fold(f64::MAX, f64::min);
+        assert!(min >= 7.0, "smallest text {min:.2} pt");
+    }
+}
