@@ -19,6 +19,10 @@ from_reference = true
 [controller.estimator]
 kind = "rbf"
 
+# Bodies pass through each other here, as in the paper (collisions are ours: docs/scenarios.md).
+[collisions]
+enabled = false
+
 [planner]
 """
 

@@ -217,6 +217,8 @@ fn metrics(cfg: MetricsConfig, steps: usize, at: impl Fn(usize) -> Vec<Sample>) 
             dt: DT,
             samples: &samples,
             link: None,
+            contacts: &[],
+            crashed: &[],
         };
         m.observe(&view).expect("observes");
     }

@@ -29,7 +29,8 @@ pub fn simulate(file: &ScenarioFile) -> (Outcome, RunSummary) {
         file.metrics,
         file.bounds(),
         file.planner.map(|_| file.obstacles.clone()),
-    );
+    )
+    .with_collisions(file.collision_model());
     let outcome = run(&mut world, file.steps(), &mut [&mut m]).expect("no observer errors");
     (outcome, m.into_summary().expect("finished"))
 }

@@ -151,6 +151,8 @@ references = [{ kind = "line", start = [0.3, -20.0, 0.0], velocity = [0.0, 1.0, 
 [initial]
 from_reference = true
 [planner]
+[collisions]
+enabled = false
 "#;
     let trace = |text: &str| {
         let s = Scenario::from_toml(text).expect("valid");

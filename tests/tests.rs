@@ -4,6 +4,7 @@
 mod batched;
 mod cli;
 mod closed_form;
+mod collisions;
 mod common;
 mod crosscheck;
 mod encounter_table;
@@ -14,6 +15,7 @@ mod flight;
 mod foxglove;
 mod golden;
 mod montecarlo;
+mod obstacles;
 mod paper;
 mod paper41;
 mod paper42;

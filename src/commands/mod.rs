@@ -216,7 +216,8 @@ pub fn run_variant_with(
     let steps = file.steps();
     let mut world = World::new(file.world_setup());
     let obstacles = file.planner.map(|_| file.obstacles.clone());
-    let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles);
+    let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles)
+        .with_collisions(file.collision_model());
     let mut progress = if show_progress {
         Progress::new(steps, label)
     } else {

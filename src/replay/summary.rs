@@ -98,7 +98,7 @@ pub(crate) fn read_summary(path: &Path) -> Result<Summary> {
             "finite numbers",
         )?;
         in_range(
-            o.radius.is_finite() && o.radius > 0.0,
+            !o.shape.is_sphere() || (o.radius.is_finite() && o.radius > 0.0),
             &format!("parameters.obstacles[{k}].radius"),
             o.radius,
             "> 0",

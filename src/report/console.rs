@@ -184,7 +184,12 @@ pub fn table(scenario: &str, results: &[(String, RunSummary)]) -> String {
          commanded (not what rotors delivered)"
     );
     for (name, r) in results {
-        if r.agents.len() > 1 || r.agents.iter().any(|a| a.formation.is_some()) {
+        if r.agents.len() > 1
+            || r.agents.iter().any(|a| a.formation.is_some())
+            || r.collisions
+                .as_ref()
+                .is_some_and(|c| !c.contacts.is_empty())
+        {
             s.push_str(&totals(name, r));
         }
     }
@@ -229,6 +234,8 @@ pub fn limit_cycle_hint(results: &[(String, RunSummary)], ptsmc: &[bool]) -> Opt
         if shows.len() == 1 { "ies" } else { "y" }
     ))
 }
+/// Contacts listed on the console (the rest are in summary.json).
+const CONTACTS_SHOWN: usize = 5;
 
 /// The formation / swarm totals of one variant.
 pub fn totals(name: &str, r: &RunSummary) -> String {
@@ -260,6 +267,41 @@ pub fn totals(name: &str, r: &RunSummary) -> String {
                 "m"
             )
         );
+    }
+    if let Some(c) = &r.collisions {
+        let _ = writeln!(
+            s,
+            "  contacts / crashed              {} / {} agent{} (body radius {} m, on contact: {})",
+            c.contacts.len(),
+            c.crashed,
+            if c.crashed == 1 { "" } else { "s" },
+            sig3(c.body_radius),
+            match c.on_contact {
+                skyform::sim::contact::OnContact::Crash => "crash",
+                skyform::sim::contact::OnContact::Record => "record",
+            }
+        );
+        for k in c.contacts.iter().take(CONTACTS_SHOWN) {
+            let with = match k.with {
+                skyform::sim::contact::Other::Agent(j) => format!("agent {j}"),
+                skyform::sim::contact::Other::Obstacle(j) => format!("obstacle {j}"),
+                skyform::sim::contact::Other::Ground => "the ground".into(),
+            };
+            let _ = writeln!(
+                s,
+                "    t = {} s: agent {} touched {with} at {} m/s",
+                sig3(k.t),
+                k.agent,
+                sig3(k.relative_speed)
+            );
+        }
+        if c.contacts.len() > CONTACTS_SHOWN {
+            let _ = writeln!(
+                s,
+                "    … {} more in summary.json",
+                c.contacts.len() - CONTACTS_SHOWN
+            );
+        }
     }
     let form = |a: &AgentMetrics| a.formation.clone();
     if r.agents.iter().any(|a| a.formation.is_some()) {

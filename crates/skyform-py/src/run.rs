@@ -51,7 +51,8 @@ impl Observer for Columns {
 fn simulate(file: &ScenarioFile) -> Result<(RunSummary, Columns), SimError> {
     let mut world = World::new(file.world_setup());
     let obstacles = file.planner.map(|_| file.obstacles.clone());
-    let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles);
+    let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles)
+        .with_collisions(file.collision_model());
     let picked = file.output.column_indices();
     let mut cols = Columns {
         every: file.simulation.output_every,

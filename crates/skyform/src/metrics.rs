@@ -14,6 +14,7 @@ pub use outcome::{Miss, RunOutcome};
 
 use crate::math::Vec3;
 use crate::planner::{Obstacle, SphereIndex};
+use crate::sim::contact::{Contact, OnContact};
 use crate::sim::{Divergence, Observer, Outcome, Sample, SimError, StepView};
 use formation::{formation_step, AgentAcc, Formation};
 use rayon::prelude::*;
@@ -198,6 +199,22 @@ pub struct AgentMetrics {
     pub lost: bool,
     /// Formation numbers (only with a planner).
     pub formation: Option<FormationMetrics>,
+    /// [skyform] The contact that crashed this agent (absent while it flies).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crash: Option<Contact>,
+}
+
+/// [skyform] The collisions of a run (`[collisions]`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CollisionSummary {
+    /// What a contact did: `"crash"` or `"record"`.
+    pub on_contact: OnContact,
+    /// Body radius r_b (m).
+    pub body_radius: f64,
+    /// Agents crashed.
+    pub crashed: usize,
+    /// Every contact, in time order.
+    pub contacts: Vec<Contact>,
 }
 
 /// Convergence bounds of the configured laws.
@@ -236,6 +253,9 @@ pub struct RunSummary {
     /// [skyform] Message counts and ages with `[communication]` (absent with the ideal link).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub communication: Option<crate::communication::CommunicationMetrics>,
+    /// [skyform] Contacts and crashes (absent without `[collisions]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub collisions: Option<CollisionSummary>,
 }
 
 impl AgentMetrics {
@@ -256,6 +276,10 @@ impl RunSummary {
     /// Agents captured (see [`FormationMetrics::captured`]).
     pub fn captured(&self) -> usize {
         self.count(|f| f.captured)
+    }
+    /// Agents crashed (0 without collisions).
+    pub fn crashes(&self) -> usize {
+        self.collisions.as_ref().map_or(0, |c| c.crashed)
     }
     /// Agents closer to another than the safety distance.
     pub fn separation_violations(&self) -> usize {
@@ -322,6 +346,10 @@ pub struct MetricsObserver {
     tracks: Vec<encounter::Track>,
     link: Option<crate::communication::CommunicationMetrics>,
     misses: Vec<Miss>,
+    /// the collision model (on_contact, r_b), every contact so far, each agent's crash
+    collisions: Option<(OnContact, f64)>,
+    contacts: Vec<Contact>,
+    crash: Vec<Option<Contact>>,
 }
 
 impl MetricsObserver {
@@ -330,13 +358,7 @@ impl MetricsObserver {
         let obstacle_index = obstacles
             .as_ref()
             .filter(|o| o.len() > INDEX_OBSTACLES)
-            .map(|o| {
-                let spheres: Vec<(Vec3, f64)> = o
-                    .iter()
-                    .map(|o| (Vec3::from(o.center), o.radius + cfg.pair_range))
-                    .collect();
-                SphereIndex::new(&spheres)
-            });
+            .and_then(|o| SphereIndex::of_obstacles(o, cfg.pair_range));
         Self {
             cfg,
             bounds,
@@ -357,7 +379,16 @@ impl MetricsObserver {
             tracks: Vec::new(),
             link: None,
             misses: Vec::new(),
+            collisions: None,
+            contacts: Vec::new(),
+            crash: Vec::new(),
         }
+    }
+
+    /// Reports the contacts of a world with collisions (`on_contact`, body radius r_b).
+    pub fn with_collisions(mut self, collisions: Option<(OnContact, f64)>) -> Self {
+        self.collisions = collisions;
+        self
     }
 
     /// The summary, available after the run finished.
@@ -415,6 +446,7 @@ impl MetricsObserver {
                 path_length: a.path,
                 reference_length: a.ref_path,
             }),
+            crash: self.crash.get(i).copied().flatten(),
         }
     }
 }
@@ -432,11 +464,22 @@ impl Observer for MetricsObserver {
                 step.samples.len()
             ];
             self.misses = vec![Miss::default(); step.samples.len()];
+            self.crash = vec![None; step.samples.len()];
             self.t_first = t;
         }
         for (m, s) in self.misses.iter_mut().zip(step.samples) {
             m.add(t, s.e, self.bounds.position);
         }
+        for c in step.contacts {
+            self.contacts.push(*c);
+            if self.collisions.is_some_and(|(o, _)| o == OnContact::Crash) {
+                self.crash[c.agent].get_or_insert(*c);
+                if let crate::sim::contact::Other::Agent(j) = c.with {
+                    self.crash[j].get_or_insert(*c);
+                }
+            }
+        }
+        let crashed = |i: usize| step.crashed.get(i).copied().unwrap_or(false);
         self.t_last = t;
         self.dt = step.dt;
         self.steps += 1;
@@ -449,8 +492,15 @@ impl Observer for MetricsObserver {
         let formation = match &self.obstacles {
             Some(obstacles) => {
                 self.positions.clear();
+                // a crashed agent has left the world: no distances to it
                 self.positions
-                    .extend(step.samples.iter().map(|s| s.kin.position));
+                    .extend(step.samples.iter().enumerate().map(|(i, s)| {
+                        if crashed(i) {
+                            Vec3::repeat(f64::NAN)
+                        } else {
+                            s.kin.position
+                        }
+                    }));
                 Some(Formation {
                     obstacles,
                     index: self.obstacle_index.as_ref(),
@@ -464,7 +514,9 @@ impl Observer for MetricsObserver {
             // every agent's accumulator is touched by that agent only: the parallel loop
             // gives the same numbers as the serial one
             let work = |(i, (acc, s)): (usize, (&mut AgentAcc, &Sample))| {
-                formation_step(acc, i, s, f, &ctx);
+                if !crashed(i) {
+                    formation_step(acc, i, s, f, &ctx);
+                }
             };
             if step.samples.len() >= PARALLEL_MIN_AGENTS {
                 self.agents
@@ -546,6 +598,19 @@ impl Observer for MetricsObserver {
             safety_distance: self.obstacles.as_ref().map(|_| self.safety),
             encounters: std::mem::take(&mut self.encounters).finish(&self.tracks, self.safety),
             communication: self.link,
+            collisions: self.collisions.map(|(on_contact, body_radius)| {
+                let mut contacts = std::mem::take(&mut self.contacts);
+                contacts.sort_by(|a, b| {
+                    a.t.total_cmp(&b.t)
+                        .then((a.agent, a.with).cmp(&(b.agent, b.with)))
+                });
+                CollisionSummary {
+                    on_contact,
+                    body_radius,
+                    crashed: self.crash.iter().filter(|c| c.is_some()).count(),
+                    contacts,
+                }
+            }),
         });
         Ok(())
     }

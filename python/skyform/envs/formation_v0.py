@@ -92,6 +92,10 @@ frequency = 1.0
 
 [metrics]
 stuck_time = 10.0
+
+# Bodies pass through each other here, as in the paper (collisions are ours: docs/scenarios.md).
+[collisions]
+enabled = false
 """
 
 

@@ -210,6 +210,7 @@ fn read_samples(path: &Path, header: &[String]) -> Result<Vec<SampleResult>, Fai
                 deadlocked: count(n)?,
                 captured: count(n + 1)?,
                 violations: count(n + 2)?,
+                crashed: 0,
                 min_separation: match &rec[n + 3] {
                     "" => None,
                     s => Some(f(s, "min_separation")?),

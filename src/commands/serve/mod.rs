@@ -161,7 +161,8 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
     let _ = std::io::stdout().flush();
 
     let obstacles = file.planner.map(|_| file.obstacles.clone());
-    let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles);
+    let mut metrics = MetricsObserver::new(file.metrics, file.bounds(), obstacles)
+        .with_collisions(file.collision_model());
     let mut recorder = Recorder::create(
         dir.path(),
         file.simulation.output_every,
@@ -293,6 +294,8 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
             dt,
             samples: world.samples(),
             link: world.network(),
+            contacts: world.contacts(),
+            crashed: world.crashed(),
         };
         metrics.observe(&view).map_err(|e| anyhow!(e))?;
         recorder.observe(&view).map_err(|e| anyhow!(e))?;

@@ -152,6 +152,15 @@ fn visit_obstacle(
     planned_p: &Vec3,
     ctx: &StepCtx,
 ) -> bool {
+    if !o.is_static_sphere() {
+        // other shapes, and moving ones, by their distance function (§3.14)
+        let c = o.center_at(ctx.t);
+        let planned = o.distance(planned_p, ctx.t);
+        m[0] = m[0].min((p - c).norm());
+        m[1] = m[1].min(o.distance(p, ctx.t));
+        m[2] = m[2].min(planned);
+        return planned < ctx.cfg.pair_range;
+    }
     let c = Vec3::from(o.center);
     let d = (p - c).norm();
     let planned = (planned_p - c).norm() - o.radius;

@@ -71,6 +71,8 @@ pub struct Avoidance {
     pub captured: usize,
     /// Agents closer to another than the safety distance.
     pub violations: usize,
+    /// Agents crashed (`[collisions]`; 0 without).
+    pub crashed: usize,
     /// Closest flown distance between two agents within `metrics.pair_range` (m).
     pub min_separation: Option<f64>,
     /// Mean over the agents of the final along-track delay (s).
@@ -97,6 +99,7 @@ impl Avoidance {
             deadlocked: s.deadlocked(),
             captured: s.captured(),
             violations: s.separation_violations(),
+            crashed: s.crashes(),
             min_separation: f
                 .iter()
                 .filter_map(|f| f.min_agent_distance)
@@ -110,9 +113,9 @@ impl Avoidance {
         })
     }
 
-    /// No deadlock and no capture (a sample with either fails).
+    /// No deadlock, no capture and no crash (a sample with either fails).
     pub fn ok(&self) -> bool {
-        self.deadlocked == 0 && self.captured == 0
+        self.deadlocked == 0 && self.captured == 0 && self.crashed == 0
     }
 }
 
@@ -141,10 +144,10 @@ pub fn fly(file: &ScenarioFile, extra: &mut [&mut dyn Observer]) -> Result<Fligh
         misses: Vec::new(),
     };
     let mut world = World::new(file.world_setup());
-    let mut metrics = file
-        .planner
-        .is_some()
-        .then(|| MetricsObserver::new(file.metrics, file.bounds(), Some(file.obstacles.clone())));
+    let mut metrics = file.planner.is_some().then(|| {
+        MetricsObserver::new(file.metrics, file.bounds(), Some(file.obstacles.clone()))
+            .with_collisions(file.collision_model())
+    });
     let mut observers: Vec<&mut dyn Observer> = vec![&mut settling];
     if let Some(m) = metrics.as_mut() {
         observers.push(m);

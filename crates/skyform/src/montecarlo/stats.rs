@@ -276,6 +276,7 @@ mod tests {
             deadlocked: 0,
             captured,
             violations: 0,
+            crashed: 0,
             min_separation: Some(2.0),
             mean_delay: delay,
             path_overhead: 0.0,

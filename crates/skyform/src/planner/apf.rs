@@ -148,15 +148,7 @@ impl Default for ApfParams {
     }
 }
 
-/// A spherical obstacle.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Obstacle {
-    /// Centre O_k (m).
-    pub center: [f64; 3],
-    /// Avoidance radius R_k (m).
-    pub radius: f64,
-}
+pub use super::obstacle::Obstacle;
 
 /// Which virtual forces are active for an agent over the current step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -190,13 +182,9 @@ pub const INDEX_MIN_OBSTACLES: usize = 16;
 impl Apf {
     /// A planner with the given parameters and obstacles.
     pub fn new(params: ApfParams, obstacles: Vec<Obstacle>) -> Self {
-        let index = (obstacles.len() >= INDEX_MIN_OBSTACLES).then(|| {
-            let spheres: Vec<(Vec3, f64)> = obstacles
-                .iter()
-                .map(|o| (Vec3::from(o.center), o.radius + params.range))
-                .collect();
-            SphereIndex::new(&spheres)
-        });
+        let index = (obstacles.len() >= INDEX_MIN_OBSTACLES)
+            .then(|| SphereIndex::of_obstacles(&obstacles, params.range))
+            .flatten();
         Self {
             params,
             obstacles,
@@ -224,9 +212,10 @@ impl Apf {
         d * (self.magnitude(n) / n)
     }
 
-    /// ς_{i,o}: outward push from every obstacle whose sphere is within R_ς (eq 20–22).
-    pub fn obstacle_push(&self, p: &Vec3) -> Vec3 {
-        super::field::obstacle_push(self, &V3::from(*p)).into()
+    /// ς_{i,o} at time `t`: outward push from every obstacle whose surface is within R_ς
+    /// (eq 20–22, §3.14).
+    pub fn obstacle_push(&self, p: &Vec3, t: f64) -> Vec3 {
+        super::field::obstacle_push(self, &V3::from(*p), t).into()
     }
 
     /// The obstacles whose field may reach `p`, ascending (`None`: no index, every
@@ -330,8 +319,9 @@ impl Apf {
         v: &Vec3,
         r: &RefPoint,
         nb: &Neighbours<'_>,
+        t: f64,
     ) -> (Vec3, VfMode) {
-        let obstacle_push = self.obstacle_push(p);
+        let obstacle_push = self.obstacle_push(p, t);
         let vf = &self.params.virtual_force;
         let attract = self.attraction(p, v, r);
         match vf.rule {
@@ -397,8 +387,8 @@ impl Apf {
         }
     }
 
-    /// Γ (eq 16) for planned state (`p`, `v`), reference `r`, the held inter-agent push
-    /// and mode. The obstacle push is evaluated here, at the given position.
+    /// Γ (eq 16) at time `t` for planned state (`p`, `v`), reference `r`, the held
+    /// inter-agent push and mode. The obstacle push is evaluated here, at the given position.
     pub fn acceleration(
         &self,
         p: &Vec3,
@@ -406,10 +396,11 @@ impl Apf {
         r: &RefPoint,
         inter_push: &Vec3,
         mode: VfMode,
+        t: f64,
     ) -> Vec3 {
         let (p, v, rp, rv) = (V3::from(*p), V3::from(*v), V3::from(r.p), V3::from(r.v));
         let push = V3::from(*inter_push);
-        super::field::gamma(self, (&p, &v), (&rp, &rv), &push, &[mode]).into()
+        super::field::gamma(self, (&p, &v), (&rp, &rv), &push, &[mode], t).into()
     }
 }
 
@@ -421,13 +412,7 @@ mod tests {
     fn apf() -> Apf {
         let mut params = ApfParams::default();
         params.virtual_force.rule = VirtualForceRule::HeadOn;
-        Apf::new(
-            params,
-            vec![Obstacle {
-                center: [0.0, 10.0, 0.0],
-                radius: 2.0,
-            }],
-        )
+        Apf::new(params, vec![Obstacle::sphere([0.0, 10.0, 0.0], 2.0)])
     }
 
     #[test]
@@ -456,9 +441,9 @@ mod tests {
     #[test]
     fn obstacle_push_is_outward_even_inside() {
         let a = apf();
-        let f = a.obstacle_push(&Vec3::new(0.0, 6.0, 0.0)); // 2 m from the sphere
+        let f = a.obstacle_push(&Vec3::new(0.0, 6.0, 0.0), 0.0); // 2 m from the sphere
         assert!(f.y < 0.0 && f.x == 0.0);
-        let inside = a.obstacle_push(&Vec3::new(0.0, 9.0, 0.0));
+        let inside = a.obstacle_push(&Vec3::new(0.0, 9.0, 0.0), 0.0);
         assert!(inside.y < 0.0);
         assert!((norm(&inside) - a.magnitude(0.1)).abs() < 1e-9);
     }
@@ -467,7 +452,7 @@ mod tests {
     fn head_on_rule_fires_on_approach_and_paper_rule_does_not() {
         let a = apf();
         let p = Vec3::new(0.0, 6.0, 0.0);
-        let push = a.obstacle_push(&p);
+        let push = a.obstacle_push(&p, 0.0);
         let approaching = Vec3::new(0.0, 1.0, 0.0);
         let attract = Vec3::new(0.0, 5.0, 0.0);
         assert!(a.triggers(&approaching, &attract, &push, 10.0));
@@ -492,7 +477,7 @@ mod tests {
         // ∠(ξ̇ᵈ, −ς) < α, the paper's while ∠(ξ̇ᵈ, ς) < α (α = 10° here)
         let a = apf();
         let p = Vec3::new(0.0, 6.0, 0.0);
-        let push = a.obstacle_push(&p);
+        let push = a.obstacle_push(&p, 0.0);
         assert!(push.y < 0.0 && push.x == 0.0 && push.z == 0.0);
         let attract = Vec3::new(0.0, 5.0, 0.0);
         let at = |deg: f64| {
@@ -530,7 +515,7 @@ mod tests {
     #[test]
     fn detour_fires_while_the_attraction_pushes_into_the_field_even_at_rest() {
         let a = detour();
-        let push = a.obstacle_push(&Vec3::new(0.0, 6.0, 0.0)); // along −y
+        let push = a.obstacle_push(&Vec3::new(0.0, 6.0, 0.0), 0.0); // along −y
         let into = Vec3::new(0.0, 3.0, 0.0);
         assert!(a.triggers(&Vec3::zeros(), &into, &push, 10.0));
         assert!(!a.triggers(&Vec3::zeros(), &-into, &push, 10.0));
@@ -588,9 +573,9 @@ mod tests {
             inter: false,
             obstacle: true,
         };
-        let g = a.acceleration(&p, &v, &r, &Vec3::zeros(), on);
-        let expected = a.obstacle_push(&p)
-            + a.virtual_force(&a.obstacle_push(&p), &r.v, true)
+        let g = a.acceleration(&p, &v, &r, &Vec3::zeros(), on, 0.0);
+        let expected = a.obstacle_push(&p, 0.0)
+            + a.virtual_force(&a.obstacle_push(&p, 0.0), &r.v, true)
             + a.attraction(&p, &v, &r);
         assert!((g - expected).norm() < 1e-12);
     }
@@ -605,7 +590,7 @@ mod tests {
         };
         let p = Vec3::new(0.0, 6.0, 0.0);
         let v = Vec3::new(0.0, 1.0, 0.0);
-        let free = a.acceleration(&p, &v, &r, &Vec3::zeros(), VfMode::default());
+        let free = a.acceleration(&p, &v, &r, &Vec3::zeros(), VfMode::default(), 0.0);
         let held = a.acceleration(
             &p,
             &v,
@@ -615,6 +600,7 @@ mod tests {
                 inter: false,
                 obstacle: true,
             },
+            0.0,
         );
         assert!(free.y > 0.0, "attraction wins at 2 m: {free:?}");
         assert!(held.y < 0.0 && held.z > 0.0, "{held:?}");
@@ -628,13 +614,15 @@ mod index_tests {
     #[test]
     fn indexed_and_linear_pushes_are_bitwise_equal() {
         let obstacles: Vec<Obstacle> = (0..40)
-            .map(|k| Obstacle {
-                center: [
-                    ((k * 37) % 50) as f64,
-                    ((k * 13) % 60) as f64,
-                    ((k * 7) % 30) as f64,
-                ],
-                radius: 1.0 + (k % 5) as f64,
+            .map(|k| {
+                Obstacle::sphere(
+                    [
+                        ((k * 37) % 50) as f64,
+                        ((k * 13) % 60) as f64,
+                        ((k * 7) % 30) as f64,
+                    ],
+                    1.0 + (k % 5) as f64,
+                )
             })
             .collect();
         let indexed = Apf::new(ApfParams::default(), obstacles.clone());
@@ -649,8 +637,8 @@ mod index_tests {
                     j as f64 * 1.1 - 3.0,
                     (i * j % 31) as f64,
                 );
-                let a = indexed.obstacle_push(&p);
-                let b = linear.obstacle_push(&p);
+                let a = indexed.obstacle_push(&p, 0.0);
+                let b = linear.obstacle_push(&p, 0.0);
                 assert_eq!(a, b, "at {p:?}");
                 hits += usize::from(a != Vec3::zeros());
             }

@@ -18,19 +18,20 @@ pub fn magnitude<R: Real>(apf: &Apf, x: R) -> R {
     R::select(beyond, R::zero(), m)
 }
 
-/// ς_o: the outward push of every obstacle whose sphere is within R_ς of `p` (eq 20–22).
+/// ς_o at time `t`: the outward push of every obstacle whose surface is within R_ς of `p`
+/// (eq 20–22; for shapes other than spheres the distance and normal of §3.14).
 /// With a sphere index, the lanes in one cell of it (the same key, so the same list) walk
 /// their candidate list together, masked to them. Obstacles outside a lane's reach add
 /// nothing to it (a select, not an addition of zero), so a lane's sum is the one-agent sum.
 #[inline(always)]
-pub fn obstacle_push<R: Real>(apf: &Apf, p: &V3<R>) -> V3<R> {
+pub fn obstacle_push<R: Real>(apf: &Apf, p: &V3<R>, t: f64) -> V3<R> {
     let obstacles = apf.obstacles();
     let mut f = V3::zero();
     match apf.obstacle_cell() {
         None => {
             let all = R::mask_from_fn(|_| true);
             for o in obstacles {
-                add_push(apf, o, p, &mut f, all);
+                add_push(apf, o, p, t, &mut f, all);
             }
         }
         Some(edge) => {
@@ -44,7 +45,7 @@ pub fn obstacle_push<R: Real>(apf: &Apf, p: &V3<R>) -> V3<R> {
                     R::mask_from_fn(|j| j == k || (0..3).all(|a| c[a].lane(j) == c[a].lane(k)));
                 let list = apf.obstacle_candidates(&p.lane(k)).unwrap_or(&[]);
                 for &o in list {
-                    add_push(apf, &obstacles[o as usize], p, &mut f, group);
+                    add_push(apf, &obstacles[o as usize], p, t, &mut f, group);
                 }
                 done = done.or(group);
             }
@@ -56,7 +57,10 @@ pub fn obstacle_push<R: Real>(apf: &Apf, p: &V3<R>) -> V3<R> {
 /// One obstacle's push added to the lanes of `lanes` that it reaches: rejected where
 /// ‖d‖² ≥ (r_o + R_ς)² or d = 0 (a NaN lane is not rejected).
 #[inline(always)]
-fn add_push<R: Real>(apf: &Apf, o: &Obstacle, p: &V3<R>, f: &mut V3<R>, lanes: R::Mask) {
+fn add_push<R: Real>(apf: &Apf, o: &Obstacle, p: &V3<R>, t: f64, f: &mut V3<R>, lanes: R::Mask) {
+    if !o.is_static_sphere() {
+        return add_shape_push(apf, o, p, t, f, lanes);
+    }
     let d = p.minus(&V3::splat(&Vec3::from(o.center)));
     let n2 = d.dot(&d);
     let reach = o.radius + apf.params.range;
@@ -70,6 +74,32 @@ fn add_push<R: Real>(apf: &Apf, o: &Obstacle, p: &V3<R>, f: &mut V3<R>, lanes: R
     }
     let n = n2.sqrt();
     let push = d.scale(magnitude(apf, n - o.radius) / n);
+    *f = V3::select(keep, &f.plus(&push), f);
+}
+
+/// One obstacle's push of another shape, or moving (§3.14): |φ′(X)| along the outward
+/// normal, X the signed distance to the surface at time `t`, added to the lanes of
+/// `lanes` within R_ς of it (a NaN lane is not rejected; no direction, no push).
+#[inline(always)]
+fn add_shape_push<R: Real>(
+    apf: &Apf,
+    o: &Obstacle,
+    p: &V3<R>,
+    t: f64,
+    f: &mut V3<R>,
+    lanes: R::Mask,
+) {
+    let (x, normal) = o.solid().distance(&o.center_at(t), p);
+    let none = normal.dot(&normal).eq(R::zero());
+    let keep = x
+        .lt(R::splat(apf.params.range))
+        .or(x.is_nan())
+        .and(none.invert())
+        .and(lanes);
+    if !keep.any() {
+        return;
+    }
+    let push = normal.scale(magnitude(apf, x));
     *f = V3::select(keep, &f.plus(&push), f);
 }
 
@@ -89,7 +119,7 @@ pub fn attraction<R: Real>(apf: &Apf, p: &V3<R>, v: &V3<R>, rp: &V3<R>, rv: &V3<
     e.scale1(pr.c1).plus(&rv.minus(v).scale1(pr.c2))
 }
 
-/// Γ of eq 16 for planned state (`p`, `v`) and reference (`rp`, `rv`), given the held
+/// Γ of eq 16 at time `t` for planned state (`p`, `v`) and reference (`rp`, `rv`), given the held
 /// inter-agent push and each lane's virtual-force mode: ς + ς_o, the virtual forces of
 /// the lanes whose mode is on (rare: per lane), and the attraction unless the rule
 /// suspends it while a virtual force acts.
@@ -100,9 +130,10 @@ pub fn gamma<R: Real>(
     (rp, rv): (&V3<R>, &V3<R>),
     inter_push: &V3<R>,
     modes: &[VfMode],
+    t: f64,
 ) -> V3<R> {
     debug_assert_eq!(modes.len(), R::LANES);
-    let obs = obstacle_push(apf, p);
+    let obs = obstacle_push(apf, p, t);
     let mut g = inter_push.plus(&obs);
     for (k, &mode) in modes.iter().enumerate() {
         if mode.any() {

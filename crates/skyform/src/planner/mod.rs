@@ -6,6 +6,8 @@ pub mod cbf;
 pub mod field;
 pub mod grid;
 pub mod keep_right;
+pub mod obstacle;
+pub mod shape;
 pub mod spheres;
 
 pub use apf::{Apf, ApfParams, Neighbours, Obstacle, VfMode, VirtualForce, VirtualForceRule};

@@ -40,6 +40,20 @@ impl SphereIndex {
         Self { cell, cells }
     }
 
+    /// The index of obstacles' spheres of influence: each one's bounding sphere grown by
+    /// `reach`. `None` when an obstacle moves or is unbounded (a plane, an unbounded
+    /// cylinder): those are scanned, not indexed.
+    pub fn of_obstacles(obstacles: &[super::Obstacle], reach: f64) -> Option<Self> {
+        let spheres: Option<Vec<(Vec3, f64)>> = obstacles
+            .iter()
+            .map(|o| {
+                let r = o.solid().bounding_radius();
+                (o.velocity.is_none() && r.is_finite()).then(|| (Vec3::from(o.center), r + reach))
+            })
+            .collect();
+        spheres.map(|s| Self::new(&s))
+    }
+
     /// The cell edge: points whose coordinates divided by it have the same floors share
     /// their candidates.
     pub fn cell_edge(&self) -> f64 {

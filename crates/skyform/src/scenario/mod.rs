@@ -21,6 +21,7 @@ use crate::montecarlo::MonteCarloFile;
 use crate::planner::{Apf, ApfParams, Obstacle};
 use crate::plant::{Kinematics, VehicleParams};
 use crate::reference::Reference;
+use crate::sim::contact::{CollisionsFile, ContactSetup};
 use crate::sim::dopri::Tolerance;
 use crate::sim::{
     AgentSetup, ControllerSetup, Integrator, IntegratorKind, Kernel, Limits, WorldSetup,
@@ -114,6 +115,22 @@ pub struct ControllerFile {
     pub governor: Option<crate::control::Governor>,
 }
 
+/// The world around the agents (`[world]`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorldFile {
+    /// Height z of the ground plane (m); absent: no ground. A body touching it has a
+    /// contact (`[collisions]`).
+    pub ground: Option<f64>,
+}
+
+impl WorldFile {
+    /// Whether the table is the default one (not written when serialised).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
 /// A lattice of followers (`[formation.lattice]`), for swarms.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -176,6 +193,11 @@ pub struct ScenarioFile {
     pub communication: Option<crate::communication::CommunicationFile>,
     /// Metric settings.
     pub metrics: MetricsConfig,
+    /// Collisions (ours; on unless `enabled = false`).
+    pub collisions: CollisionsFile,
+    /// The world around the agents (the ground).
+    #[serde(skip_serializing_if = "WorldFile::is_default")]
+    pub world: WorldFile,
     /// What `skyform run` records (format, agents, columns).
     pub output: output::OutputFile,
     /// What `skyform montecarlo` draws per sample (ignored by the other commands).
@@ -211,6 +233,8 @@ impl Default for ScenarioFile {
             formation: FormationFile::default(),
             communication: None,
             metrics: MetricsConfig::default(),
+            collisions: CollisionsFile::default(),
+            world: WorldFile::default(),
             output: output::OutputFile::default(),
             montecarlo: None,
             serve: None,
@@ -660,7 +684,29 @@ impl ScenarioFile {
             parallel: self.simulation.parallel,
             kernel: self.simulation.kernel,
             communication: self.communication.clone().map(|c| (c, self.seed)),
+            collisions: self.collisions.enabled.then(|| ContactSetup {
+                on_contact: self.collisions.on_contact,
+                body_radius: self.body_radius(),
+                ground: self.world.ground,
+                obstacles: self.obstacles.clone(),
+            }),
         }
+    }
+
+    /// The collision model the metrics report (`on_contact`, r_b); `None` with
+    /// `collisions.enabled = false`.
+    pub fn collision_model(&self) -> Option<(crate::sim::contact::OnContact, f64)> {
+        self.collisions
+            .enabled
+            .then(|| (self.collisions.on_contact, self.body_radius()))
+    }
+
+    /// The body radius r_b of the collision model (m): `collisions.body_radius`, else
+    /// `vehicle.arm` + `metrics.propeller_radius`.
+    pub fn body_radius(&self) -> f64 {
+        self.collisions
+            .body_radius
+            .unwrap_or(self.vehicle.arm + self.metrics.propeller_radius)
     }
 }
 

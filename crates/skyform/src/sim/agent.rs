@@ -100,11 +100,13 @@ pub(super) fn check_limits(
 
 /// The planner's part of one agent's evaluation (eq 15–22): ξ_d, the inter-agent push
 /// and the virtual-force mode (ξ_d = ξ_r without a planner).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn plan_agent(
     setup: &WorldSetup,
     l: Layout,
     nb: &Neighbours<'_>,
     i: usize,
+    t: f64,
     x: &[f64],
     reference: &RefPoint,
     external: Option<&External>,
@@ -116,10 +118,10 @@ pub(super) fn plan_agent(
         Some(apf) => {
             let p = v3(x, l.plan);
             let v = v3(x, l.plan + 3);
-            (inter_push, mode) = apf.interaction(i, &p, &v, reference, nb);
+            (inter_push, mode) = apf.interaction(i, &p, &v, reference, nb, t);
             let a = match external {
                 Some(External::Gamma(g)) => *g,
-                _ => apf.acceleration(&p, &v, reference, &inter_push, mode),
+                _ => apf.acceleration(&p, &v, reference, &inter_push, mode, t),
             };
             RefPoint { p, v, a }
         }
@@ -158,7 +160,7 @@ pub(super) fn evaluate_agent(
         Some(External::Setpoint { reference, yaw, .. }) => (*reference, *yaw),
         _ => (agent.reference_at(t), c.yaw_d),
     };
-    let (desired, inter_push, mode) = plan_agent(setup, l, nb, i, x, &reference, external);
+    let (desired, inter_push, mode) = plan_agent(setup, l, nb, i, t, x, &reference, external);
     // the reference governor without a planner (control::governor)
     let desired = match (&setup.planner, &c.governor) {
         (None, Some(g)) => g.shape(t, &agent.initial, &agent.reference_at(0.0), &desired),
@@ -326,6 +328,7 @@ pub(super) fn advance_agent(
                             &agent.reference_at(ts),
                             &held.inter_push,
                             held.mode,
+                            ts,
                         )
                     });
                     put(dx, l.plan, &v);

@@ -35,10 +35,14 @@ pub struct StepView<'a> {
     pub t: f64,
     /// Step size (s).
     pub dt: f64,
-    /// One sample per agent, in agent order.
+    /// One sample per agent, in agent order (a crashed agent's is its last one).
     pub samples: &'a [Sample],
     /// The link layer after this step's deliveries (`None`: the ideal link).
     pub link: Option<&'a crate::communication::Network>,
+    /// The contacts that began since the previous step ([`super::contact`]).
+    pub contacts: &'a [super::contact::Contact],
+    /// Which agents have crashed (empty without collisions).
+    pub crashed: &'a [bool],
 }
 
 /// Something that watches a run step by step.
@@ -85,6 +89,8 @@ pub fn run(
             dt,
             samples: world.samples(),
             link: world.network(),
+            contacts: world.contacts(),
+            crashed: world.crashed(),
         };
         for o in observers.iter_mut() {
             o.observe(&view)?;

@@ -11,6 +11,7 @@
 mod agent;
 pub mod batched;
 pub mod columns;
+pub mod contact;
 pub mod dopri;
 pub mod executor;
 mod external;
@@ -187,6 +188,9 @@ pub struct WorldSetup {
     /// The link between the agents' planners (`None`: ideal, every planner reads every
     /// other agent's state at the same instant) and the scenario seed of its draws.
     pub communication: Option<(crate::communication::CommunicationFile, u64)>,
+    /// Collisions between bodies (ours, [`contact`]); `None`: bodies pass through each
+    /// other.
+    pub collisions: Option<contact::ContactSetup>,
 }
 
 /// Why a run stopped early.

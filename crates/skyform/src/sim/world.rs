@@ -4,6 +4,7 @@
 
 use super::agent::{advance_agent, evaluate_agent, put, v3, Held, Layout};
 use super::batched::{self, Batched, Isa, L};
+use super::contact::{Contact, Detector};
 use super::{Divergence, External, Kernel, Sample, Scratch, WorldSetup};
 use crate::communication::Network;
 use crate::control::FilterStart;
@@ -40,6 +41,10 @@ pub struct World {
     /// What each agent broadcasts this step, and where its vehicle is (for the range).
     broadcast: Vec<(Vec3, Vec3)>,
     flown: Vec<Vec3>,
+    /// The contact detector (with `[collisions]`).
+    contacts: Option<Detector>,
+    /// Flown positions and velocities, for the detector.
+    bodies: (Vec<Vec3>, Vec<Vec3>),
 }
 
 /// One agent's slice of the world during [`World::evaluate`].
@@ -130,6 +135,8 @@ impl World {
             },
             broadcast: Vec::new(),
             flown: Vec::new(),
+            contacts: setup.collisions.clone().map(|c| Detector::new(c, n)),
+            bodies: (Vec::new(), Vec::new()),
             state,
             setup,
         }
@@ -165,6 +172,35 @@ impl World {
         self.broadcast = states;
         if let Some(net) = &mut self.network {
             net.step(self.step, &self.broadcast, &self.flown);
+        }
+    }
+
+    /// The contacts that began at the last [`World::evaluate`] (empty without collisions).
+    pub fn contacts(&self) -> &[Contact] {
+        self.contacts.as_ref().map_or(&[], Detector::fresh)
+    }
+
+    /// Which agents have crashed (empty without collisions): a crashed agent is out of
+    /// the world — not evaluated, not advanced, not seen by the others' planners — and
+    /// its sample stays the last one it flew.
+    pub fn crashed(&self) -> &[bool] {
+        self.contacts.as_ref().map_or(&[], Detector::crashed)
+    }
+
+    /// Finds the contacts of the samples just evaluated; a crash moves the world onto the
+    /// scalar kernel, which steps agents one by one and so can leave the crashed ones out.
+    fn detect(&mut self) {
+        let Some(d) = self.contacts.as_mut() else {
+            return;
+        };
+        let (p, v) = &mut self.bodies;
+        p.clear();
+        v.clear();
+        p.extend(self.samples.iter().map(|s| s.kin.position));
+        v.extend(self.samples.iter().map(|s| s.kin.velocity));
+        let t = self.step as f64 * self.setup.dt;
+        if d.detect(t, self.setup.dt, p, v) && self.batched.is_ok() {
+            self.batched = Err("an agent crashed (the batched kernel steps every agent)");
         }
     }
 
@@ -277,7 +313,9 @@ impl World {
                 put(x, l.filter, &h.attitude_cmd);
             }
         }
-        self.evaluate_all()
+        self.evaluate_all()?;
+        self.detect();
+        Ok(())
     }
 
     fn evaluate_all(&mut self) -> Result<(), Divergence> {
@@ -293,6 +331,11 @@ impl World {
             {
                 *p = v3(x, l.plan);
                 *v = v3(x, l.plan + 3);
+            }
+            if let Some(d) = &self.contacts {
+                for (p, _) in self.planned.iter_mut().zip(d.crashed()).filter(|(_, &c)| c) {
+                    *p = Vec3::repeat(f64::NAN);
+                }
             }
             match self.network {
                 None => self.grid.build(&self.planned, apf.params.range),
@@ -358,7 +401,11 @@ impl World {
             };
             return result.map_or(Ok(()), Err);
         }
+        let crashed = self.contacts.as_ref().map_or(&[][..], Detector::crashed);
         let work = |(i, ((x, held), (drive, sample))): AgentSlot<'_>| {
+            if crashed.get(i).copied().unwrap_or(false) {
+                return None;
+            }
             evaluate_agent(
                 setup,
                 l,
@@ -439,7 +486,11 @@ impl World {
             self.step += 1;
             return;
         }
+        let crashed = self.contacts.as_ref().map_or(&[][..], Detector::crashed);
         let work = |scratch: &mut Scratch, (i, x): (usize, &mut [f64])| {
+            if crashed.get(i).copied().unwrap_or(false) {
+                return;
+            }
             let d = &drive[i * stride..i * stride + nodes];
             advance_agent(setup, l, i, t, x, &held[i], d, scratch);
         };

@@ -2,6 +2,7 @@
 //! field path, the value and the allowed range.
 
 mod controller;
+mod world;
 
 use super::{ScenarioFile, MAX_AGENTS, MAX_STEPS};
 use crate::disturbance::DisturbanceTerm;
@@ -383,8 +384,7 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
         );
     }
     for (k, o) in f.obstacles.iter().enumerate() {
-        c.vec3(&format!("obstacles[{k}].center"), &o.center, "m");
-        c.positive(&format!("obstacles[{k}].radius"), o.radius, "m");
+        world::check_obstacle(&mut c, &format!("obstacles[{k}]"), o);
     }
 
     let fm = &f.formation;
@@ -500,6 +500,7 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
             c.push(&path, message);
         }
     }
+    world::check_world(&mut c, f);
     c.errors.extend(super::output::check(f));
     c.errors
 }

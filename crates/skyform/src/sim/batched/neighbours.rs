@@ -37,6 +37,7 @@ pub(super) fn interaction<const W: usize>(
     live: &[bool; W],
     (p, v): (&V3<W>, &V3<W>),
     (rp, rv): (&V3<W>, &V3<W>),
+    t: f64,
 ) -> (V3<W>, [VfMode; W]) {
     debug_assert!(lane_wise(apf));
     // each lane's neighbours, in the grid's visiting order
@@ -87,7 +88,7 @@ pub(super) fn interaction<const W: usize>(
         }
     }
 
-    let obstacle = obstacle_push(apf, p);
+    let obstacle = obstacle_push(apf, p, t);
     let modes = std::array::from_fn(|k| {
         if !live[k] {
             return VfMode::default();
@@ -190,10 +191,7 @@ mod tests {
             VirtualForceRule::Detour,
             VirtualForceRule::KeepRight,
         ];
-        let obstacles = vec![Obstacle {
-            center: [0.0, 0.0, 0.0],
-            radius: 1.0,
-        }];
+        let obstacles = vec![Obstacle::sphere([0.0, 0.0, 0.0], 1.0)];
         let mut checked = [0usize; 2];
         for (r, rule) in rules.iter().enumerate() {
             for (enabled, gate) in [
@@ -261,10 +259,12 @@ mod tests {
                             &live,
                             (&lanes[0], &lanes[1]),
                             (&lanes[2], &lanes[3]),
+                            0.0,
                         );
                         for k in (0..8).filter(|&k| live[k]) {
                             let i = first + k;
-                            let (want, mode) = apf.interaction(i, &ps[i], &vs[i], &refs[i], &nb);
+                            let (want, mode) =
+                                apf.interaction(i, &ps[i], &vs[i], &refs[i], &nb, 0.0);
                             let got = term.lane(k);
                             for a in 0..3 {
                                 assert_eq!(

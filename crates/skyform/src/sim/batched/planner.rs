@@ -6,6 +6,7 @@ mod tests {
     use crate::math::lanes::V3;
     use crate::math::Vec3;
     use crate::planner::field::gamma;
+    use crate::planner::shape::ShapeKind;
     use crate::planner::{Apf, VfMode};
     use crate::planner::{ApfParams, Obstacle, VirtualForceRule};
     use crate::reference::RefPoint;
@@ -26,13 +27,26 @@ mod tests {
         ];
         for count in [3, 20] {
             let obstacles: Vec<Obstacle> = (0..count)
-                .map(|_| Obstacle {
-                    center: [
-                        rng.random_range(-10.0..10.0),
-                        rng.random_range(-10.0..10.0),
-                        rng.random_range(-5.0..5.0),
-                    ],
-                    radius: rng.random_range(0.5..2.0),
+                .map(|k| {
+                    let mut o = Obstacle::sphere(
+                        [
+                            rng.random_range(-10.0..10.0),
+                            rng.random_range(-10.0..10.0),
+                            rng.random_range(-5.0..5.0),
+                        ],
+                        rng.random_range(0.5..2.0),
+                    );
+                    // three obstacles: a moving box, a cylinder and a wall (§3.12)
+                    if count == 3 {
+                        o.shape = [ShapeKind::Box, ShapeKind::Cylinder, ShapeKind::Plane][k];
+                        o.size = Some([2.0, 3.0, 1.0]);
+                        o.yaw_deg = Some(30.0);
+                        o.height = Some(4.0);
+                        o.normal = Some([0.2, 1.0, 0.1]);
+                        o.center[1] -= if k == 2 { 15.0 } else { 0.0 };
+                        o.velocity = (k == 0).then_some([0.5, -0.25, 0.0]);
+                    }
+                    o
                 })
                 .collect();
             for (r, rule) in rules.iter().enumerate() {
@@ -71,9 +85,16 @@ mod tests {
                             x.set_lane(k, y);
                         }
                     }
-                    let g = gamma(&apf, (&lv[0], &lv[1]), (&lv[2], &lv[3]), &lv[4], &modes);
+                    let g = gamma(
+                        &apf,
+                        (&lv[0], &lv[1]),
+                        (&lv[2], &lv[3]),
+                        &lv[4],
+                        &modes,
+                        1.5,
+                    );
                     for (k, (p, v, r, ip)) in lanes.iter().enumerate() {
-                        let want = apf.acceleration(p, v, r, ip, modes[k]);
+                        let want = apf.acceleration(p, v, r, ip, modes[k], 1.5);
                         let got = g.lane(k);
                         assert!(
                             want.iter()

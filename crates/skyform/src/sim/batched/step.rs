@@ -140,7 +140,7 @@ pub(super) fn evaluate_block<const W: usize>(
             reference[lane] = setup.agents[i].reference_at(cx.t);
             if lane_planner.is_none() {
                 let xi = &b.xs[lane * l.dim..(lane + 1) * l.dim];
-                planned[lane] = plan_agent(setup, l, nbr, i, xi, &reference[lane], None);
+                planned[lane] = plan_agent(setup, l, nbr, i, cx.t, xi, &reference[lane], None);
                 dead[lane] = check_desired(&planned[lane].0);
             }
         }
@@ -153,9 +153,17 @@ pub(super) fn evaluate_block<const W: usize>(
             rp.set_lane(lane, &r.p);
             rv.set_lane(lane, &r.v);
         }
-        let (term, modes) =
-            neighbours::interaction(apf, nbr, lists, b.first, &live, (&pp, &pv), (&rp, &rv));
-        let a = field::gamma(apf, (&pp, &pv), (&rp, &rv), &term, &modes);
+        let (term, modes) = neighbours::interaction(
+            apf,
+            nbr,
+            lists,
+            b.first,
+            &live,
+            (&pp, &pv),
+            (&rp, &rv),
+            cx.t,
+        );
+        let a = field::gamma(apf, (&pp, &pv), (&rp, &rv), &term, &modes, cx.t);
         for lane in (0..W).filter(|&k| live[k]) {
             let desired = RefPoint {
                 p: pp.lane(lane),
@@ -360,7 +368,7 @@ fn derivative<const W: usize>(
                 rp.set_lane(lane, &r.p);
                 rv.set_lane(lane, &r.v);
             }
-            let mut g = field::gamma(apf, (&p, &v), (&rp, &rv), &h.inter_push, &h.modes);
+            let mut g = field::gamma(apf, (&p, &v), (&rp, &rv), &h.inter_push, &h.modes, ts);
             if h.external_gamma {
                 for lane in 0..W {
                     if let Some(e) = h.held[lane].gamma {
