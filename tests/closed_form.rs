@@ -219,6 +219,7 @@ fn metrics(cfg: MetricsConfig, steps: usize, at: impl Fn(usize) -> Vec<Sample>) 
             link: None,
             contacts: &[],
             crashed: &[],
+            sensed: &[],
         };
         m.observe(&view).expect("observes");
     }

@@ -1,4 +1,4 @@
-//! Collisions (`[collisions]`, docs/model.md §13): contact times against hand
+//! Collisions (`[collisions]`, docs/model.md §14): contact times against hand
 //! computations, crashes that leave the others flying, recorded contacts, bad input.
 
 use crate::common::simulate;

@@ -16,6 +16,7 @@
 pub mod communication;
 pub mod control;
 pub mod disturbance;
+pub mod estimation;
 pub mod estimator;
 pub mod math;
 pub mod metrics;
@@ -24,6 +25,7 @@ pub mod planner;
 pub mod plant;
 pub mod reference;
 pub mod scenario;
+pub mod sensors;
 pub mod sim;
 
 /// docs/library.md, compiled and run as a doctest so its examples cannot go stale.

@@ -296,6 +296,7 @@ pub fn serve(args: ServeArgs) -> Result<u8, Failure> {
             link: world.network(),
             contacts: world.contacts(),
             crashed: world.crashed(),
+            sensed: world.sensed(),
         };
         metrics.observe(&view).map_err(|e| anyhow!(e))?;
         recorder.observe(&view).map_err(|e| anyhow!(e))?;

@@ -14,6 +14,7 @@ mod validate;
 
 use crate::control::{AttitudeLaw, CommandFilter, CommandGuard, PositionLaw, PtsmcPosition};
 use crate::disturbance::{Disturbance, DisturbanceTerm};
+use crate::estimation::{EstimationFile, SensingSetup};
 use crate::estimator::{RbfNetwork, RbfParams};
 use crate::math::Vec3;
 use crate::metrics::{Bounds, MetricsConfig};
@@ -22,6 +23,7 @@ use crate::planner::{Apf, ApfParams, Obstacle};
 use crate::plant::{Kinematics, VehicleParams};
 use crate::reference::Reference;
 use crate::sim::contact::{CollisionsFile, ContactSetup};
+use crate::sensors::SensorsFile;
 use crate::sim::dopri::Tolerance;
 use crate::sim::{
     AgentSetup, ControllerSetup, Integrator, IntegratorKind, Kernel, Limits, WorldSetup,
@@ -198,6 +200,12 @@ pub struct ScenarioFile {
     /// The world around the agents (the ground).
     #[serde(skip_serializing_if = "WorldFile::is_default")]
     pub world: WorldFile,
+    /// Sensors (none by default: the controllers read the truth).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<SensorsFile>,
+    /// State estimation (default `kind = "truth"`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimation: Option<EstimationFile>,
     /// What `skyform run` records (format, agents, columns).
     pub output: output::OutputFile,
     /// What `skyform montecarlo` draws per sample (ignored by the other commands).
@@ -235,6 +243,8 @@ impl Default for ScenarioFile {
             metrics: MetricsConfig::default(),
             collisions: CollisionsFile::default(),
             world: WorldFile::default(),
+            sensors: None,
+            estimation: None,
             output: output::OutputFile::default(),
             montecarlo: None,
             serve: None,
@@ -614,6 +624,19 @@ impl ScenarioFile {
         }
     }
 
+    /// Sensors and estimation of the world (`None` when neither section is written).
+    pub fn sensing(&self) -> Option<SensingSetup> {
+        if self.sensors.is_none() && self.estimation.is_none() {
+            return None;
+        }
+        Some(SensingSetup {
+            sensors: self.sensors.unwrap_or_default(),
+            estimation: self.estimation.unwrap_or_default(),
+            seed: self.seed,
+            gravity: self.vehicle.gravity,
+        })
+    }
+
     /// Builds the world setup (the file must have passed validation).
     pub fn world_setup(&self) -> WorldSetup {
         let c = &self.controller;
@@ -690,6 +713,7 @@ impl ScenarioFile {
                 ground: self.world.ground,
                 obstacles: self.obstacles.clone(),
             }),
+            sensing: self.sensing(),
         }
     }
 

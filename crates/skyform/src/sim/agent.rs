@@ -141,6 +141,7 @@ pub(super) fn evaluate_agent(
     drive: &mut [f64],
     out: &mut Sample,
     external: Option<&External>,
+    estimate: Option<&Kinematics>,
 ) -> Option<Divergence> {
     let diverged = |quantity: &str, value: f64| {
         Some(Divergence {
@@ -156,6 +157,17 @@ pub(super) fn evaluate_agent(
     if let Some((name, bad)) = check_kinematics(&kin) {
         return diverged(name, bad);
     }
+    // what the controllers read: the estimate with sensing, the truth without
+    let truth = kin;
+    let kin = match estimate {
+        Some(k) => {
+            if let Some((name, bad)) = check_kinematics(k) {
+                return diverged(&format!("estimated {name}"), bad);
+            }
+            *k
+        }
+        None => kin,
+    };
     let (reference, yaw_d) = match external {
         Some(External::Setpoint { reference, yaw, .. }) => (*reference, *yaw),
         _ => (agent.reference_at(t), c.yaw_d),
@@ -239,7 +251,12 @@ pub(super) fn evaluate_agent(
         return diverged("attitude command tau", bad);
     }
 
-    if let Some((name, bad)) = check_limits(&setup.limits, &surface.e, &kin) {
+    // the tracking error and the limits are the truth's
+    let e_true = match estimate {
+        Some(_) => truth.position - desired.p,
+        None => surface.e,
+    };
+    if let Some((name, bad)) = check_limits(&setup.limits, &e_true, &truth) {
         return diverged(name, bad);
     }
 
@@ -266,10 +283,10 @@ pub(super) fn evaluate_agent(
     };
     *out = Sample {
         agent: i,
-        kin,
+        kin: truth,
         reference,
         desired,
-        e: surface.e,
+        e: e_true,
         s: surface.s,
         u,
         thrust,
@@ -277,7 +294,7 @@ pub(super) fn evaluate_agent(
         attitude_ref: xf,
         attitude_err,
         tau,
-        disturbance: agent.disturbance.eval(t, &kin),
+        disturbance: agent.disturbance.eval(t, &truth),
         f_hat,
         weight_max: weights.iter().fold(0.0f64, |m, w| m.max(w.abs())),
         guarded: cmd.guarded,

@@ -1,4 +1,4 @@
-//! Collisions (ours, docs/model.md §13): every vehicle is a sphere of radius r_b (its arm
+//! Collisions (ours, docs/model.md §14): every vehicle is a sphere of radius r_b (its arm
 //! plus its propeller radius unless given), and a contact is the first instant a body
 //! touches another body, an obstacle or the ground. Contacts are found after every
 //! evaluation from the flown positions; the contact time is interpolated within the step

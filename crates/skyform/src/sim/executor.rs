@@ -43,6 +43,9 @@ pub struct StepView<'a> {
     pub contacts: &'a [super::contact::Contact],
     /// Which agents have crashed (empty without collisions).
     pub crashed: &'a [bool],
+    /// One sensing view per agent, in agent order (empty without `[sensors]` or
+    /// `[estimation]`).
+    pub sensed: &'a [crate::estimation::Sensed],
 }
 
 /// Something that watches a run step by step.
@@ -91,6 +94,7 @@ pub fn run(
             link: world.network(),
             contacts: world.contacts(),
             crashed: world.crashed(),
+            sensed: world.sensed(),
         };
         for o in observers.iter_mut() {
             o.observe(&view)?;

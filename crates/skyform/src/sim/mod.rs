@@ -191,6 +191,9 @@ pub struct WorldSetup {
     /// Collisions between bodies (ours, [`contact`]); `None`: bodies pass through each
     /// other.
     pub collisions: Option<contact::ContactSetup>,
+    /// Sensors and state estimation (`None`: the controllers read the truth and no
+    /// sensor is sampled).
+    pub sensing: Option<crate::estimation::SensingSetup>,
 }
 
 /// Why a run stopped early.

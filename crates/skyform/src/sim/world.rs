@@ -8,6 +8,7 @@ use super::contact::{Contact, Detector};
 use super::{Divergence, External, Kernel, Sample, Scratch, WorldSetup};
 use crate::communication::Network;
 use crate::control::FilterStart;
+use crate::estimation::{AgentEstimator, Sensed};
 use crate::estimator::rbf::MAX_NODES;
 use crate::estimator::RbfNetwork;
 use crate::math::Vec3;
@@ -45,6 +46,12 @@ pub struct World {
     contacts: Option<Detector>,
     /// Flown positions and velocities, for the detector.
     bodies: (Vec<Vec3>, Vec<Vec3>),
+    /// Each agent's sensors and estimator (empty without sensing).
+    estimators: Vec<AgentEstimator>,
+    /// Their views of the last evaluation.
+    sensed: Vec<Sensed>,
+    /// The estimated kinematics the controllers read at the last evaluation.
+    estimates: Vec<Kinematics>,
 }
 
 /// One agent's slice of the world during [`World::evaluate`].
@@ -105,7 +112,19 @@ impl World {
                 None => put(x, layout.plan, &a.reference_at(0.0).p),
             }
         }
+        let estimators: Vec<AgentEstimator> = match &setup.sensing {
+            Some(s) => setup
+                .agents
+                .iter()
+                .enumerate()
+                .map(|(i, a)| AgentEstimator::new(s, i, &a.initial))
+                .collect(),
+            None => Vec::new(),
+        };
         Self {
+            sensed: estimators.iter().map(|e| *e.sensed()).collect(),
+            estimates: estimators.iter().map(AgentEstimator::estimate).collect(),
+            estimators,
             layout,
             nodes,
             step: 0,
@@ -258,6 +277,27 @@ impl World {
         &self.samples
     }
 
+    /// The sensing view of every agent at the last [`World::evaluate`] (empty without
+    /// sensors or estimation).
+    pub fn sensed(&self) -> &[Sensed] {
+        &self.sensed
+    }
+
+    /// The state agent `i` believes it is in, which its controllers read: the estimate
+    /// under `[estimation]` (as of the last [`World::evaluate`]), the truth otherwise.
+    pub fn estimate(&self, i: usize) -> Kinematics {
+        match self.estimators.get(i) {
+            Some(e)
+                if self.setup.sensing.is_some_and(|s| {
+                    s.estimation.kind != crate::estimation::EstimationKind::Truth
+                }) =>
+            {
+                e.estimate()
+            }
+            _ => self.kinematics(i),
+        }
+    }
+
     /// The RBF weights of agent `i`.
     pub fn weights(&self, i: usize) -> &[f64] {
         let l = self.layout;
@@ -318,7 +358,42 @@ impl World {
         Ok(())
     }
 
+    /// Samples every agent's sensors and advances its estimator to the current step.
+    fn sense(&mut self) {
+        if self.estimators.is_empty() {
+            return;
+        }
+        let (t, step, l) = (self.time(), self.step, self.layout);
+        let plant = &*self.setup.plant;
+        let update = |((e, x), (s, k)): (
+            (&mut AgentEstimator, &[f64]),
+            (&mut Sensed, &mut Kinematics),
+        )| {
+            let truth = plant.kinematics(&x[..l.filter]);
+            *s = *e.update(step, t, &truth);
+            *k = s.estimate;
+        };
+        if self.setup.parallel && self.agents() >= PARALLEL_MIN_AGENTS {
+            self.estimators
+                .par_iter_mut()
+                .zip(self.state.par_chunks(l.dim))
+                .zip(
+                    self.sensed
+                        .par_iter_mut()
+                        .zip(self.estimates.par_iter_mut()),
+                )
+                .for_each(update);
+        } else {
+            self.estimators
+                .iter_mut()
+                .zip(self.state.chunks(l.dim))
+                .zip(self.sensed.iter_mut().zip(self.estimates.iter_mut()))
+                .for_each(update);
+        }
+    }
+
     fn evaluate_all(&mut self) -> Result<(), Divergence> {
+        self.sense();
         let t = self.time();
         let l = self.layout;
         let n = self.agents();
@@ -402,6 +477,12 @@ impl World {
             return result.map_or(Ok(()), Err);
         }
         let crashed = self.contacts.as_ref().map_or(&[][..], Detector::crashed);
+        let estimates = match setup.sensing {
+            Some(s) if s.estimation.kind != crate::estimation::EstimationKind::Truth => {
+                &self.estimates[..]
+            }
+            _ => &[],
+        };
         let work = |(i, ((x, held), (drive, sample))): AgentSlot<'_>| {
             if crashed.get(i).copied().unwrap_or(false) {
                 return None;
@@ -417,6 +498,7 @@ impl World {
                 &mut drive[..nodes],
                 sample,
                 external.get(i),
+                estimates.get(i),
             )
         };
         let result: Option<Divergence> = if parallel {

@@ -3,6 +3,7 @@
 
 mod controller;
 mod world;
+mod sensing;
 
 use super::{ScenarioFile, MAX_AGENTS, MAX_STEPS};
 use crate::disturbance::DisturbanceTerm;
@@ -342,6 +343,7 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     }
 
     check_controller(&mut c, f);
+    sensing::check_sensing(&mut c, f);
 
     if let Some(p) = &f.planner {
         c.non_negative("planner.c1", p.c1, "1/s^2");

@@ -76,6 +76,9 @@ impl Batched {
         if c.estimator.as_ref().is_some_and(|n| n.axes().len() != 1) {
             return Err("the batched kernel estimates f_z only");
         }
+        if setup.sensing.is_some() {
+            return Err("the batched kernel has no sensors or state estimation");
+        }
         if c.governor.is_some() {
             return Err("the batched kernel has no reference governor");
         }
@@ -187,6 +190,7 @@ pub(super) fn evaluate(
             held,
             &mut drive[..cx.nodes],
             sample,
+            None,
             None,
         );
         first_dead = first_dead.or(dead);
