@@ -7,6 +7,7 @@
 //! Errors name the field path, the value, the allowed range and the line and column.
 
 pub mod checks;
+mod governor;
 mod hints;
 mod locate;
 pub mod output;
@@ -414,6 +415,10 @@ impl Scenario {
                 }
                 set_here.push((p.to_string(), setting));
             }
+            for mut fe in governor::apply(&mut merged, &name) {
+                fe.variant = k.map(|_| name.clone());
+                errors.push(fe);
+            }
             hints::fill_default_kinds(&mut merged);
             if let Some(toml::Value::Table(v)) = merged.get_mut("vehicle") {
                 crate::plant::presets::expand(v, merge);
@@ -485,6 +490,7 @@ impl Scenario {
                 ));
             }
         }
+        errors.extend(governor::unknown_exceptions(&root, &names));
         if !errors.is_empty() {
             locate::attach_positions(text, &mut errors);
             return Err(ScenarioError::Invalid(errors));
