@@ -26,10 +26,10 @@ impl ChecksFile {
     }
 }
 
-/// Signed distance (m) from point `p` to the surface of obstacle `o`: negative inside.
-/// Every start-inside check goes through this one function.
+/// Signed distance (m) from point `p` to the surface of obstacle `o` at t = 0, whatever
+/// its shape: negative inside. Every start-inside check goes through this one function.
 pub fn obstacle_distance(p: Vec3, o: &Obstacle) -> f64 {
-    (p - Vec3::from(o.center)).norm() - o.radius
+    o.distance(&p, 0.0)
 }
 
 /// A mass or inertia more than this factor from its reference is flagged (ours: grams
@@ -278,13 +278,31 @@ mod tests {
 
     #[test]
     fn distance_to_a_sphere_is_signed() {
-        let o = Obstacle {
-            center: [1.0, 0.0, 0.0],
-            radius: 2.0,
-        };
+        let o = Obstacle::sphere([1.0, 0.0, 0.0], 2.0);
         assert_eq!(obstacle_distance(Vec3::new(1.0, 0.0, 0.0), &o), -2.0);
         assert_eq!(obstacle_distance(Vec3::new(1.0, 5.0, 0.0), &o), 3.0);
         assert!(obstacle_distance(Vec3::new(3.0, 0.0, 0.0), &o).abs() < 1e-15);
+    }
+
+    #[test]
+    fn distance_to_a_box_and_a_cylinder_is_their_own() {
+        // a 2 × 4 × 6 m box at the origin turned 90° about z: its x half-extent is 2 m
+        let b = Obstacle {
+            shape: crate::planner::shape::ShapeKind::Box,
+            size: Some([2.0, 4.0, 6.0]),
+            yaw_deg: Some(90.0),
+            ..Obstacle::sphere([0.0; 3], 0.0)
+        };
+        assert!((obstacle_distance(Vec3::new(3.0, 0.0, 0.0), &b) - 1.0).abs() < 1e-12);
+        assert!((obstacle_distance(Vec3::new(0.0, 0.0, 0.0), &b) + 1.0).abs() < 1e-12);
+        // a vertical cylinder of radius 1 m, 4 m high, about (0, 0, 2)
+        let c = Obstacle {
+            shape: crate::planner::shape::ShapeKind::Cylinder,
+            height: Some(4.0),
+            ..Obstacle::sphere([0.0, 0.0, 2.0], 1.0)
+        };
+        assert!((obstacle_distance(Vec3::new(0.5, 0.0, 3.0), &c) + 0.5).abs() < 1e-12);
+        assert!((obstacle_distance(Vec3::new(0.0, 0.0, 7.0), &c) - 3.0).abs() < 1e-12);
     }
 
     #[test]
