@@ -102,36 +102,96 @@ pub(super) fn frame_transform(out: &mut String, ns: u64, agent: u64, p: [f64; 3]
 const IDENTITY: &str = "\"pose\":{\"position\":{\"x\":0,\"y\":0,\"z\":0},\
 \"orientation\":{\"x\":0,\"y\":0,\"z\":0,\"w\":1}}";
 
-/// A `foxglove.SceneEntity` with a lifetime of forever, given the contents of its
-/// `spheres` and `lines` arrays (the other primitives empty).
-fn entity(out: &mut String, ns: u64, id: &str, spheres: &str, lines: &str) {
+/// The primitive arrays of a `foxglove.SceneEntity` this writer fills.
+#[derive(Clone, Copy, PartialEq)]
+enum Primitive {
+    Cubes,
+    Spheres,
+    Cylinders,
+    Lines,
+}
+
+/// A `foxglove.SceneEntity` with a lifetime of forever whose `kind` array holds `items`
+/// (the other primitives empty).
+fn entity(out: &mut String, ns: u64, id: &str, kind: Primitive, items: &str) {
+    let of = |k: Primitive| if k == kind { items } else { "" };
     out.push('{');
     time(out, "timestamp", ns);
     let _ = write!(
         out,
         ",\"frame_id\":\"{WORLD}\",\"id\":\"{id}\",\"lifetime\":{{\"sec\":0,\"nsec\":0}},\
-         \"frame_locked\":false,\"metadata\":[],\"arrows\":[],\"cubes\":[],\
-         \"spheres\":[{spheres}],\"cylinders\":[],\"lines\":[{lines}],\"triangles\":[],\
-         \"texts\":[],\"models\":[]}}"
+         \"frame_locked\":false,\"metadata\":[],\"arrows\":[],\"cubes\":[{}],\
+         \"spheres\":[{}],\"cylinders\":[{}],\"lines\":[{}],\"triangles\":[],\
+         \"texts\":[],\"models\":[]}}",
+        of(Primitive::Cubes),
+        of(Primitive::Spheres),
+        of(Primitive::Cylinders),
+        of(Primitive::Lines),
     );
 }
 
-/// `foxglove.SceneUpdate`: each obstacle a sphere of diameter 2 R_k.
+/// Half the side (m) of the square a plane obstacle is drawn as.
+const PLANE_HALF_SIDE: f64 = 50.0;
+
+/// The quaternion (x, y, z, w) that turns +z onto the unit vector `n`.
+fn z_onto(n: [f64; 3]) -> [f64; 4] {
+    let [x, y, z] = n;
+    if z < -1.0 + 1e-12 {
+        return [1.0, 0.0, 0.0, 0.0];
+    }
+    // axis z × n = (−y, x, 0), half-angle form
+    let w = 1.0 + z;
+    let norm = (w * w + x * x + y * y).sqrt();
+    [-y / norm, x / norm, 0.0, w / norm]
+}
+
+/// `foxglove.SceneUpdate`: each obstacle at its t = 0 position as its own primitive — a
+/// sphere of diameter 2 R_k, a cube of its size turned by its yaw, a cylinder of diameter
+/// 2 R and its height (100 m when unbounded), a plane as a thin square of side
+/// 2 × [`PLANE_HALF_SIDE`] across its normal.
 pub(super) fn obstacles(out: &mut String, ns: u64, obs: &[Obstacle]) {
+    use skyform::planner::shape::ShapeKind;
     out.push_str("{\"deletions\":[],\"entities\":[");
     for (k, o) in obs.iter().enumerate() {
         if k > 0 {
             out.push(',');
         }
+        let (kind, q, size) = match o.shape {
+            ShapeKind::Sphere => {
+                let d = 2.0 * o.radius;
+                (Primitive::Spheres, [0.0, 0.0, 0.0, 1.0], [d, d, d])
+            }
+            ShapeKind::Box => {
+                let h = 0.5 * o.yaw_deg.unwrap_or(0.0).to_radians();
+                let q = [0.0, 0.0, h.sin(), h.cos()];
+                (Primitive::Cubes, q, o.size.unwrap_or([0.0; 3]))
+            }
+            ShapeKind::Cylinder => {
+                let d = 2.0 * o.radius;
+                let q = [0.0, 0.0, 0.0, 1.0];
+                (Primitive::Cylinders, q, [d, d, o.height.unwrap_or(100.0)])
+            }
+            ShapeKind::Plane => {
+                let n = o.normal.unwrap_or([0.0, 0.0, 1.0]);
+                let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                let q = z_onto(n.map(|c| c / l));
+                let side = 2.0 * PLANE_HALF_SIDE;
+                (Primitive::Cubes, q, [side, side, 0.01])
+            }
+        };
         let mut s = String::from("{\"pose\":{");
         xyz(&mut s, "position", o.center);
-        s.push_str(",\"orientation\":{\"x\":0,\"y\":0,\"z\":0,\"w\":1}},");
-        let d = 2.0 * o.radius;
-        xyz(&mut s, "size", [d, d, d]);
+        s.push(',');
+        quat(&mut s, "orientation", q);
+        s.push_str("},");
+        xyz(&mut s, "size", size);
+        if kind == Primitive::Cylinders {
+            s.push_str(",\"bottom_scale\":1,\"top_scale\":1");
+        }
         s.push(',');
         rgba(&mut s, [0.85, 0.25, 0.2, 0.45]);
         s.push('}');
-        entity(out, ns, &format!("obstacle{k}"), &s, "");
+        entity(out, ns, &format!("obstacle{k}"), kind, &s);
     }
     out.push_str("]}");
 }
@@ -186,7 +246,7 @@ pub(super) fn paths(out: &mut String, ns: u64, paths: &[(u64, [Vec<[f64; 3]>; 3]
             s.push_str("],");
             rgba(&mut s, colour);
             s.push_str(",\"colors\":[],\"indices\":[]}");
-            entity(out, ns, &format!("agent{agent}/{name}"), "", &s);
+            entity(out, ns, &format!("agent{agent}/{name}"), Primitive::Lines, &s);
         }
     }
     out.push_str("]}");
@@ -266,13 +326,37 @@ mod tests {
         assert_eq!(v["pose"]["position"]["x"], 1.0);
         assert!(v["pose"]["position"]["y"].is_null());
         let mut s = String::new();
-        let obs = [Obstacle {
-            center: [1.0, 2.0, 3.0],
-            radius: 0.5,
-        }];
-        obstacles(&mut s, 0, &obs);
+        use skyform::planner::shape::ShapeKind;
+        let sphere = Obstacle::sphere([1.0, 2.0, 3.0], 0.5);
+        let cube = Obstacle {
+            shape: ShapeKind::Box,
+            size: Some([2.0, 4.0, 6.0]),
+            yaw_deg: Some(90.0),
+            ..sphere
+        };
+        let pillar = Obstacle {
+            shape: ShapeKind::Cylinder,
+            height: Some(8.0),
+            ..sphere
+        };
+        let wall = Obstacle {
+            shape: ShapeKind::Plane,
+            normal: Some([2.0, 0.0, 0.0]),
+            ..sphere
+        };
+        obstacles(&mut s, 0, &[sphere, cube, pillar, wall]);
         let v: serde_json::Value = serde_json::from_str(&s).unwrap();
-        assert_eq!(v["entities"][0]["spheres"][0]["size"]["x"], 1.0);
+        let e = &v["entities"];
+        assert_eq!(e[0]["spheres"][0]["size"]["x"], 1.0);
+        assert_eq!(e[1]["cubes"][0]["size"]["z"], 6.0);
+        // 90° about z: (0, 0, sin 45°, cos 45°)
+        let qz = e[1]["cubes"][0]["pose"]["orientation"]["z"].as_f64().unwrap();
+        assert!((qz - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12, "{qz}");
+        assert_eq!(e[2]["cylinders"][0]["size"]["z"], 8.0);
+        assert_eq!(e[2]["spheres"].as_array().unwrap().len(), 0);
+        // the wall's normal +x: +z turned by 90° about y, (0, sin 45°, 0, cos 45°)
+        let qy = e[3]["cubes"][0]["pose"]["orientation"]["y"].as_f64().unwrap();
+        assert!((qy - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12, "{qy}");
         let mut s = String::new();
         let line = vec![[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]];
         paths(&mut s, 0, &[(3, [line.clone(), line, vec![]])]);
