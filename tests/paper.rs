@@ -85,7 +85,10 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
     // the captions are listed beside the figures and under them in report.md
     let list = std::fs::read_to_string(out.join("figures.md")).expect("figures.md");
     for f in figs {
-        assert!(list.contains(&format!("- `{f}`: Fig. ")), "{f} has no caption");
+        assert!(
+            list.contains(&format!("- `{f}`: Fig. ")),
+            "{f} has no caption"
+        );
     }
 
     let report = std::fs::read_to_string(out.join("report.md")).expect("report");

@@ -246,7 +246,13 @@ pub(super) fn paths(out: &mut String, ns: u64, paths: &[(u64, [Vec<[f64; 3]>; 3]
             s.push_str("],");
             rgba(&mut s, colour);
             s.push_str(",\"colors\":[],\"indices\":[]}");
-            entity(out, ns, &format!("agent{agent}/{name}"), Primitive::Lines, &s);
+            entity(
+                out,
+                ns,
+                &format!("agent{agent}/{name}"),
+                Primitive::Lines,
+                &s,
+            );
         }
     }
     out.push_str("]}");
@@ -350,12 +356,16 @@ mod tests {
         assert_eq!(e[0]["spheres"][0]["size"]["x"], 1.0);
         assert_eq!(e[1]["cubes"][0]["size"]["z"], 6.0);
         // 90° about z: (0, 0, sin 45°, cos 45°)
-        let qz = e[1]["cubes"][0]["pose"]["orientation"]["z"].as_f64().unwrap();
+        let qz = e[1]["cubes"][0]["pose"]["orientation"]["z"]
+            .as_f64()
+            .unwrap();
         assert!((qz - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12, "{qz}");
         assert_eq!(e[2]["cylinders"][0]["size"]["z"], 8.0);
         assert_eq!(e[2]["spheres"].as_array().unwrap().len(), 0);
         // the wall's normal +x: +z turned by 90° about y, (0, sin 45°, 0, cos 45°)
-        let qy = e[3]["cubes"][0]["pose"]["orientation"]["y"].as_f64().unwrap();
+        let qy = e[3]["cubes"][0]["pose"]["orientation"]["y"]
+            .as_f64()
+            .unwrap();
         assert!((qy - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12, "{qy}");
         let mut s = String::new();
         let line = vec![[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]];

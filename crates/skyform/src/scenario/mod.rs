@@ -23,8 +23,8 @@ use crate::montecarlo::MonteCarloFile;
 use crate::planner::{Apf, ApfParams, Obstacle};
 use crate::plant::{Kinematics, VehicleParams};
 use crate::reference::Reference;
-use crate::sim::contact::{CollisionsFile, ContactSetup};
 use crate::sensors::SensorsFile;
+use crate::sim::contact::{CollisionsFile, ContactSetup};
 use crate::sim::dopri::Tolerance;
 use crate::sim::{
     AgentSetup, ControllerSetup, Integrator, IntegratorKind, Kernel, Limits, WorldSetup,

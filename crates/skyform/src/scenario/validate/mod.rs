@@ -2,8 +2,8 @@
 //! field path, the value and the allowed range.
 
 mod controller;
-mod world;
 mod sensing;
+mod world;
 
 use super::{ScenarioFile, MAX_AGENTS, MAX_STEPS};
 use crate::disturbance::DisturbanceTerm;
