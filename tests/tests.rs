@@ -10,6 +10,7 @@ mod crosscheck;
 mod encounter_table;
 mod encounters;
 mod everyday;
+mod figures;
 mod first_hour;
 mod flight;
 mod foxglove;
