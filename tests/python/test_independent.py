@@ -290,6 +290,43 @@ def test_apf_paper_rule(tmp_path):
     _apf_case(tmp_path, BOUNCE, {}, "APF paper", {"vf_inter": 50, "vf_obstacle": 10})
 
 
+# Eight agents: skyform steps them as one block of eight SIMD lanes of its batched kernel
+# (`simulation.kernel = "batched"`, the default, for blocks of eight agents; fewer run its
+# scalar per-agent code, docs/scenarios.md), so this case holds the lane code — the pair
+# push of sim/batched/neighbours.rs, the sliding variable of `PredefinedTime::sliding` —
+# against the independent side; every case above, three agents or fewer, runs the scalar
+# code. A ring of radius 2 m: every pair closer than R_ς = 5 m, pushed apart from t = 0.
+LANES8 = """
+name = "xcheck-lanes"
+[simulation]
+dt = 0.001
+duration = 2.0
+output_every = 5
+[reference]
+kind = "hover"
+position = [0.0, 0.0, 0.0]
+[formation]
+offsets = [[2.0, 0.0, 0.3], [1.4, 1.4, -0.3], [0.0, 2.0, 0.2], [-1.4, 1.4, -0.2],
+           [-2.0, 0.0, 0.1], [-1.4, -1.4, -0.1], [0.0, -2.1, 0.25]]
+[initial]
+from_reference = true
+[planner]
+[planner.virtual_force]
+rule = "paper"
+"""
+
+
+def test_apf_eight_agents_on_the_lanes(tmp_path):
+    """The same comparison and tolerances as the APF cases above, on eight agents."""
+    mine = _apf_case(tmp_path, LANES8, {}, "APF paper, eight agents (batched lanes)",
+                     {"vf_inter": 50, "vf_obstacle": 0})
+    assert mine["xd"].shape[1] == 8
+    # the plans moved: the pair pushes acted (each plan leaves its hover point by > 1 cm)
+    moved = np.linalg.norm(mine["xd"][-1] - mine["xr"][-1], axis=-1)
+    print(f"eight agents: plans pushed {moved.min():.3f}–{moved.max():.3f} m off their references")
+    assert moved.min() > 0.01
+
+
 def _diverges_alike(tmp_path, scen, sets, cols, case, skyform_only=None):
     """Both sides diverge at the same step and agree on the trajectory up to it (tight
     tolerances). `skyform_only` are settings the independent side has no key for (its
