@@ -10,7 +10,7 @@ use parquet::data_type::{BoolType, DoubleType, Int32Type};
 use parquet::file::properties::WriterProperties;
 use parquet::file::writer::SerializedFileWriter;
 use skyform::planner::apf::Obstacle;
-use skyform::scenario::output::{OutputFile, OutputFormat, COLUMNS, FLAG_COLUMNS};
+use skyform::scenario::output::{column_name, is_flag, OutputFile, OutputFormat, COLUMNS};
 use skyform::sim::{Observer, SimError, StepView};
 use std::fs;
 use std::io::{BufWriter, Write};
@@ -58,6 +58,8 @@ pub struct Recorder {
     every: u64,
     agents: Option<Vec<bool>>,
     cols: Vec<usize>,
+    /// The sample's column values followed by its sensing values.
+    values: Vec<f64>,
 }
 
 /// The time-series file name for a format.
@@ -81,7 +83,7 @@ impl Recorder {
         let path = dir.join(file_name(output.format));
         let cols = output.column_indices();
         if output.format == OutputFormat::Mcap {
-            let names: Vec<&str> = cols.iter().map(|k| COLUMNS[*k]).collect();
+            let names: Vec<&str> = cols.iter().map(|k| column_name(*k)).collect();
             let sink = McapSink::create(&path, &names, obstacles)?;
             return Ok(Self {
                 sink: Sink::Mcap {
@@ -91,6 +93,7 @@ impl Recorder {
                 every,
                 agents: Self::mask(output),
                 cols,
+                values: Vec::new(),
             });
         }
         let f =
@@ -102,7 +105,7 @@ impl Recorder {
                 let mut header = String::from("t,agent");
                 for k in &cols {
                     header.push(',');
-                    header.push_str(COLUMNS[*k]);
+                    header.push_str(column_name(*k));
                 }
                 writeln!(out, "{header}")
                     .with_context(|| format!("cannot write {}", path.display()))?;
@@ -112,15 +115,15 @@ impl Recorder {
                 }
             }
             OutputFormat::Parquet => {
-                let float_cols = cols.iter().filter(|k| **k < COLUMNS.len() - FLAG_COLUMNS);
+                let float_cols = cols.iter().filter(|k| !is_flag(**k));
                 let mut schema =
                     String::from("message timeseries { REQUIRED DOUBLE t; REQUIRED INT32 agent;");
                 for k in float_cols.clone() {
-                    schema.push_str(&format!(" REQUIRED DOUBLE {};", COLUMNS[*k]));
+                    schema.push_str(&format!(" REQUIRED DOUBLE {};", column_name(*k)));
                 }
-                let flag_cols = cols.iter().filter(|k| **k >= COLUMNS.len() - FLAG_COLUMNS);
+                let flag_cols = cols.iter().filter(|k| is_flag(**k));
                 for k in flag_cols.clone() {
-                    schema.push_str(&format!(" REQUIRED BOOLEAN {};", COLUMNS[*k]));
+                    schema.push_str(&format!(" REQUIRED BOOLEAN {};", column_name(*k)));
                 }
                 schema.push_str(" }");
                 let schema = Arc::new(parquet::schema::parser::parse_message_type(&schema)?);
@@ -148,6 +151,7 @@ impl Recorder {
             every,
             agents,
             cols,
+            values: Vec::new(),
         })
     }
 
@@ -214,14 +218,15 @@ impl Observer for Recorder {
         if !step.step.is_multiple_of(self.every) {
             return Ok(());
         }
-        let nfloat = COLUMNS.len() - FLAG_COLUMNS;
+        let sensing = self.cols.iter().any(|k| *k >= COLUMNS.len());
         for s in step.samples {
             if let Some(mask) = &self.agents {
                 if !mask.get(s.agent).copied().unwrap_or(false) {
                     continue;
                 }
             }
-            let v = s.values();
+            skyform::sim::columns::row(s, step.sensed.get(s.agent), sensing, &mut self.values);
+            let v = &self.values;
             match &mut self.sink {
                 Sink::Csv { out, line } => {
                     use std::fmt::Write as _;
@@ -230,7 +235,7 @@ impl Observer for Recorder {
                     let _ = write!(line, ",{}", s.agent);
                     for k in &self.cols {
                         line.push(',');
-                        if *k >= nfloat {
+                        if is_flag(*k) {
                             line.push(if v[*k] != 0.0 { '1' } else { '0' });
                         } else {
                             push_float(line, v[*k]);
@@ -244,7 +249,7 @@ impl Observer for Recorder {
                     p.agent.push(s.agent as i32);
                     let (mut fi, mut bi) = (0, 0);
                     for k in &self.cols {
-                        if *k >= nfloat {
+                        if is_flag(*k) {
                             p.flags[bi].push(v[*k] != 0.0);
                             bi += 1;
                         } else {

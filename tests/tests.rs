@@ -24,6 +24,7 @@ mod paper43;
 mod reliability;
 mod rigid;
 mod rotorpy_live;
+mod sensing;
 mod serve;
 mod swarm;
 mod view;

@@ -8,7 +8,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use skyform::metrics::{merge_activations, MetricsObserver, RunSummary};
-use skyform::scenario::output::{COLUMNS, FLAG_COLUMNS};
+use skyform::scenario::output::{column_name, is_flag, COLUMNS};
 use skyform::scenario::ScenarioFile;
 use skyform::sim::{run as execute, Observer, SimError, StepView, World};
 
@@ -22,6 +22,7 @@ struct Columns {
     t: Vec<f64>,
     agent: Vec<i64>,
     values: Vec<Vec<f64>>,
+    row: Vec<f64>,
 }
 
 impl Observer for Columns {
@@ -29,6 +30,7 @@ impl Observer for Columns {
         if !step.step.is_multiple_of(self.every) {
             return Ok(());
         }
+        let sensing = self.cols.iter().any(|k| *k >= COLUMNS.len());
         for s in step.samples {
             if let Some(list) = &self.agents {
                 if !list.contains(&(s.agent as u64)) {
@@ -37,9 +39,9 @@ impl Observer for Columns {
             }
             self.t.push(step.t);
             self.agent.push(s.agent as i64);
-            let v = s.values();
+            skyform::sim::columns::row(s, step.sensed.get(s.agent), sensing, &mut self.row);
             for (col, k) in self.values.iter_mut().zip(&self.cols) {
-                col.push(v[*k]);
+                col.push(self.row[*k]);
             }
         }
         Ok(())
@@ -169,13 +171,12 @@ pub fn run(
     let ts = PyDict::new(py);
     ts.set_item("t", PyArray1::from_vec(py, cols.t))?;
     ts.set_item("agent", PyArray1::from_vec(py, cols.agent))?;
-    let nfloat = COLUMNS.len() - FLAG_COLUMNS;
     for (k, col) in cols.cols.iter().zip(cols.values) {
-        if *k >= nfloat {
+        if is_flag(*k) {
             let flags: Vec<bool> = col.iter().map(|v| *v != 0.0).collect();
-            ts.set_item(COLUMNS[*k], PyArray1::from_vec(py, flags))?;
+            ts.set_item(column_name(*k), PyArray1::from_vec(py, flags))?;
         } else {
-            ts.set_item(COLUMNS[*k], PyArray1::from_vec(py, col))?;
+            ts.set_item(column_name(*k), PyArray1::from_vec(py, col))?;
         }
     }
     Ok(PyRun {

@@ -4,6 +4,7 @@
 //! `summary.json` contains.
 
 pub mod encounter;
+pub mod estimate;
 mod formation;
 pub mod outcome;
 pub mod pairs;
@@ -199,6 +200,10 @@ pub struct AgentMetrics {
     pub lost: bool,
     /// Formation numbers (only with a planner).
     pub formation: Option<FormationMetrics>,
+    /// [skyform] How far the state estimate the controllers read was from the truth
+    /// (absent with `[estimation]` kind = "truth" or without it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimation: Option<estimate::EstimateMetrics>,
     /// [skyform] The contact that crashed this agent (absent while it flies).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub crash: Option<Contact>,
@@ -350,6 +355,8 @@ pub struct MetricsObserver {
     collisions: Option<(OnContact, f64)>,
     contacts: Vec<Contact>,
     crash: Vec<Option<Contact>>,
+    /// estimate errors, one per agent (empty unless a filter feeds the controllers)
+    estimates: Vec<estimate::EstimateAcc>,
 }
 
 impl MetricsObserver {
@@ -382,6 +389,7 @@ impl MetricsObserver {
             collisions: None,
             contacts: Vec::new(),
             crash: Vec::new(),
+            estimates: Vec::new(),
         }
     }
 
@@ -446,6 +454,7 @@ impl MetricsObserver {
                 path_length: a.path,
                 reference_length: a.ref_path,
             }),
+            estimation: self.estimates.get(i).map(estimate::EstimateAcc::metrics),
             crash: self.crash.get(i).copied().flatten(),
         }
     }
@@ -465,7 +474,15 @@ impl Observer for MetricsObserver {
             ];
             self.misses = vec![Miss::default(); step.samples.len()];
             self.crash = vec![None; step.samples.len()];
+            if step.sensed.first().is_some_and(|s| s.filtered) {
+                self.estimates = vec![Default::default(); step.sensed.len()];
+            }
             self.t_first = t;
+        }
+        for (i, (acc, s)) in self.estimates.iter_mut().zip(step.sensed).enumerate() {
+            if !step.crashed.get(i).copied().unwrap_or(false) {
+                acc.add(s);
+            }
         }
         for (m, s) in self.misses.iter_mut().zip(step.samples) {
             m.add(t, s.e, self.bounds.position);

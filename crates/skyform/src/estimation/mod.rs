@@ -130,6 +130,8 @@ pub struct Sensed {
     pub nees: Option<f64>,
     /// The last readings of each sensor.
     pub readings: LastReadings,
+    /// The controllers read a filter's estimate (`kind` ≠ `"truth"`).
+    pub filtered: bool,
 }
 
 /// One agent's sensors and estimator.
@@ -195,6 +197,7 @@ impl AgentEstimator {
                 error: [0.0; 9],
                 nees: None,
                 readings: LastReadings::default(),
+                filtered: e.kind != EstimationKind::Truth,
             },
             estimator,
             step: None,

@@ -120,29 +120,12 @@ fn mocap_ekf_tracks_with_millimetre_error() {
     assert!(rms < 3e-3, "position estimate RMS {rms} m");
 }
 
-/// The 95 % interval of the mean of `m` draws of χ²(`dof`) (Wilson–Hilferty).
-fn chi2_mean_interval(dof: usize, m: usize) -> (f64, f64) {
-    let k = (dof * m) as f64;
-    let q = |z: f64| k * (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3);
-    (q(-1.959964) / m as f64, q(1.959964) / m as f64)
-}
-
-#[test]
-fn chi2_interval_matches_the_tables() {
-    // χ²(100) 2.5 % and 97.5 % quantiles: 74.22 and 129.56
-    let (lo, hi) = chi2_mean_interval(100, 1);
-    assert!(
-        (lo - 74.22).abs() < 0.1 && (hi - 129.56).abs() < 0.1,
-        "{lo} {hi}"
-    );
-}
-
 /// Mean NEES of [δp, δv, δθ] over a Monte Carlo of independent seeds, one instant per run
 /// (t = 3 s, the last IMU instant the 10 ms horizon has reached), inside the 95 % interval
 /// of the mean of χ²(9) draws.
 #[test]
 fn ekf_nees_over_a_monte_carlo_lies_in_its_95_percent_chi2_interval() {
-    let m = 40;
+    let m = 40u64;
     let mut sum = 0.0;
     for seed in 0..m {
         let text = helix(3.0, &format!("{MOCAP}[estimation]\nkind = \"ekf\"\n"))
@@ -156,7 +139,7 @@ fn ekf_nees_over_a_monte_carlo_lies_in_its_95_percent_chi2_interval() {
         sum += nees;
     }
     let mean = sum / m as f64;
-    let (lo, hi) = chi2_mean_interval(9, m);
+    let [lo, hi] = crate::metrics::estimate::chi2_mean_interval95(9, m);
     eprintln!("mean NEES over {m} runs: {mean:.3} (95 % interval [{lo:.3}, {hi:.3}])");
     assert!(
         mean > lo && mean < hi,

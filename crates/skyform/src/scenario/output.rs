@@ -46,8 +46,72 @@ pub const COLUMNS: [&str; 37] = [
     "vf_obstacle",
 ];
 
-/// The last four columns are flags (0/1 in CSV, booleans in Parquet).
+/// The last four columns of [`COLUMNS`] are flags (0/1 in CSV, booleans in Parquet).
 pub const FLAG_COLUMNS: usize = 4;
+
+/// The sensing columns (docs/outputs.md): recorded only when `output.columns` names
+/// them, after the [`COLUMNS`] it names. Column index `COLUMNS.len() + k` is
+/// `SENSING_COLUMNS[k]`; each needs the section [`sensing_needs`] says.
+pub const SENSING_COLUMNS: [&str; 21] = [
+    "imu_ax",
+    "imu_ay",
+    "imu_az",
+    "imu_gx",
+    "imu_gy",
+    "imu_gz",
+    "pos_x_meas",
+    "pos_y_meas",
+    "pos_z_meas",
+    "alt_meas",
+    "yaw_meas",
+    "x_est",
+    "y_est",
+    "z_est",
+    "vx_est",
+    "vy_est",
+    "vz_est",
+    "roll_est",
+    "pitch_est",
+    "yaw_est",
+    "nees",
+];
+
+/// Every column after `t` and `agent`: [`COLUMNS`], then [`SENSING_COLUMNS`].
+pub const ALL_COLUMNS: usize = COLUMNS.len() + SENSING_COLUMNS.len();
+
+/// The name of column index `k` (< [`ALL_COLUMNS`]).
+pub fn column_name(k: usize) -> &'static str {
+    match COLUMNS.get(k) {
+        Some(c) => c,
+        None => SENSING_COLUMNS[k - COLUMNS.len()],
+    }
+}
+
+/// Whether column index `k` is a flag (0/1 in CSV, boolean in Parquet).
+pub fn is_flag(k: usize) -> bool {
+    (COLUMNS.len() - FLAG_COLUMNS..COLUMNS.len()).contains(&k)
+}
+
+/// The scenario section a sensing column reads, and whether `f` has it.
+fn sensing_needs(name: &str, f: &ScenarioFile) -> Option<(&'static str, bool)> {
+    let s = f.sensors.unwrap_or_default();
+    let k = SENSING_COLUMNS.iter().position(|c| *c == name)?;
+    Some(match k {
+        0..=5 => ("[sensors.imu]", s.imu.is_some()),
+        6..=8 => ("[sensors.position]", s.position.is_some()),
+        9 => ("[sensors.altimeter]", s.altimeter.is_some()),
+        10 => ("[sensors.heading]", s.heading.is_some()),
+        20 => (
+            "[estimation] kind = \"ekf\"",
+            f.estimation
+                .is_some_and(|e| e.kind == crate::estimation::EstimationKind::Ekf),
+        ),
+        _ => (
+            "[sensors] or [estimation]",
+            f.sensors.is_some() || f.estimation.is_some(),
+        ),
+    })
+}
 
 /// Time-series file format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -76,7 +140,8 @@ pub struct OutputFile {
     /// Agents to record in the time series (indices); absent = all. Metrics and
     /// `summary.json` always cover every agent.
     pub agents: Option<Vec<u64>>,
-    /// Columns to record after `t` and `agent` (names of [`COLUMNS`]); absent = all.
+    /// Columns to record after `t` and `agent` (names of [`COLUMNS`] and
+    /// [`SENSING_COLUMNS`]); absent = every one of [`COLUMNS`].
     pub columns: Option<Vec<String>>,
     /// Virtual-force activations of one agent and kind that are apart by at most this
     /// (s) are one activation in `summary.json` (a flicker on and off). [choice] 0.5 s.
@@ -95,14 +160,19 @@ impl Default for OutputFile {
 }
 
 impl OutputFile {
-    /// Indices into [`COLUMNS`] of the recorded columns, in file order.
+    /// Column indices ([`column_name`]) of the recorded columns, in file order.
     pub fn column_indices(&self) -> Vec<usize> {
         match &self.columns {
             None => (0..COLUMNS.len()).collect(),
-            Some(names) => (0..COLUMNS.len())
-                .filter(|k| names.iter().any(|n| n == COLUMNS[*k]))
+            Some(names) => (0..ALL_COLUMNS)
+                .filter(|k| names.iter().any(|n| n == column_name(*k)))
                 .collect(),
         }
+    }
+
+    /// Whether a sensing column is recorded.
+    pub fn records_sensing(&self) -> bool {
+        self.column_indices().iter().any(|k| *k >= COLUMNS.len())
     }
 }
 
@@ -150,13 +220,19 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
                     &format!("output.columns[{k}]"),
                     format!("= \"{c}\": `t` and `agent` are always written; list only the others"),
                 ));
-            } else if !COLUMNS.contains(&c.as_str()) {
+            } else if !COLUMNS.contains(&c.as_str()) && !SENSING_COLUMNS.contains(&c.as_str()) {
                 errors.push(FieldError::new(
                     &format!("output.columns[{k}]"),
                     format!(
-                        "= \"{c}\" is not a time-series column; allowed {}",
-                        COLUMNS.join(", ")
+                        "= \"{c}\" is not a time-series column; allowed {}, {}",
+                        COLUMNS.join(", "),
+                        SENSING_COLUMNS.join(", ")
                     ),
+                ));
+            } else if let Some((what, false)) = sensing_needs(c, f) {
+                errors.push(FieldError::new(
+                    &format!("output.columns[{k}]"),
+                    format!("= \"{c}\" needs {what} in the scenario"),
                 ));
             } else if cols[..k].contains(c) {
                 errors.push(FieldError::new(
