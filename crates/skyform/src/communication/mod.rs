@@ -63,6 +63,25 @@ pub enum Hold {
     Extrapolate,
 }
 
+/// What each agent broadcasts (`communication.broadcast`, docs/model.md §13).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Broadcast {
+    /// Its planned position and velocity (ξ_j^d, ξ̇_j^d), which the ideal link shares.
+    #[default]
+    Plan,
+    /// Its estimated vehicle position and velocity (P̂_j, Ṗ̂_j): what the vehicle knows
+    /// of where it is ([`crate::estimation`]; the true state with `kind = "truth"` or
+    /// without `[estimation]`).
+    Estimate,
+}
+
+impl Broadcast {
+    fn is_plan(&self) -> bool {
+        *self == Broadcast::Plan
+    }
+}
+
 /// The link between agents (`[communication]`). Absent: ideal.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -86,6 +105,10 @@ pub struct CommunicationFile {
     pub k: Option<u64>,
     /// What a receiver uses between messages. Default `"last"`.
     pub hold: Hold,
+    /// What each agent broadcasts. Default `"plan"` (left out of the echoed parameters
+    /// then, as before the key existed).
+    #[serde(skip_serializing_if = "Broadcast::is_plan")]
+    pub broadcast: Broadcast,
 }
 
 impl Default for CommunicationFile {
@@ -99,6 +122,7 @@ impl Default for CommunicationFile {
             topology: Topology::default(),
             k: None,
             hold: Hold::Last,
+            broadcast: Broadcast::Plan,
         }
     }
 }

@@ -231,6 +231,14 @@ impl Network {
         }
     }
 
+    /// The newest message `receiver` holds from `sender` (`None`: none yet).
+    pub fn message(&self, receiver: usize, sender: usize) -> Option<Entry> {
+        let t = &self.inboxes[receiver].table;
+        t.binary_search_by_key(&(sender as u32), |e| e.sender)
+            .ok()
+            .map(|k| t[k])
+    }
+
     /// The age (s) of the message `receiver` holds from `sender` now (`None`: none yet).
     pub fn age(&self, receiver: usize, sender: usize) -> Option<f64> {
         let t = &self.inboxes[receiver].table;

@@ -178,3 +178,93 @@ fn bad_links_are_refused_naming_the_field() {
         ],
     );
 }
+
+/// Every step's message agent 0 holds from agent 1 when it was sent this very step,
+/// with agent 1's estimated, true and planned positions at that step.
+#[derive(Default)]
+struct Heard(Vec<[crate::math::Vec3; 4]>);
+
+impl Observer for Heard {
+    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
+        let Some(m) = step.link.and_then(|n| n.message(0, 1)) else {
+            return Ok(());
+        };
+        if m.stamp == step.step {
+            let s = &step.samples[1];
+            // without sensing the vehicle knows its true state
+            let est = step
+                .sensed
+                .get(1)
+                .map_or(s.kin.position, |x| x.estimate.position);
+            self.0.push([m.p, est, s.kin.position, s.desired.p]);
+        }
+        Ok(())
+    }
+}
+
+/// The pair with GNSS-grade sensing (σ 1 m horizontal, 2 m vertical, 5 Hz, 100 ms) and
+/// the EKF, every message delivered at once, broadcasting `what`.
+fn heard(what: &str) -> Vec<[crate::math::Vec3; 4]> {
+    let f = pair(&format!(
+        "[sensors.imu]\n[sensors.position]\nkind = \"gnss\"\n[estimation]\nkind = \"ekf\"\n\
+         [communication]\nrate = 100.0\nbroadcast = \"{what}\"\n"
+    ));
+    let mut world = World::new(f.world_setup());
+    let mut h = Heard::default();
+    run(&mut world, f.steps(), &mut [&mut h]).expect("runs");
+    h.0
+}
+
+#[test]
+fn broadcasting_the_estimate_sends_what_the_sender_believes_with_its_error() {
+    let est = heard("estimate");
+    // 3 s at 100 Hz: 301 messages, each sent at its step
+    assert_eq!(est.len(), 301);
+    let rms = |v: &[[crate::math::Vec3; 4]], a: usize, b: usize| {
+        (v.iter().map(|x| (x[a] - x[b]).norm_squared()).sum::<f64>() / v.len() as f64).sqrt()
+    };
+    for x in &est {
+        assert_eq!(
+            x[0], x[1],
+            "the message is the sender's estimate, bit for bit"
+        );
+    }
+    // the received position carries the sender's estimate error: GNSS-grade, so
+    // decimetres, against the truth; the sender's controller drives its estimate onto
+    // its plan, so the message is nearer the plan than the vehicle is, yet not the plan
+    let off_truth = rms(&est, 0, 2);
+    let off_plan = rms(&est, 0, 3);
+    eprintln!(
+        "broadcast = estimate: received − true RMS {off_truth:.3} m, − planned {off_plan:.3} m"
+    );
+    assert!(off_truth > 0.05 && off_truth < 3.0, "{off_truth}");
+    assert!(off_plan < off_truth && off_plan > 0.0, "{off_plan}");
+    assert!(est.iter().all(|x| x[0] != x[3]), "never the plan itself");
+    // the default sends the plan, bit for bit
+    let plan = heard("plan");
+    for x in &plan {
+        assert_eq!(x[0], x[3], "the default message is the sender's plan");
+    }
+    assert!(
+        rms(&plan, 0, 2) < off_truth,
+        "the plan is closer to the truth than GNSS"
+    );
+}
+
+#[test]
+fn without_sensing_the_estimate_broadcast_is_the_true_state_on_both_kernels() {
+    for kernel in [crate::sim::Kernel::Scalar, crate::sim::Kernel::Batched] {
+        let mut f = pair("[communication]\nrate = 100.0\nbroadcast = \"estimate\"\n");
+        f.simulation.kernel = kernel;
+        let mut world = World::new(f.world_setup());
+        assert_eq!(world.kernel().0, kernel);
+        let mut h = Heard::default();
+        run(&mut world, f.steps(), &mut [&mut h]).expect("runs");
+        assert_eq!(h.0.len(), 301);
+        for x in &h.0 {
+            assert_eq!(x[0], x[2], "{kernel:?}: the message is the true position");
+        }
+        // and not the plan, which the vehicle lags on the accelerating start
+        assert!(h.0.iter().any(|x| x[0] != x[3]), "{kernel:?}");
+    }
+}

@@ -166,10 +166,23 @@ impl World {
         self.network.as_ref()
     }
 
-    /// The state agent `i` broadcasts to the others' planners: its planned position and
-    /// velocity (ξ_i^d, ξ̇_i^d), the state the inter-agent terms read (docs/model.md §3.4).
+    /// The state agent `i` broadcasts to the others' planners (docs/model.md §13): its
+    /// planned position and velocity (ξ_i^d, ξ̇_i^d), the state the inter-agent terms
+    /// read (§3.4), or with `communication.broadcast = "estimate"` the position and
+    /// velocity it believes its vehicle has ([`World::estimate`]). A crashed agent's
+    /// planned position is NaN either way: it sends nothing.
     fn broadcast_state(&self, i: usize) -> (Vec3, Vec3) {
-        (self.planned[i], self.planned_v[i])
+        let estimate = self
+            .setup
+            .communication
+            .as_ref()
+            .is_some_and(|(c, _)| c.broadcast == crate::communication::Broadcast::Estimate);
+        if estimate && self.planned[i].x.is_finite() {
+            let k = self.estimate(i);
+            (k.position, k.velocity)
+        } else {
+            (self.planned[i], self.planned_v[i])
+        }
     }
 
     /// Runs the link layer's step: broadcasts, deliveries, ages.
