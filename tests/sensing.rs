@@ -40,7 +40,7 @@ fn run_in(dir: &Path, name: &str, toml: &str, extra: &[&str]) -> std::process::O
     run_as(dir, name, toml, extra, false)
 }
 
-fn column<'a>(header: &[&str], rows: &'a [Vec<f64>], name: &str) -> Vec<f64> {
+fn column(header: &[&str], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
     let k = header.iter().position(|h| *h == name).expect(name);
     rows.iter().map(|r| r[k]).collect()
 }
