@@ -17,7 +17,7 @@ pub use sweep::{
 pub struct VariantRow {
     /// Variant name.
     pub name: String,
-    /// "completed", "lost" or "diverged".
+    /// "completed", "lost", "crashed" or "diverged".
     pub status: &'static str,
     /// Number of agents observed (0 when the run diverged at its first sample).
     pub agents: usize,

@@ -120,3 +120,106 @@ fn bad_collision_input_names_the_field() {
     // allowed when collisions are off
     assert!(Scenario::from_toml("[world]\nground = 0.0\n[collisions]\nenabled = false\n").is_ok());
 }
+
+/// Random encounters through one point at one time (±0.05 s, ±0.05 m), collisions on:
+/// without repulsion or virtual force the bodies always meet, with keep-right never.
+const CRASHING_ENCOUNTERS: &str = r#"
+[simulation]
+duration = 40.0
+[reference]
+kind = "line"
+start = [-20.0, 0.0, 10.0]
+velocity = [1.0, 0.0, 0.0]
+[formation]
+offsets = [[0.0, 0.0, 0.0]]
+references = [{ kind = "line", start = [0.0, -20.0, 10.0], velocity = [0.0, 1.0, 0.0] }]
+[initial]
+from_reference = true
+[planner]
+[montecarlo]
+samples = 16
+seed = 3
+bins = 1
+[montecarlo.encounter]
+point = [0.0, 0.0, 10.0]
+meet_time = 20.0
+heading_deg = [0.0, 360.0]
+speed = [0.5, 2.0]
+timing = [-0.05, 0.05]
+altitude = [-0.05, 0.05]
+[collisions]
+on_contact = "crash"
+[[variants]]
+name = "none"
+[variants.planner]
+k_rep = 0.0
+[variants.planner.virtual_force]
+enabled = false
+[[variants]]
+name = "keep-right"
+"#;
+
+#[test]
+fn a_monte_carlo_of_meeting_pairs_counts_every_crash_without_avoidance_and_none_with_it() {
+    use crate::cli::{skyform, text};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sc = dir.path().join("meet.toml");
+    std::fs::write(&sc, CRASHING_ENCOUNTERS).unwrap();
+    let out = dir.path().join("mc");
+    let o = skyform(
+        &[
+            "montecarlo",
+            sc.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+        dir.path(),
+    );
+    // exit 3: a variant below its target is a result, not an error
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
+    let json = |v: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(v).join("montecarlo.json")).unwrap())
+            .unwrap()
+    };
+    // by hand: each agent passes the point within 0.05 s of the other, at ≤ 2 m/s and within
+    // 0.1 m of its height, so the reference bodies come within √(0.2² + 0.1²) = 0.224 m,
+    // below 2 r_b = 0.674 m even with the cm tracking errors: all 16 crash without avoidance
+    let none = json("none");
+    assert_eq!(none["crashed"], 16, "{none}");
+    assert_eq!(
+        (none["completed"].as_u64(), none["lost"].as_u64()),
+        (Some(0), Some(0))
+    );
+    assert_eq!(none["within_bound"], 0);
+    assert_eq!(none["encounters"]["crash"]["count"], 16);
+    assert_eq!(none["encounters"]["passed"]["count"], 0);
+    let csv = std::fs::read_to_string(out.join("none").join("samples.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (status, crashed) = (
+        header.iter().position(|c| *c == "status").unwrap(),
+        header.iter().position(|c| *c == "crashed").unwrap(),
+    );
+    for l in lines {
+        let cells: Vec<&str> = l.split(',').collect();
+        assert_eq!((cells[status], cells[crashed]), ("crashed", "2"), "{l}");
+    }
+    // keep-right on the same draws: no crash
+    let kr = json("keep-right");
+    assert_eq!(kr["crashed"], 0, "{kr}");
+    assert_eq!(kr["encounters"]["crash"]["count"], 0);
+}
+
+#[test]
+fn a_run_with_a_crash_has_status_crashed() {
+    let f = file(HEAD_ON_PAIR);
+    let (_, s) = simulate(&f);
+    assert_eq!(s.status, "crashed");
+    // recorded contacts do not crash anyone: the run completes
+    let f = file(&format!(
+        "{HEAD_ON_PAIR}\n[collisions]\non_contact = \"record\"\n"
+    ));
+    let (_, s) = simulate(&f);
+    assert_eq!(s.status, "completed");
+}

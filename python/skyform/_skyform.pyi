@@ -50,7 +50,7 @@ class Run:
     """The result of :func:`run`."""
 
     @property
-    def status(self) -> Literal["completed", "diverged"]: ...
+    def status(self) -> Literal["completed", "lost", "crashed", "diverged"]: ...
     @property
     def summary(self) -> dict[str, Any]:
         """The dict summary.json holds."""

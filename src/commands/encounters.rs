@@ -101,11 +101,13 @@ const INGREDIENTS: &[Row] = &[
 struct RunRow {
     /// `file/variant`.
     case: String,
-    /// "completed", "lost" or "diverged".
+    /// "completed", "lost", "crashed" or "diverged".
     status: String,
     deadlocked: usize,
     captured: usize,
     violations: usize,
+    /// Agents crashed (`[collisions]` `on_contact = "crash"`; 0 without).
+    crashed: usize,
     /// Closest two agents (m), if any came within `metrics.pair_range`.
     min_separation: Option<f64>,
     /// Every agent's delay in every encounter (s).
@@ -129,6 +131,7 @@ impl RunRow {
             deadlocked: s.deadlocked(),
             captured: s.captured(),
             violations: s.separation_violations(),
+            crashed: s.crashes(),
             min_separation: f
                 .iter()
                 .filter_map(|x| x.min_agent_distance)
@@ -141,7 +144,7 @@ impl RunRow {
     fn completed(&self) -> bool {
         self.status != "diverged"
     }
-    /// What failed, if anything ("diverged", "deadlock", "capture", "violation").
+    /// What failed, if anything ("diverged", "deadlock", "capture", "violation", "crash").
     fn failures(&self) -> Vec<&'static str> {
         if !self.completed() {
             return vec!["diverged"];
@@ -150,6 +153,7 @@ impl RunRow {
             (self.deadlocked > 0, "deadlock"),
             (self.captured > 0, "capture"),
             (self.violations > 0, "violation"),
+            (self.crashed > 0, "crash"),
         ]
         .into_iter()
         .filter_map(|(on, w)| on.then_some(w))
@@ -166,7 +170,7 @@ struct RuleRow {
 }
 
 impl RuleRow {
-    /// | rule | runs | deadlock runs | capture runs | violation runs | min separation |
+    /// | rule | runs | deadlock runs | capture runs | violation runs | crash runs | min separation |
     /// mean delay | max delay | path overhead | — a diverged run counts as a deadlock run
     /// and adds nothing else.
     fn line(&self) -> String {
@@ -178,12 +182,13 @@ impl RuleRow {
         let over: Vec<f64> = done.iter().map(|r| r.path_overhead).collect();
         let g = |v: f64| significant(v, 3);
         format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             self.rule,
             self.runs.len(),
             dead,
             count(&|r| r.captured > 0),
             count(&|r| r.violations > 0),
+            count(&|r| r.crashed > 0),
             done.iter()
                 .filter_map(|r| r.min_separation)
                 .reduce(f64::min)
@@ -210,9 +215,10 @@ impl RuleRow {
 
 fn table(rows: &[RuleRow]) -> String {
     let mut s = String::from(
-        "| rule | runs | deadlock runs | capture runs | violation runs | min separation (m) \
-         | mean delay per encounter (s) | max delay (s) | path overhead (%) |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+        "| rule | runs | deadlock runs | capture runs | violation runs | crash runs \
+         | min separation (m) | mean delay per encounter (s) | max delay (s) \
+         | path overhead (%) |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let _ = writeln!(s, "{}", r.line());

@@ -79,14 +79,15 @@ fn row<'py>(py: Python<'py>, cols: &[String], r: &SampleResult) -> PyResult<Boun
     let n = 6 + r.values.len();
     d.set_item(&cols[n], r.divergence.as_ref().map(|(t, _)| *t))?;
     d.set_item(&cols[n + 1], r.divergence.as_ref().map(|(_, q)| q.clone()))?;
-    if let Some(names) = cols.get(n + 2..n + 8) {
+    if let Some(names) = cols.get(n + 2..n + 9) {
         let a = r.avoidance.as_ref();
         d.set_item(&names[0], a.map(|a| a.deadlocked))?;
         d.set_item(&names[1], a.map(|a| a.captured))?;
         d.set_item(&names[2], a.map(|a| a.violations))?;
-        d.set_item(&names[3], a.and_then(|a| a.min_separation))?;
-        d.set_item(&names[4], a.map(|a| a.mean_delay))?;
-        d.set_item(&names[5], a.map(|a| a.path_overhead))?;
+        d.set_item(&names[3], a.map(|a| a.crashed))?;
+        d.set_item(&names[4], a.and_then(|a| a.min_separation))?;
+        d.set_item(&names[5], a.map(|a| a.mean_delay))?;
+        d.set_item(&names[6], a.map(|a| a.path_overhead))?;
     }
     Ok(d)
 }

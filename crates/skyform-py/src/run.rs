@@ -82,7 +82,7 @@ pub struct PyRun {
 
 #[pymethods]
 impl PyRun {
-    /// ``"completed"``, ``"lost"`` or ``"diverged"``.
+    /// ``"completed"``, ``"lost"``, ``"crashed"`` or ``"diverged"``.
     #[getter]
     fn status(&self) -> String {
         self.status.clone()
@@ -123,7 +123,7 @@ impl PyRun {
 /// for this run (``None``: all cores); results do not depend on it. A diverged run is a
 /// result (``Run.status == "diverged"``, ``Run.summary["divergence"]``), not an error.
 ///
-/// The :class:`Run` holds ``status`` (``"completed"``, ``"lost"`` or ``"diverged"``), ``summary`` (the
+/// The :class:`Run` holds ``status`` (``"completed"``, ``"lost"``, ``"crashed"`` or ``"diverged"``), ``summary`` (the
 /// dict ``summary.json`` holds), ``timeseries`` (the columns of ``timeseries.csv`` as
 /// numpy arrays, following ``[output]``) and ``to_pandas()``. Nothing is written to disk.
 ///

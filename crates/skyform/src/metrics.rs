@@ -234,7 +234,7 @@ pub struct Bounds {
 /// Everything `summary.json` holds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunSummary {
-    /// The outcome class: "completed", "lost" or "diverged" ([`RunOutcome`]).
+    /// The outcome class: "completed", "lost", "crashed" or "diverged" ([`RunOutcome`]).
     pub status: &'static str,
     /// What diverged, when, where.
     pub divergence: Option<Divergence>,
@@ -601,8 +601,10 @@ impl Observer for MetricsObserver {
             Outcome::Diverged(d) => Some(d.clone()),
         };
         let miss = self.misses.iter().map(Miss::distance).fold(0.0, f64::max);
+        let crashed = self.crash.iter().filter(|c| c.is_some()).count();
         let status =
-            RunOutcome::classify(divergence.is_some(), miss, self.cfg.lost_distance).as_str();
+            RunOutcome::classify(divergence.is_some(), crashed, miss, self.cfg.lost_distance)
+                .as_str();
         self.summary = Some(RunSummary {
             status,
             divergence,
@@ -624,7 +626,7 @@ impl Observer for MetricsObserver {
                 CollisionSummary {
                     on_contact,
                     body_radius,
-                    crashed: self.crash.iter().filter(|c| c.is_some()).count(),
+                    crashed,
                     contacts,
                 }
             }),

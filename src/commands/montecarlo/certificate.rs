@@ -94,6 +94,7 @@ fn table(c: &Certificate, samples: u64, seed: u64) -> String {
         )
     }));
     s.push_str(&row("lost", &|t| t.lost.to_string()));
+    s.push_str(&row("crashed", &|t| t.crashed.to_string()));
     s.push_str(&row("diverged", &|t| t.diverged.to_string()));
     s.push_str(&row("bound (s)", &|t| format!("{}", t.bound)));
     s.push_str(&row("largest e0 bin with ≥ 99 %", &|t| {

@@ -90,15 +90,16 @@ impl Certificate {
     /// A printable summary.
     pub(crate) fn table(&self) -> String {
         let mut s = String::from(
-            "variant              samples  completed  lost  diverged  within  rate     wilson 95 %         bound   rate >= 99 % up to e0\n",
+            "variant              samples  completed  lost  crashed  diverged  within  rate     wilson 95 %         bound   rate >= 99 % up to e0\n",
         );
         for (name, t) in &self.variants {
             let _ = writeln!(
                 s,
-                "{name:<20} {:>7} {:>10} {:>5} {:>9} {:>7}  {:<8} [{:.3}, {:.3}]      {:>5} s  {}",
+                "{name:<20} {:>7} {:>10} {:>5} {:>8} {:>9} {:>7}  {:<8} [{:.3}, {:.3}]      {:>5} s  {}",
                 t.samples,
                 t.completed,
                 t.lost,
+                t.crashed,
                 t.diverged,
                 t.within_bound,
                 pct(t.rate),
@@ -159,11 +160,15 @@ fn write_samples(path: &Path, header: &[String], rows: &[SampleResult]) -> Resul
                     a.deadlocked.to_string(),
                     a.captured.to_string(),
                     a.violations.to_string(),
+                    a.crashed.to_string(),
                     a.min_separation.map_or(String::new(), |d| d.to_string()),
                     a.mean_delay.to_string(),
                     a.path_overhead.to_string(),
                 ]),
-                None => rec.extend(std::iter::repeat_n(String::new(), 6)),
+                None => rec.extend(std::iter::repeat_n(
+                    String::new(),
+                    skyform::montecarlo::ENCOUNTER_COLUMNS.len(),
+                )),
             }
         }
         w.write_record(&rec).map_err(err)?;
@@ -195,7 +200,12 @@ fn read_samples(path: &Path, header: &[String]) -> Result<Vec<SampleResult>, Fai
     let mut rows = Vec::new();
     for rec in r.records() {
         let rec = rec.map_err(|e| bad(e.to_string()))?;
-        let n = rec.len() - if encounter { 6 } else { 0 };
+        let n = rec.len()
+            - if encounter {
+                skyform::montecarlo::ENCOUNTER_COLUMNS.len()
+            } else {
+                0
+            };
         let count = |k: usize| -> Result<usize, Failure> {
             rec[k].parse().map_err(|_| {
                 bad(format!(
@@ -210,13 +220,13 @@ fn read_samples(path: &Path, header: &[String]) -> Result<Vec<SampleResult>, Fai
                 deadlocked: count(n)?,
                 captured: count(n + 1)?,
                 violations: count(n + 2)?,
-                crashed: 0,
-                min_separation: match &rec[n + 3] {
+                crashed: count(n + 3)?,
+                min_separation: match &rec[n + 4] {
                     "" => None,
                     s => Some(f(s, "min_separation")?),
                 },
-                mean_delay: f(&rec[n + 4], "mean_delay")?,
-                path_overhead: f(&rec[n + 5], "path_overhead")?,
+                mean_delay: f(&rec[n + 5], "mean_delay")?,
+                path_overhead: f(&rec[n + 6], "path_overhead")?,
             }),
         };
         let sample = rec[0]
@@ -224,7 +234,7 @@ fn read_samples(path: &Path, header: &[String]) -> Result<Vec<SampleResult>, Fai
             .map_err(|_| bad(format!("`{}` is not a sample index", &rec[0])))?;
         let Some(outcome) = RunOutcome::parse(&rec[2]) else {
             return Err(bad(format!(
-                "unknown status `{}`; allowed completed, lost, diverged",
+                "unknown status `{}`; allowed completed, lost, crashed, diverged",
                 &rec[2]
             )));
         };

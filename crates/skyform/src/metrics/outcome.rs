@@ -1,5 +1,7 @@
 //! The outcome class of a run or a Monte Carlo sample (skyform's, beyond the paper):
-//! `completed`, `lost` or `diverged`. A run that ran to its end is `lost` when one agent's
+//! `completed`, `lost`, `crashed` or `diverged`. A run that stopped at a divergence is
+//! `diverged`; one in which an agent crashed (`[collisions]` `on_contact = "crash"`) is
+//! `crashed` (ours); otherwise a run that ran to its end is `lost` when one agent's
 //! plan-to-vehicle distance ‖P − ξ_d‖ after the position bound exceeds
 //! `metrics.lost_distance` (default 1 m) — or, if the run ends before the bound, when the
 //! last distance does (it never came back) — else `completed`. The [`Miss`] accumulator
@@ -9,7 +11,7 @@ use crate::math::Vec3;
 use serde::Serialize;
 
 /// How a run ended, as `summary.json` `status`, `samples.csv` `status` and the tables
-/// count it. Collisions add their own class beside these.
+/// count it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RunOutcome {
@@ -19,6 +21,10 @@ pub enum RunOutcome {
     /// Ran to the end, but an agent was farther than `metrics.lost_distance` from its plan
     /// after the bound.
     Lost,
+    /// An agent crashed (`[collisions]` `on_contact = "crash"`; ours): it left the world,
+    /// the others flew on. A crash outranks lost (a crashed agent's plan distance means
+    /// nothing); a divergence outranks a crash.
+    Crashed,
     /// Stopped at a non-finite or runaway state (the simulator's divergence limits).
     Diverged,
 }
@@ -29,22 +35,26 @@ impl RunOutcome {
         match self {
             Self::Completed => "completed",
             Self::Lost => "lost",
+            Self::Crashed => "crashed",
             Self::Diverged => "diverged",
         }
     }
 
     /// The class named `s` (`None` for an unknown name).
     pub fn parse(s: &str) -> Option<Self> {
-        [Self::Completed, Self::Lost, Self::Diverged]
+        [Self::Completed, Self::Lost, Self::Crashed, Self::Diverged]
             .into_iter()
             .find(|o| o.as_str() == s)
     }
 
-    /// The class of a run that did (`diverged`) or did not diverge and missed its plan by
-    /// `miss` (m) after the bound, judged at `lost_distance` (m).
-    pub fn classify(diverged: bool, miss: f64, lost_distance: f64) -> Self {
+    /// The class of a run that did (`diverged`) or did not diverge, in which `crashed`
+    /// agents crashed, and that missed its plan by `miss` (m) after the bound, judged at
+    /// `lost_distance` (m).
+    pub fn classify(diverged: bool, crashed: usize, miss: f64, lost_distance: f64) -> Self {
         if diverged {
             Self::Diverged
+        } else if crashed > 0 {
+            Self::Crashed
         } else if miss > lost_distance {
             Self::Lost
         } else {
@@ -98,15 +108,28 @@ mod tests {
         );
         assert!(back.distance() < 1e-4, "{}", back.distance());
         assert_eq!(
-            RunOutcome::classify(false, away.distance(), 1.0),
+            RunOutcome::classify(false, 0, away.distance(), 1.0),
             RunOutcome::Lost
         );
         assert_eq!(
-            RunOutcome::classify(false, back.distance(), 1.0),
+            RunOutcome::classify(false, 0, back.distance(), 1.0),
             RunOutcome::Completed
         );
         assert_eq!(
-            RunOutcome::classify(true, back.distance(), 1.0),
+            RunOutcome::classify(true, 0, back.distance(), 1.0),
+            RunOutcome::Diverged
+        );
+        // a crash outranks lost and completed, a divergence outranks a crash
+        assert_eq!(
+            RunOutcome::classify(false, 1, away.distance(), 1.0),
+            RunOutcome::Crashed
+        );
+        assert_eq!(
+            RunOutcome::classify(false, 2, back.distance(), 1.0),
+            RunOutcome::Crashed
+        );
+        assert_eq!(
+            RunOutcome::classify(true, 1, back.distance(), 1.0),
             RunOutcome::Diverged
         );
     }
@@ -117,7 +140,7 @@ mod tests {
         m.add(0.0, Vec3::new(0.0, 0.0, 3.0), 6.0);
         m.add(1.0, Vec3::new(0.0, 0.0, 2.0), 6.0);
         assert_eq!(m.distance(), 2.0);
-        for s in ["completed", "lost", "diverged"] {
+        for s in ["completed", "lost", "crashed", "diverged"] {
             assert_eq!(RunOutcome::parse(s).map(RunOutcome::as_str), Some(s));
         }
         assert_eq!(RunOutcome::parse("crashed?"), None);

@@ -66,7 +66,8 @@ pub fn checked_draw(
     }
 }
 
-/// The columns of `samples.csv`: sample, e0, status (`completed`, `lost` or `diverged`),
+/// The columns of `samples.csv`: sample, e0, status (`completed`, `lost`, `crashed` or
+/// `diverged`),
 /// settling_time, within_bound, miss_distance, the drawn quantities, divergence_t, divergence_quantity, and for random encounters
 /// [`ENCOUNTER_COLUMNS`].
 pub fn columns(drawer: &Drawer) -> Vec<String> {
@@ -93,10 +94,11 @@ pub fn columns(drawer: &Drawer) -> Vec<String> {
 
 /// The last columns of a random-encounter `samples.csv` ([`super::Avoidance`]; empty
 /// when the sample diverged).
-pub const ENCOUNTER_COLUMNS: [&str; 6] = [
+pub const ENCOUNTER_COLUMNS: [&str; 7] = [
     "deadlocked",
     "captured",
     "violations",
+    "crashed",
     "min_separation",
     "mean_delay",
     "path_overhead",

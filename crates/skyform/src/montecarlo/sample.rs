@@ -56,7 +56,8 @@ pub struct Flight {
     pub bound: f64,
     /// The worst agent's max ‖P − ξ_d‖ after the bound (m; [`crate::metrics::Miss`]).
     pub miss_distance: f64,
-    /// `completed`, `lost` (`miss_distance` > `metrics.lost_distance`) or `diverged`.
+    /// `completed`, `lost` (`miss_distance` > `metrics.lost_distance`), `crashed` (an
+    /// agent crashed) or `diverged`.
     pub outcome: RunOutcome,
     /// With a planner: how the agents avoided each other (else `None`).
     pub avoidance: Option<Avoidance>,
@@ -120,10 +121,12 @@ impl Avoidance {
 }
 
 impl Flight {
-    /// A random-encounter sample passes: completed, no deadlock, no capture, no
-    /// separation violation (settling is not judged).
+    /// A random-encounter sample passes: neither diverged nor crashed, no deadlock, no
+    /// capture, no separation violation (settling is not judged).
     pub fn passed(&self) -> bool {
-        self.divergence.is_none() && self.avoidance.is_some_and(|a| a.ok() && a.violations == 0)
+        self.divergence.is_none()
+            && self.outcome != RunOutcome::Crashed
+            && self.avoidance.is_some_and(|a| a.ok() && a.violations == 0)
     }
 
     /// Completed (neither lost nor diverged) and settled no later than the bound.
@@ -165,9 +168,11 @@ pub fn fly(file: &ScenarioFile, extra: &mut [&mut dyn Observer]) -> Result<Fligh
         Outcome::Diverged(d) => Some(d),
     };
     let miss_distance = settling.miss();
+    let crashed = world.crashed().iter().filter(|&&c| c).count();
     Ok(Flight {
         outcome: RunOutcome::classify(
             divergence.is_some(),
+            crashed,
             miss_distance,
             file.metrics.lost_distance,
         ),
@@ -190,7 +195,7 @@ pub struct SampleResult {
     pub sample: u64,
     /// Initial position error (m).
     pub e0: f64,
-    /// `completed`, `lost` or `diverged` ([`Flight::outcome`]).
+    /// `completed`, `lost`, `crashed` or `diverged` ([`Flight::outcome`]).
     pub outcome: RunOutcome,
     /// See [`Flight::miss_distance`] (m).
     pub miss_distance: f64,

@@ -91,6 +91,10 @@ pub struct Tally {
     pub completed: u64,
     /// Of which lost (ran to the end, farther than `metrics.lost_distance` after the bound).
     pub lost: u64,
+    /// Of which crashed (an agent crashed under `[collisions]` `on_contact = "crash"`;
+    /// ours). Absent from files written before the class existed: read as 0.
+    #[serde(default)]
+    pub crashed: u64,
     /// Of which diverged.
     pub diverged: u64,
     /// Completed and settled no later than the bound.
@@ -154,6 +158,7 @@ impl Tally {
             samples,
             completed: count(RunOutcome::Completed),
             lost: count(RunOutcome::Lost),
+            crashed: count(RunOutcome::Crashed),
             diverged: count(RunOutcome::Diverged),
             within_bound: within,
             rate: if samples > 0 {
@@ -170,14 +175,15 @@ impl Tally {
     }
 }
 
-/// Badness order: diverged first (earliest first), then by how far the sample misses its
+/// Badness order: diverged first (earliest first), then crashed, then by how far the sample misses its
 /// plan after the bound (farthest first), then never settled before settled, then the
 /// longest settling; ties by sample index.
 fn badness(a: &SampleResult, b: &SampleResult) -> Ordering {
     let key = |r: &SampleResult| match &r.divergence {
         Some((t, _)) => (0, *t, 0, 0.0),
+        None if r.outcome == RunOutcome::Crashed => (1, -r.miss_distance, 0, 0.0),
         None => (
-            1,
+            2,
             -r.miss_distance,
             u8::from(r.settling_time.is_some()),
             -r.settling_time.unwrap_or(0.0),
@@ -290,6 +296,7 @@ mod tests {
             (r.deadlock.count, r.capture.count, r.passed.count),
             (1, 1, 1)
         );
+        assert_eq!(r.crash.count, 0);
         assert_eq!(r.mean_delay.mean, 2.0);
         // s = √2, half-width 1.96·√2/√2
         assert!((r.mean_delay.ci95[1] - 2.0 - 1.959964).abs() < 1e-12);
@@ -338,6 +345,15 @@ mod tests {
         assert_eq!(worst_order(&rows, 5), vec![3, 1, 2, 0, 4]);
         let t = Tally::new(&rows, &[0.01, 10.0], 6.0);
         assert_eq!((t.completed, t.lost, t.diverged), (3, 1, 1));
+        // a crashed sample comes right after the diverged one, and is counted as crashed
+        rows[4].outcome = RunOutcome::Crashed;
+        rows[4].within_bound = false;
+        assert_eq!(worst_order(&rows, 5), vec![3, 4, 1, 2, 0]);
+        let t = Tally::new(&rows, &[0.01, 10.0], 6.0);
+        assert_eq!(
+            (t.completed, t.lost, t.crashed, t.diverged, t.within_bound),
+            (2, 1, 1, 1, 0)
+        );
     }
 
     #[test]
@@ -401,6 +417,8 @@ pub struct EncounterRates {
     pub capture: Rate,
     /// Samples with a separation violation.
     pub separation_violation: Rate,
+    /// Samples in which an agent crashed (`[collisions]`; ours).
+    pub crash: Rate,
     /// Samples that passed (none of the three, completed).
     pub passed: Rate,
     /// Closest separation over all samples (m).
@@ -431,6 +449,7 @@ impl EncounterRates {
             deadlock: rate(&|r| r.avoidance.is_none_or(|a| a.deadlocked > 0)),
             capture: rate(&|r| r.avoidance.is_some_and(|a| a.captured > 0)),
             separation_violation: rate(&|r| r.avoidance.is_some_and(|a| a.violations > 0)),
+            crash: rate(&|r| r.outcome == RunOutcome::Crashed),
             passed: rate(&|r| r.within_bound),
             min_separation: a.iter().filter_map(|a| a.min_separation).reduce(f64::min),
             mean_delay: mean(&a.iter().map(|a| a.mean_delay).collect::<Vec<_>>()),
