@@ -85,6 +85,18 @@ pub enum Command {
         #[arg(long)]
         ingredients: bool,
     },
+    /// Fly the shipped world scenes (scenarios/world-*.toml: forest, street grid, crossing
+    /// traffic; collisions on) under every planner rule and print their table (ours).
+    #[command(mut_arg("out", |a| a.help("Output directory [default: ./out/world]")))]
+    World {
+        /// Output options.
+        #[command(flatten)]
+        output: OutputArgs,
+        /// Also rewrite the block between `<!-- skyform world: table -->` and
+        /// `<!-- /skyform world: table -->` of this file (docs/results.md).
+        #[arg(long, value_name = "FILE")]
+        readme: Option<PathBuf>,
+    },
     /// Redraw figures from the files of output folders (runs, variants, sweeps, paper).
     Plot {
         /// Output folders of `skyform run`, `sweep`, `montecarlo` or `paper`.

@@ -28,3 +28,4 @@ mod sensing;
 mod serve;
 mod swarm;
 mod view;
+mod world;

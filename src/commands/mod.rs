@@ -10,6 +10,7 @@ pub mod run;
 pub mod serve;
 pub mod sweep;
 pub mod view;
+pub mod world;
 
 use crate::args::{Cli, Command};
 use crate::output::write_json;
@@ -58,6 +59,11 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             set_threads(output.threads)?;
             set_progress(&output)?;
             encounters::encounters(output.out, output.force, &readme, ingredients)
+        }
+        Command::World { output, readme } => {
+            set_threads(output.threads)?;
+            set_progress(&output)?;
+            world::world(output.out, output.force, readme)
         }
         Command::Sweep {
             scenario,

@@ -7,10 +7,12 @@
 //! Errors name the field path, the value, the allowed range and the line and column.
 
 pub mod checks;
+mod generate;
 mod governor;
 mod hints;
 mod locate;
 pub mod output;
+pub mod scene;
 mod validate;
 
 use crate::control::{AttitudeLaw, CommandFilter, CommandGuard, PositionLaw, PtsmcPosition};
@@ -125,6 +127,20 @@ pub struct WorldFile {
     /// Height z of the ground plane (m); absent: no ground. A body touching it has a
     /// contact (`[collisions]`).
     pub ground: Option<f64>,
+    /// A generated forest of trunks (ours), expanded into `obstacles` at load.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub forest: Option<scene::ForestFile>,
+    /// A generated street grid of buildings (ours), expanded into `obstacles` at load.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub urban: Option<scene::UrbanFile>,
+    /// How many of the last `obstacles` the generators placed (written by skyform when it
+    /// writes a loaded file back; on load they must be what the generators place).
+    #[serde(skip_serializing_if = "is_zero_count")]
+    pub generated: u64,
+}
+
+fn is_zero_count(n: &u64) -> bool {
+    *n == 0
 }
 
 impl WorldFile {
@@ -445,13 +461,16 @@ impl Scenario {
                         continue;
                     }
                 };
-            let invalid = validate::check(&file);
+            let mut invalid = validate::check(&file);
+            let mut file = file;
+            if invalid.is_empty() {
+                invalid = generate::expand(&mut file);
+            }
             let valid = invalid.is_empty();
             for mut fe in invalid {
                 blame(&mut fe);
                 errors.push(fe);
             }
-            let mut file = file;
             // the safety distance of the vehicle flown, when not given (metrics.safety_distance)
             let arm = file.vehicle.arm;
             file.metrics.safety_distance = Some(file.metrics.safety_distance_for(arm));

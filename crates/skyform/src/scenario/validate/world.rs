@@ -9,6 +9,21 @@ use crate::scenario::ScenarioFile;
 /// `collisions.body_radius` > 0, `world.ground` finite, and no start touching the ground
 /// while collisions are checked.
 pub(super) fn check_world(c: &mut Checker, f: &ScenarioFile) {
+    let generators = f
+        .world
+        .forest
+        .map(|g| g.check())
+        .into_iter()
+        .chain(f.world.urban.map(|g| g.check()));
+    for (path, msg) in generators.flatten() {
+        c.push(&path, msg);
+    }
+    if (f.world.forest.is_some() || f.world.urban.is_some()) && f.planner.is_none() {
+        c.push(
+            "world",
+            "[world.forest] and [world.urban] place obstacles, which need a [planner]".into(),
+        );
+    }
     if let Some(r) = f.collisions.body_radius {
         c.positive("collisions.body_radius", r, "m");
     }
