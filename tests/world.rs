@@ -138,7 +138,7 @@ fn a_forest_that_cannot_be_placed_and_bad_generator_tables_exit_2_naming_the_fie
     }
     // a start inside a generated building is refused like any obstacle's
     let e = Scenario::from_toml(
-        "[initial]\nposition = [5.0, 5.0, 2.0]\n[reference]\nkind = \"hover\"\npoint = [5.0, 5.0, 2.0]\n\
+        "[initial]\nposition = [5.0, 5.0, 2.0]\n[reference]\nkind = \"hover\"\nposition = [5.0, 5.0, 2.0]\n\
          [planner]\n[world.urban]\norigin = [0.0, 0.0]\nblocks = [1, 1]\nblock = [10.0, 10.0]\n\
          street = 4.0\nheight = [5.0, 10.0]\n",
     )
