@@ -33,8 +33,10 @@ seed = 1
 
 #[test]
 fn a_forest_follows_the_files_obstacles_repeats_with_its_seed_and_keeps_its_corridor() {
-    let a = Scenario::from_toml(FOREST).unwrap().variants.remove(0).file;
-    let b = Scenario::from_toml(FOREST).unwrap().variants.remove(0).file;
+    // the corridor is kept along the path flown in the run's duration: 90 s covers the area
+    let long = FOREST.replace("duration = 1.0", "duration = 90.0");
+    let a = Scenario::from_toml(&long).unwrap().variants.remove(0).file;
+    let b = Scenario::from_toml(&long).unwrap().variants.remove(0).file;
     assert_eq!(a.obstacles, b.obstacles);
     assert_eq!((a.obstacles.len(), a.world.generated), (15, 14));
     assert_eq!(a.obstacles[0].radius, 1.0, "the file's own obstacle first");
@@ -44,7 +46,7 @@ fn a_forest_follows_the_files_obstacles_repeats_with_its_seed_and_keeps_its_corr
         assert!(t.center[0].abs() >= t.radius + 2.0, "{t:?}");
         assert!((-20.0..=20.0).contains(&t.center[0]) && (5.0..=75.0).contains(&t.center[1]));
     }
-    let c = Scenario::from_toml(&FOREST.replace("seed = 1", "seed = 2"))
+    let c = Scenario::from_toml(&long.replace("seed = 1", "seed = 2"))
         .unwrap()
         .variants
         .remove(0)
@@ -93,10 +95,11 @@ fn a_run_lists_the_generated_obstacles_and_its_parameters_load_back_to_the_same_
         .iter()
         .map(|o| o["radius"].as_f64().unwrap())
         .collect();
-    assert_eq!(
-        listed,
-        a.obstacles.iter().map(|o| o.radius).collect::<Vec<_>>()
-    );
+    assert_eq!(listed.len(), a.obstacles.len());
+    for (l, o) in listed.iter().zip(&a.obstacles) {
+        // JSON's shortest form read back by serde_json's fast float parser: within an ulp
+        assert!((l - o.radius).abs() < 1e-15, "{l} {}", o.radius);
+    }
     // an edited trunk is refused, naming world.generated
     let mut edited = a.clone();
     edited.obstacles[3].radius = 0.9;
