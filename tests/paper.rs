@@ -115,10 +115,26 @@ fn paper_writes_figures_report_and_claims_that_match_the_summaries() {
                 continue;
             }
             let text = m["text"].as_str().unwrap();
-            assert!(
-                row.contains(&text.replace('|', "\\|")),
-                "row lacks {text}: {row}"
-            );
+            if let Some(cause) = text
+                .strip_prefix("diverged at t = ")
+                .and_then(|r| r.split_once(" ("))
+            {
+                // the cell names the time and points to the Runs table, which gives the
+                // whole reason in the diverged run's row
+                let cell = format!("diverged at t = {} (see Runs)", cause.0);
+                assert!(row.contains(&cell), "row lacks {cell}: {row}");
+                let runs = report.split("## Runs").nth(1).expect("a Runs section");
+                assert!(
+                    runs.lines()
+                        .any(|l| l.contains(&format!("| {} |", text.replace('|', "\\|")))),
+                    "no Runs row gives {text}"
+                );
+            } else {
+                assert!(
+                    row.contains(&text.replace('|', "\\|")),
+                    "row lacks {text}: {row}"
+                );
+            }
             if text.starts_with("diverged at t = ") {
                 // a diverged cell says so once and nothing else
                 assert_eq!(text.matches("diverged").count(), 1, "{text}");
