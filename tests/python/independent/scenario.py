@@ -320,6 +320,13 @@ def _build(name: str, doc: dict) -> Setup:
     prop = met.get("propeller_radius", 0.127)
     metrics["safety_distance"] = met.get("safety_distance", 2.0 * (arm_ + prop))
     met.done()
+    # collisions switched off: bodies pass through each other, as this side models them
+    col = top.sub("collisions")
+    if col.data and col.get("enabled", True) is not False:
+        raise ValueError("independent: [collisions] is not modelled; only enabled = false")
+    col.get("on_contact")
+    col.get("body_radius")
+    col.done()
     top.done()
 
     return Setup(name=name, dt=dt, duration=duration, output_every=out_every, limits=limits, mass=mass, gravity=g,
