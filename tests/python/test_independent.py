@@ -377,6 +377,8 @@ rule = "head-on"
 [[obstacles]]
 center = [0.0, 2.05, 0.0]
 radius = 2.0
+[collisions]
+enabled = false
 """
 
 

@@ -79,8 +79,8 @@ def test_random_encounter_rows_equal_the_command_line(tmp_path: Path) -> None:
     got = skyform.montecarlo(skyform.Scenario.load(scenario), 4, 3)
     assert set(got) == set(expected)
     for v in expected:
-        assert list(expected[v][0])[-6:] == ["deadlocked", "captured", "violations", "min_separation",
-                                             "mean_delay", "path_overhead"]
+        assert list(expected[v][0])[-7:] == ["deadlocked", "captured", "violations", "crashed",
+                                             "min_separation", "mean_delay", "path_overhead"]
         same(got[v], expected[v], samples=4)
 
 
