@@ -114,6 +114,27 @@ fn agrees(name: &str, seconds: f64) {
 }
 
 #[test]
+fn batched_reproduces_scalar_on_a_mission_with_formation_changes() {
+    // the three-agent mission of tests/mission.rs with a planner, every agent in lanes:
+    // the lanes read the same per-agent reference (waypoints plus the blended shape)
+    let text = format!("{}[planner]\n", crate::mission::MISSION)
+        .replace("duration = 1.0", "duration = 16.0");
+    let file = skyform::scenario::Scenario::from_toml(&text)
+        .expect("valid")
+        .variants
+        .remove(0)
+        .file;
+    let (o1, t1) = fly(&file, Kernel::Scalar, true, None, 16.0);
+    let (o2, t2) = fly(&file, Kernel::Batched, true, None, 16.0);
+    assert_eq!(o1, o2);
+    let g = gap(&t1, &t2);
+    assert!(g <= 1e-9, "positions differ by {g:e} m");
+    // and the formation did change: agent 2 moved from 4 m east of the leader towards west
+    let last = t1.0.last().expect("steps");
+    assert!(last[2].x - last[0].x < -2.0, "{last:?}");
+}
+
+#[test]
 fn batched_reproduces_scalar_on_41() {
     agrees("paper-4.1-ptsmc.toml", 20.0);
     agrees("paper-4.1-ptsmc-faithful.toml", 20.0);

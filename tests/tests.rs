@@ -15,6 +15,7 @@ mod first_hour;
 mod flight;
 mod foxglove;
 mod golden;
+mod mission;
 mod montecarlo;
 mod obstacles;
 mod paper;

@@ -1,6 +1,7 @@
 //! Plausibility checks of a valid scenario, run when it is loaded (`[checks]`, ours):
 //! errors for setups that cannot fly (an agent starting inside an obstacle or inside
-//! another vehicle, rotors that cannot lift the vehicle), warnings for setups that are
+//! another vehicle, rotors that cannot lift the vehicle, a waypoint mission beyond the
+//! airframe's thrust or tilt), warnings for setups that are
 //! probably not meant (a mass or inertia far from the preset's or the paper's, agents
 //! starting closer than the safety distance, a formation of the leader alone).
 
@@ -53,6 +54,7 @@ pub(super) fn check(f: &ScenarioFile, starts: &[Vec3]) -> Findings {
     starts_inside_obstacles(f, starts, &mut out);
     starts_too_close(f, starts, &mut out);
     thrust_to_weight(f, &mut out);
+    super::feasibility::check(f, &mut out.errors);
     mass_and_inertia(f, &mut out);
     if f.formation.followers == Some(0) && f.formation.lattice.is_none() {
         out.warnings.push(

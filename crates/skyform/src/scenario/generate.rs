@@ -39,10 +39,14 @@ pub(super) fn expand(file: &mut ScenarioFile) -> Vec<FieldError> {
                 .enumerate()
                 .map(|(i, offset)| {
                     let (r, _) = file.agent_start(i, offset);
+                    let shape = file.shape_path(i);
                     (0..=steps)
                         .map(|k| {
                             let t = (k as f64 * PATH_STEP).min(file.simulation.duration);
-                            r.eval(t).p + offset
+                            match &shape {
+                                Some(path) => r.eval(t).p + path.eval(t).0,
+                                None => r.eval(t).p + offset,
+                            }
                         })
                         .collect()
                 })

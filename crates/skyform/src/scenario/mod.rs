@@ -7,6 +7,7 @@
 //! Errors name the field path, the value, the allowed range and the line and column.
 
 pub mod checks;
+mod feasibility;
 mod generate;
 mod governor;
 mod hints;
@@ -609,13 +610,13 @@ impl ScenarioFile {
     /// The reference and the start position of agent `i` with formation offset `offset`.
     fn agent_start(&self, i: usize, offset: Vec3) -> (Reference, Vec3) {
         let reference = match i {
-            0 => self.reference,
+            0 => self.reference.clone(),
             _ => self
                 .formation
                 .references
                 .get(i - 1)
-                .copied()
-                .unwrap_or(self.reference),
+                .cloned()
+                .unwrap_or_else(|| self.reference.clone()),
         };
         let position = if self.initial.from_reference {
             reference.eval(0.0).p + offset
@@ -623,6 +624,19 @@ impl ScenarioFile {
             Vec3::from(self.initial.position) + offset
         };
         (reference, position)
+    }
+
+    /// Follower i's offset over a waypoint mission with formation shapes (`None` for the
+    /// leader, or without shapes): the shapes' i-th offsets at the points' times.
+    pub fn shape_path(&self, i: usize) -> Option<crate::reference::OffsetPath> {
+        let w = self.reference.waypoints()?;
+        let shapes = w.file().shapes.as_ref()?;
+        let times = w.spline()?.times.clone();
+        let offsets = shapes
+            .iter()
+            .map(|s| s.get(i.checked_sub(1)?).map(|o| Vec3::from(*o)))
+            .collect::<Option<Vec<Vec3>>>()?;
+        Some(crate::reference::OffsetPath { times, offsets })
     }
 
     /// Number of steps to simulate.
@@ -708,6 +722,7 @@ impl ScenarioFile {
             .map(|(i, offset, reference, position)| AgentSetup {
                 reference,
                 offset,
+                shape: self.shape_path(i).map(std::sync::Arc::new),
                 initial: Kinematics {
                     position,
                     velocity: Vec3::from(init.velocity),

@@ -57,8 +57,11 @@ pub struct ControllerSetup {
 pub struct AgentSetup {
     /// The shared (leader) reference.
     pub reference: Reference,
-    /// This agent's constant offset from it.
+    /// This agent's offset from it (the offset at t = 0 when `shape` moves it).
     pub offset: Vec3,
+    /// The formation changes of a waypoint mission: this agent's offset over time,
+    /// replacing the constant `offset` (docs/model.md §16.3). `None`: constant.
+    pub shape: Option<Arc<crate::reference::OffsetPath>>,
     /// Initial kinematics.
     pub initial: Kinematics,
     /// The unknown disturbance acting on this agent.
@@ -68,7 +71,10 @@ pub struct AgentSetup {
 impl AgentSetup {
     /// ξ_r of this agent at time t.
     pub fn reference_at(&self, t: f64) -> RefPoint {
-        self.reference.eval(t).offset(&self.offset)
+        match &self.shape {
+            None => self.reference.eval(t).offset(&self.offset),
+            Some(path) => self.reference.eval(t).shifted(path.eval(t)),
+        }
     }
 }
 

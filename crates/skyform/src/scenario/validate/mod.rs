@@ -2,6 +2,7 @@
 //! field path, the value and the allowed range.
 
 mod controller;
+mod mission;
 mod sensing;
 mod world;
 
@@ -417,6 +418,7 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     for (k, r) in fm.references.iter().enumerate() {
         check_reference(&mut c, &format!("formation.references[{k}]"), r);
     }
+    mission::check_shapes(&mut c, f);
     if let Some(l) = &fm.lattice {
         if !fm.offsets.is_empty() {
             c.push(
@@ -509,6 +511,7 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
 
 fn check_reference(c: &mut Checker, pre: &str, r: &Reference) {
     match r {
+        Reference::Waypoints(w) => mission::check_waypoints(c, pre, w),
         Reference::Hover { position } => c.vec3(&format!("{pre}.position"), position, "m"),
         Reference::Line { start, velocity } => {
             c.vec3(&format!("{pre}.start"), start, "m");

@@ -52,13 +52,8 @@ fn lowest_start(f: &ScenarioFile, offsets: &[Vec3]) -> (usize, f64) {
         .enumerate()
         .map(|(i, o)| {
             let reference = match i {
-                0 => f.reference,
-                _ => f
-                    .formation
-                    .references
-                    .get(i - 1)
-                    .copied()
-                    .unwrap_or(f.reference),
+                0 => &f.reference,
+                _ => f.formation.references.get(i - 1).unwrap_or(&f.reference),
             };
             let p = if f.initial.from_reference {
                 reference.eval(0.0).p + o

@@ -1,7 +1,15 @@
-//! Reference trajectories ξ_r(t) with analytic first and second derivatives.
+//! Reference trajectories ξ_r(t) with analytic first and second derivatives: analytic
+//! curves, and waypoint missions ([`waypoints`]) with formation changes ([`blend`]).
+
+mod blend;
+pub mod spline;
+pub mod waypoints;
 
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
+
+pub use blend::OffsetPath;
+pub use waypoints::{Minimize, Waypoints, WaypointsFile};
 
 /// Position, velocity and acceleration of a trajectory at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -20,10 +28,19 @@ impl RefPoint {
         self.p += d;
         self
     }
+
+    /// The same point shifted by a moving offset: position, rate and acceleration.
+    pub fn shifted(mut self, (p, v, a): (Vec3, Vec3, Vec3)) -> Self {
+        self.p += p;
+        self.v += v;
+        self.a += a;
+        self
+    }
 }
 
-/// A reference trajectory. In scenario files: `kind = "hover" | "line" | "helix"`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// A reference trajectory. In scenario files: `kind = "hover" | "line" | "helix" |
+/// "waypoints"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Reference {
     /// Hold a fixed point.
@@ -56,6 +73,8 @@ pub enum Reference {
         #[serde(default)]
         phase: f64,
     },
+    /// A mission through waypoints (ours; docs/model.md §16).
+    Waypoints(Waypoints),
 }
 
 impl Default for Reference {
@@ -72,6 +91,14 @@ impl Default for Reference {
 }
 
 impl Reference {
+    /// The mission, when this is `kind = "waypoints"`.
+    pub fn waypoints(&self) -> Option<&Waypoints> {
+        match self {
+            Reference::Waypoints(w) => Some(w),
+            _ => None,
+        }
+    }
+
     /// Evaluates the trajectory and its analytic derivatives at time `t` (s).
     ///
     /// ```
@@ -83,6 +110,14 @@ impl Reference {
     /// ```
     pub fn eval(&self, t: f64) -> RefPoint {
         match *self {
+            Reference::Waypoints(ref w) => {
+                let [p, v, a] = w.eval(t);
+                RefPoint {
+                    p: Vec3::from(p),
+                    v: Vec3::from(v),
+                    a: Vec3::from(a),
+                }
+            }
             Reference::Hover { position } => RefPoint {
                 p: Vec3::from(position),
                 v: Vec3::zeros(),
@@ -149,6 +184,25 @@ mod tests {
             climb: 0.2,
             phase: 0.4,
         });
+    }
+
+    const MISSION: &str = "kind = \"waypoints\"\npoints = [[0.0, 0.0, 5.0], [10.0, 0.0, 5.0], \
+        [10.0, 10.0, 8.0]]\ntimes = [1.0, 5.0, 12.5]\nminimize = \"jerk\"\n";
+
+    #[test]
+    fn a_waypoint_mission_reads_evaluates_and_writes_back() {
+        let r: Reference = toml::from_str(MISSION).expect("reads");
+        check_derivatives(&r);
+        let at = r.eval(5.0);
+        assert!((at.p - Vec3::new(10.0, 0.0, 5.0)).norm() < 1e-9, "{at:?}");
+        // held at rest before the first point and after the last
+        assert_eq!(r.eval(0.0).v, Vec3::zeros());
+        assert!((r.eval(20.0).p - Vec3::new(10.0, 10.0, 8.0)).norm() < 1e-9);
+        let back: Reference = toml::from_str(&toml::to_string(&r).unwrap()).unwrap();
+        assert_eq!(back, r);
+        assert_eq!(back.eval(7.3), r.eval(7.3));
+        // unknown keys are refused as in every reference table
+        assert!(toml::from_str::<Reference>(&format!("{MISSION}spede = 1.0\n")).is_err());
     }
 
     #[test]
