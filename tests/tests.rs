@@ -18,6 +18,7 @@ mod golden;
 mod mission;
 mod montecarlo;
 mod obstacles;
+mod px4;
 mod paper;
 mod paper41;
 mod paper42;

@@ -26,7 +26,10 @@ fn epsilon_n_zero(f: &mut ScenarioFile) -> bool {
             g.epsilon_n = 0.0;
             true
         }
-        PositionLaw::Ftsmc(_) | PositionLaw::Se3(_) | PositionLaw::Skyform(_) => false,
+        PositionLaw::Ftsmc(_)
+        | PositionLaw::Se3(_)
+        | PositionLaw::Skyform(_)
+        | PositionLaw::Px4(_) => false,
     }
 }
 

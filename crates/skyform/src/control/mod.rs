@@ -11,8 +11,10 @@ pub mod ftsmc;
 pub mod governor;
 pub mod predefined;
 pub mod ptsmc;
+pub mod px4;
 pub mod se3;
 pub mod skyform;
+pub mod state;
 
 use crate::math::Vec3;
 use crate::plant::{Kinematics, NominalModel};
@@ -24,8 +26,10 @@ pub use filter::{CommandFilter, FilterStart};
 pub use ftsmc::{FtsmcAttitude, FtsmcPosition};
 pub use governor::Governor;
 pub use ptsmc::{PredefinedTime, PtsmcAttitude, PtsmcPosition};
+pub use px4::{Px4Attitude, Px4Position};
 pub use se3::{Se3Attitude, Se3Position};
 pub use skyform::{SkyformAttitude, SkyformPosition};
+pub use state::{LawState, MAX_LAW_STATES};
 
 /// Errors and sliding variable of one loop at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,6 +57,25 @@ pub trait PositionControl {
     ) -> Vec3;
     /// Convergence-time bound of this law (s): T_c1 + T_c2 for PTSMC, Polyakov's bound for FTSMC.
     fn settling_bound(&self) -> f64;
+    /// Number of the law's own states (integrators, filters; [`LawState`]); 0 for a
+    /// memoryless law.
+    fn states(&self) -> usize {
+        0
+    }
+    /// U for a law with states: reads them from `st` and writes the rates it holds over
+    /// the step. A memoryless law is [`PositionControl::control`].
+    fn control_with(
+        &self,
+        model: &NominalModel,
+        s: &Surface,
+        k: &Kinematics,
+        d: &RefPoint,
+        f_hat: &Vec3,
+        st: &mut LawState<'_>,
+    ) -> Vec3 {
+        let _ = st;
+        self.control(model, s, k, d, f_hat)
+    }
 }
 
 /// The reference an attitude law tracks: the command filter's output.
@@ -76,7 +99,7 @@ pub trait AttitudeControl {
     fn settling_bound(&self) -> f64;
 }
 
-/// Position law selected in a scenario: `kind = "ptsmc" | "ftsmc" | "se3" | "skyform"`.
+/// Position law selected in a scenario: `kind = "ptsmc" | "ftsmc" | "se3" | "skyform" | "px4"`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum PositionLaw {
@@ -89,6 +112,8 @@ pub enum PositionLaw {
     /// Beyond the paper: skyform's predefined-time design for real airframes
     /// (docs/flight.md).
     Skyform(SkyformPosition),
+    /// Beyond the paper: PX4's position and velocity loops (docs/model.md §10.13).
+    Px4(Px4Position),
 }
 
 impl Default for PositionLaw {
@@ -97,7 +122,7 @@ impl Default for PositionLaw {
     }
 }
 
-/// Attitude law selected in a scenario: `kind = "ptsmc" | "ftsmc" | "se3" | "skyform"`.
+/// Attitude law selected in a scenario: `kind = "ptsmc" | "ftsmc" | "se3" | "skyform" | "px4"`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum AttitudeLaw {
@@ -111,6 +136,9 @@ pub enum AttitudeLaw {
     /// Beyond the paper: skyform's PTSMC on SO(3) in body rates (docs/flight.md), which
     /// like SE(3) takes its target from U (the command filter is unused).
     Skyform(SkyformAttitude),
+    /// Beyond the paper: PX4's attitude and rate loops (docs/model.md §10.13), which take
+    /// their target from U (the command filter is unused).
+    Px4(Px4Attitude),
 }
 
 impl Default for AttitudeLaw {
@@ -126,6 +154,7 @@ impl PositionLaw {
             PositionLaw::Ftsmc(c) => c,
             PositionLaw::Se3(c) => c,
             PositionLaw::Skyform(c) => c,
+            PositionLaw::Px4(c) => c,
         }
     }
 }
@@ -147,9 +176,43 @@ impl PositionControl for PositionLaw {
     fn settling_bound(&self) -> f64 {
         self.inner().settling_bound()
     }
+    fn states(&self) -> usize {
+        self.inner().states()
+    }
+    fn control_with(
+        &self,
+        model: &NominalModel,
+        s: &Surface,
+        k: &Kinematics,
+        d: &RefPoint,
+        f_hat: &Vec3,
+        st: &mut LawState<'_>,
+    ) -> Vec3 {
+        self.inner().control_with(model, s, k, d, f_hat, st)
+    }
+}
+
+impl PositionLaw {
+    /// Writes the law's states at the start of a flight from the initial kinematics
+    /// (`z` has [`PositionControl::states`] entries).
+    pub fn initial_states(&self, k: &Kinematics, z: &mut [f64]) {
+        match self {
+            PositionLaw::Px4(_) => z.copy_from_slice(&Px4Position::initial(k)),
+            _ => z.fill(0.0),
+        }
+    }
 }
 
 impl AttitudeLaw {
+    /// Writes the law's states at the start of a flight (`z` has
+    /// [`AttitudeLaw::states`] entries).
+    pub fn initial_states(&self, k: &Kinematics, z: &mut [f64]) {
+        match self {
+            AttitudeLaw::Px4(_) => z.copy_from_slice(&Px4Attitude::initial(k)),
+            _ => z.fill(0.0),
+        }
+    }
+
     /// The time within which the law claims the attitude error settles (s).
     pub fn settling_bound(&self) -> f64 {
         match self {
@@ -157,6 +220,15 @@ impl AttitudeLaw {
             AttitudeLaw::Ftsmc(c) => c.settling_bound(),
             AttitudeLaw::Se3(c) => c.settling_bound(),
             AttitudeLaw::Skyform(c) => c.settling_bound(),
+            AttitudeLaw::Px4(c) => c.settling_bound(),
+        }
+    }
+
+    /// Number of the law's own states ([`LawState`]).
+    pub fn states(&self) -> usize {
+        match self {
+            AttitudeLaw::Px4(_) => px4::attitude::STATES,
+            _ => 0,
         }
     }
 }

@@ -692,7 +692,9 @@ impl ScenarioFile {
                 },
                 // validation requires c_w and the leakage to be set here: these gains
                 // are not read
-                PositionLaw::Ftsmc(_) | PositionLaw::Se3(_) => PtsmcPosition::default(),
+                PositionLaw::Ftsmc(_) | PositionLaw::Se3(_) | PositionLaw::Px4(_) => {
+                    PtsmcPosition::default()
+                }
             };
             RbfNetwork::new(p, &gains)
         });
@@ -704,6 +706,10 @@ impl ScenarioFile {
             estimator,
             yaw_d: c.yaw_deg.to_radians(),
             governor: c.governor,
+            airframe: match c.attitude {
+                AttitudeLaw::Px4(_) => crate::control::px4::Airframe::of(&self.vehicle),
+                _ => None,
+            },
         };
         let init = &self.initial;
         let disturbance: Vec<DisturbanceTerm> = self

@@ -5,7 +5,10 @@
 //! and shares the checks.
 
 use super::{Divergence, External, Sample, Scratch, WorldSetup};
-use crate::control::{extract, AttitudeControl, AttitudeLaw, AttitudeTarget, PositionControl};
+use crate::control::{
+    extract, AttitudeControl, AttitudeLaw, AttitudeTarget, LawState, PositionControl,
+    MAX_LAW_STATES,
+};
 use crate::math::Vec3;
 use crate::planner::{Neighbours, VfMode};
 use crate::plant::{Actuation, Kinematics};
@@ -20,6 +23,8 @@ pub(super) struct Held {
     pub(super) mode: VfMode,
     /// Γ given from outside ([`External::Gamma`]), replacing the planner's.
     pub(super) gamma: Option<Vec3>,
+    /// Rates of the laws' own states ([`LawState`]), position law's first.
+    pub(super) law_rates: [f64; MAX_LAW_STATES],
 }
 
 impl Default for Held {
@@ -30,6 +35,7 @@ impl Default for Held {
             inter_push: Vec3::zeros(),
             mode: VfMode::default(),
             gamma: None,
+            law_rates: [0.0; MAX_LAW_STATES],
         }
     }
 }
@@ -40,6 +46,8 @@ pub(super) struct Layout {
     pub(super) filter: usize,
     pub(super) plan: usize,
     pub(super) weights: usize,
+    /// The laws' own states ([`LawState`]): the position law's, then the attitude law's.
+    pub(super) ctrl: usize,
     pub(super) dim: usize,
 }
 
@@ -184,7 +192,7 @@ pub(super) fn evaluate_agent(
 
     // position loop + estimator (eq 24–35)
     let surface = c.position.surface(&kin, &desired);
-    let weights = &x[l.weights..l.dim];
+    let weights = &x[l.weights..l.ctrl];
     let mut f_hat = Vec3::zeros();
     if let Some(net) = &c.estimator {
         let n = net.nodes();
@@ -197,7 +205,21 @@ pub(super) fn evaluate_agent(
         }
     }
     let model = setup.plant.nominal();
-    let u = c.position.control(&model, &surface, &kin, &desired, &f_hat);
+    let np = c.position.states();
+    let mut law_rates = [0.0; MAX_LAW_STATES];
+    let (rates_p, rates_a) = law_rates.split_at_mut(np);
+    let u = c.position.control_with(
+        &model,
+        &surface,
+        &kin,
+        &desired,
+        &f_hat,
+        &mut LawState {
+            z: &x[l.ctrl..l.ctrl + np],
+            z_dot: rates_p,
+            dt: setup.dt,
+        },
+    );
     let u = match external {
         Some(External::AddU(d)) => u + d,
         Some(External::SetU(u)) | Some(External::Setpoint { u: Some(u), .. }) => *u,
@@ -237,6 +259,23 @@ pub(super) fn evaluate_agent(
             Some(g) => (g.thrust, g.tau, g.e_r),
             None => return diverged("SO(3) desired attitude (F_des = 0 or along c1d)", 0.0),
         },
+        AttitudeLaw::Px4(g) => {
+            let Some(airframe) = c.airframe.as_ref() else {
+                return diverged(
+                    "PX4 attitude law without rotor limits (it needs the rotor-speed model)",
+                    0.0,
+                );
+            };
+            let st = &mut LawState {
+                z: &x[l.ctrl + np..l.dim],
+                z_dot: &mut rates_a[..l.dim - l.ctrl - np],
+                dt: setup.dt,
+            };
+            match g.command(&kin, &u, yaw_d, model.mass, airframe, st) {
+                Some(g) => (g.thrust, g.tau, g.e_q),
+                None => return diverged("PX4 desired attitude (U = 0)", 0.0),
+            }
+        }
         AttitudeLaw::Ptsmc(law) => euler(law),
         AttitudeLaw::Ftsmc(law) => euler(law),
     };
@@ -280,6 +319,7 @@ pub(super) fn evaluate_agent(
             Some(External::Setpoint { .. }) if setup.planner.is_some() => Some(desired.a),
             _ => None,
         },
+        law_rates,
     };
     *out = Sample {
         agent: i,
@@ -354,7 +394,8 @@ pub(super) fn advance_agent(
                 None => dx[l.plan..l.plan + 6].fill(0.0),
             }
             if let Some(net) = &c.estimator {
-                net.weight_rate(drive, &x[l.weights..l.dim], &mut dx[l.weights..l.dim]);
+                net.weight_rate(drive, &x[l.weights..l.ctrl], &mut dx[l.weights..l.ctrl]);
             }
+            dx[l.ctrl..l.dim].copy_from_slice(&held.law_rates[..l.dim - l.ctrl]);
         });
 }

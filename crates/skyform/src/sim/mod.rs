@@ -50,6 +50,9 @@ pub struct ControllerSetup {
     pub yaw_d: f64,
     /// Beyond the paper: the reference governor that starts the plan at the vehicle.
     pub governor: Option<crate::control::Governor>,
+    /// What PX4's normalised thrust and torque are on this airframe (docs/model.md
+    /// §10.13): set when the attitude law is `px4`.
+    pub airframe: Option<crate::control::px4::Airframe>,
 }
 
 /// One agent: its reference (with formation offset), initial state and disturbance.

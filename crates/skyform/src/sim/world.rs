@@ -7,7 +7,7 @@ use super::batched::{self, Batched, Isa, L};
 use super::contact::{Contact, Detector};
 use super::{Divergence, External, Kernel, Sample, Scratch, WorldSetup};
 use crate::communication::Network;
-use crate::control::FilterStart;
+use crate::control::{FilterStart, PositionControl, MAX_LAW_STATES};
 use crate::estimation::{AgentEstimator, Sensed};
 use crate::estimator::rbf::MAX_NODES;
 use crate::estimator::RbfNetwork;
@@ -92,11 +92,17 @@ impl World {
             "RBF node count is validated by the scenario"
         );
         let dp = setup.plant.dim();
+        let (np, na) = (
+            setup.controller.position.states(),
+            setup.controller.attitude.states(),
+        );
+        assert!(np + na <= MAX_LAW_STATES, "the laws' state counts are fixed");
         let layout = Layout {
             filter: dp,
             plan: dp + 6,
             weights: dp + 12,
-            dim: dp + 12 + nodes,
+            ctrl: dp + 12 + nodes,
+            dim: dp + 12 + nodes + np + na,
         };
         let n = setup.agents.len();
         let mut state = vec![0.0; n * layout.dim];
@@ -111,6 +117,9 @@ impl World {
                 }
                 None => put(x, layout.plan, &a.reference_at(0.0).p),
             }
+            let (z_p, z_a) = x[layout.ctrl..].split_at_mut(np);
+            setup.controller.position.initial_states(&a.initial, z_p);
+            setup.controller.attitude.initial_states(&a.initial, z_a);
         }
         let estimators: Vec<AgentEstimator> = match &setup.sensing {
             Some(s) => setup
@@ -314,7 +323,14 @@ impl World {
     /// The RBF weights of agent `i`.
     pub fn weights(&self, i: usize) -> &[f64] {
         let l = self.layout;
-        &self.state[i * l.dim + l.weights..(i + 1) * l.dim]
+        &self.state[i * l.dim + l.weights..i * l.dim + l.ctrl]
+    }
+
+    /// The states of agent `i`'s laws (integrators, filters; `control::LawState`): the
+    /// position law's, then the attitude law's; empty for memoryless laws.
+    pub fn law_states(&self, i: usize) -> &[f64] {
+        let l = self.layout;
+        &self.state[i * l.dim + l.ctrl..(i + 1) * l.dim]
     }
 
     /// Kinematics of agent `i` at the current time.

@@ -112,6 +112,7 @@ pub(super) fn check_controller(c: &mut Checker, f: &ScenarioFile) {
         }
         PositionLaw::Ftsmc(p) => check_ftsmc(c, "controller.position", &p.gains()),
         PositionLaw::Skyform(p) => check_skyform_position(c, p),
+        PositionLaw::Px4(p) => super::px4::check_position(c, p, &f.vehicle, f.simulation.dt),
         PositionLaw::Se3(p) => {
             for k in 0..3 {
                 c.positive(&format!("controller.position.kp[{k}]"), p.kp[k], "1/s^2");
@@ -144,6 +145,7 @@ pub(super) fn check_controller(c: &mut Checker, f: &ScenarioFile) {
         }
         AttitudeLaw::Ftsmc(p) => check_ftsmc(c, "controller.attitude", &p.gains()),
         AttitudeLaw::Skyform(p) => check_skyform_attitude(c, p),
+        AttitudeLaw::Px4(p) => super::px4::check_attitude(c, p, &f.vehicle, f.simulation.dt),
         AttitudeLaw::Se3(p) => {
             c.positive("controller.attitude.kp_att", p.kp_att, "1/s^2");
             c.positive("controller.attitude.kd_att", p.kd_att, "1/s");
@@ -181,6 +183,7 @@ pub(super) fn check_controller(c: &mut Checker, f: &ScenarioFile) {
         let law = match k.position {
             PositionLaw::Ftsmc(_) => Some("ftsmc"),
             PositionLaw::Se3(_) => Some("se3"),
+            PositionLaw::Px4(_) => Some("px4"),
             _ => None,
         };
         if let (Some(law), true) = (law, r.c_w.is_none() || r.leakage.is_none()) {

@@ -3,6 +3,7 @@
 
 mod controller;
 mod mission;
+mod px4;
 mod sensing;
 mod world;
 

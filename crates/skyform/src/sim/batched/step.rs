@@ -10,7 +10,7 @@
 use super::neighbours;
 use super::plant::{ActLanes, LanePlant};
 use super::Batched;
-use crate::control::extract;
+use crate::control::{extract, MAX_LAW_STATES};
 use crate::control::filter;
 use crate::math::lanes::{F, V3};
 use crate::math::Vec3;
@@ -190,7 +190,7 @@ pub(super) fn evaluate_block<const W: usize>(
     let f_hat = match &kn.rbf {
         Some(net) => {
             let input = net.input_of(&surface.e, &surface.e_dot, &surface.s, 2);
-            net.estimate_of(&input, surface.s.z, &x[l.weights..l.dim], drv)
+            net.estimate_of(&input, surface.s.z, &x[l.weights..l.ctrl], drv)
         }
         None => F::zero(),
     };
@@ -271,6 +271,7 @@ pub(super) fn evaluate_block<const W: usize>(
             inter_push,
             mode,
             gamma: None,
+            law_rates: [0.0; MAX_LAW_STATES],
         };
         for (j, d) in b.drive[lane * cx.nodes.max(1)..]
             .iter_mut()
@@ -279,7 +280,7 @@ pub(super) fn evaluate_block<const W: usize>(
         {
             *d = drv[j].0[lane];
         }
-        let weights = &xi[l.weights..l.dim];
+        let weights = &xi[l.weights..l.ctrl];
         b.samples[lane] = Sample {
             agent: i,
             kin: *k,
