@@ -4,7 +4,7 @@
 //! value, from sweep.csv), a `skyform montecarlo` folder (the within-bound rate against e0,
 //! from each variant's montecarlo.json), or a `skyform paper` folder (its figures 4–13).
 
-use super::paper::figures::{self, line, panel, paths_3d, spheres, Run};
+use super::paper::figures::{self, line, obstacles, panel, paths_3d, Run};
 use crate::output::AtomicDir;
 use crate::plot::{self, CurveSeries, Curves, Figure, Series};
 use crate::Failure;
@@ -290,9 +290,9 @@ fn run(r: &Run, out: &Path, prefix: &str) -> Result<()> {
             },
         )?;
     }
-    let spheres = spheres(&r.summary);
+    let obstacles = obstacles(&r.summary)?;
     let xyz = ["x", "y", "z", "xd", "yd", "zd"];
-    if (n > 1 || !spheres.is_empty()) && xyz.iter().all(|c| has(c)) {
+    if (n > 1 || !obstacles.is_empty()) && xyz.iter().all(|c| has(c)) {
         let mut paths = paths_3d(r)?;
         if n > MAX_LINES {
             paths.retain(|p| {
@@ -312,7 +312,7 @@ fn run(r: &Run, out: &Path, prefix: &str) -> Result<()> {
             prefix.trim_end_matches('_'),
             &format!("planned (dashed) and flown paths{who}"),
             &paths,
-            &spheres,
+            &obstacles,
         )?;
     }
     Ok(())

@@ -9,6 +9,7 @@ pub mod labels;
 mod legend;
 mod panels;
 mod three_d;
+mod wireframe;
 
 pub use curves::{save_curves, CurveSeries, Curves};
 pub use panels::save;

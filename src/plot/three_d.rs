@@ -1,11 +1,14 @@
-//! The 3-D formation view: planned and flown paths among the obstacle spheres, with one
-//! scale on all three axes, 170 mm wide.
+//! The 3-D formation view: planned and flown paths among the obstacles (each drawn as
+//! its own shape), with one scale on all three axes, 170 mm wide.
 
 use super::legend::{self, Entry, Sample};
+use super::wireframe;
 use super::{range, size_svg, tick_label, Width, PNG_SCALE, SVG_SCALE};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use skyform::planner::shape::ShapeKind;
+use skyform::planner::Obstacle;
 use std::path::Path;
 
 /// The legend column (units).
@@ -37,7 +40,7 @@ fn draw_3d<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     label: &str,
     paths: &[Path3],
-    spheres: &[([f64; 3], f64)],
+    obstacles: &[Obstacle],
     k: u32,
 ) -> Result<()>
 where
@@ -59,9 +62,17 @@ where
             },
         })
         .collect();
+    let spheres_only = obstacles.iter().all(|o| o.shape == ShapeKind::Sphere);
+    let moving = obstacles.iter().any(|o| o.velocity.is_some());
+    let obstacle_entry = match (spheres_only, moving) {
+        (true, false) => "obstacle spheres",
+        (true, true) => "obstacle spheres (at t = 0)",
+        (false, false) => "obstacles",
+        (false, true) => "obstacles (at t = 0)",
+    };
     for (name, color) in [
         ("○ start, ▲ end", BLACK),
-        ("obstacle spheres", RGBColor(150, 150, 150)),
+        (obstacle_entry, RGBColor(150, 150, 150)),
     ] {
         entries.push(Entry {
             name: name.into(),
@@ -72,21 +83,31 @@ where
     legend::draw(&side, &entries, 60, 19, k).map_err(e)?;
     // plotters draws its second coordinate upwards: pass (x, z, y) so that z is up.
     let all = || paths.iter().flat_map(|p| p.points.iter());
-    let (x0, x1) = range(
-        all()
-            .map(|p| p.0)
-            .chain(spheres.iter().flat_map(|s| [s.0[0] - s.1, s.0[0] + s.1])),
-    );
-    let (y0, y1) = range(
-        all()
-            .map(|p| p.1)
-            .chain(spheres.iter().flat_map(|s| [s.0[1] - s.1, s.0[1] + s.1])),
-    );
-    let (z0, z1) = range(
-        all()
-            .map(|p| p.2)
-            .chain(spheres.iter().flat_map(|s| [s.0[2] - s.1, s.0[2] + s.1])),
-    );
+    let extent = [
+        range(all().map(|p| p.0)),
+        range(all().map(|p| p.1)),
+        range(all().map(|p| p.2)),
+    ];
+    let outlines: Vec<Vec<wireframe::Line3>> = obstacles
+        .iter()
+        .map(|o| wireframe::outline(o, extent))
+        .collect();
+    // a sphere counts with its full extent c ± R, any other shape with its outline
+    let reach = |axis: usize| {
+        obstacles
+            .iter()
+            .zip(&outlines)
+            .flat_map(move |(o, lines)| -> Vec<f64> {
+                if o.shape == ShapeKind::Sphere {
+                    vec![o.center[axis] - o.radius, o.center[axis] + o.radius]
+                } else {
+                    lines.iter().flatten().map(|p| p[axis]).collect()
+                }
+            })
+    };
+    let (x0, x1) = range(all().map(|p| p.0).chain(reach(0)));
+    let (y0, y1) = range(all().map(|p| p.1).chain(reach(1)));
+    let (z0, z1) = range(all().map(|p| p.2).chain(reach(2)));
     let [(x0, x1), (y0, y1), (z0, z1)] = equal_ranges([(x0, x1), (y0, y1), (z0, z1)]);
     let mut chart = ChartBuilder::on(&root)
         .caption(label, ("sans-serif", z(20)))
@@ -109,12 +130,11 @@ where
         .draw()
         .map_err(e)?;
     let grey = RGBColor(150, 150, 150);
-    for (c, r) in spheres {
-        for ring in sphere_rings(c, *r) {
-            chart
-                .draw_series(LineSeries::new(ring, grey.mix(0.5).stroke_width(k)))
-                .map_err(e)?;
-        }
+    for line in outlines.iter().flatten() {
+        let pts = line.iter().map(|p| (p[0], p[2], p[1]));
+        chart
+            .draw_series(LineSeries::new(pts, grey.mix(0.5).stroke_width(k)))
+            .map_err(e)?;
     }
     for p in paths {
         let c = p.color;
@@ -154,33 +174,6 @@ where
     Ok(())
 }
 
-/// Wireframe of a sphere: 12 meridians and 5 parallels, in plot coordinates (x, z, y).
-fn sphere_rings(c: &[f64; 3], r: f64) -> Vec<Vec<(f64, f64, f64)>> {
-    use std::f64::consts::{FRAC_PI_2, PI, TAU};
-    // each ring: a unit-sphere point for the angle a along it
-    let meridians = (0..12).map(|k| {
-        let lon = k as f64 * PI / 12.0;
-        Box::new(move |a: f64| (a.cos() * lon.cos(), a.cos() * lon.sin(), a.sin()))
-            as Box<dyn Fn(f64) -> (f64, f64, f64)>
-    });
-    let parallels = (1..6).map(|k| {
-        let lat = -FRAC_PI_2 + k as f64 * PI / 6.0;
-        Box::new(move |a: f64| (lat.cos() * a.cos(), lat.cos() * a.sin(), lat.sin()))
-            as Box<dyn Fn(f64) -> (f64, f64, f64)>
-    });
-    meridians
-        .chain(parallels)
-        .map(|unit| {
-            (0..=48)
-                .map(|j| {
-                    let (x, y, z) = unit(j as f64 * TAU / 48.0);
-                    (c[0] + r * x, c[2] + r * z, c[1] + r * y)
-                })
-                .collect()
-        })
-        .collect()
-}
-
 /// Writes the 3-D figure as PNG and SVG, 170 mm wide, with `label` (a short tag such
 /// as the rule flown) drawn above the plot and `caption` listed in `figures.md`.
 pub fn save_3d(
@@ -189,7 +182,7 @@ pub fn save_3d(
     label: &str,
     caption: &str,
     paths: &[Path3],
-    spheres: &[([f64; 3], f64)],
+    obstacles: &[Obstacle],
 ) -> Result<()> {
     super::fonts()?;
     let (w, h) = (Width::Double.units(), 800);
@@ -198,7 +191,7 @@ pub fn save_3d(
         BitMapBackend::new(&png, (w * PNG_SCALE, h * PNG_SCALE)).into_drawing_area(),
         label,
         paths,
-        spheres,
+        obstacles,
         PNG_SCALE,
     )?;
     let svg = dir.join(format!("{stem}.svg"));
@@ -206,7 +199,7 @@ pub fn save_3d(
         SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
         label,
         paths,
-        spheres,
+        obstacles,
         SVG_SCALE,
     )?;
     size_svg(&svg, w, h)?;
@@ -264,7 +257,7 @@ mod tests {
             "label",
             "caption",
             &[path],
-            &[([0.0, 0.0, 10.0], 10.0)],
+            &[Obstacle::sphere([0.0, 0.0, 10.0], 10.0)],
         )
         .unwrap();
         let svg = std::fs::read_to_string(dir.path().join("s.svg")).unwrap();

@@ -323,8 +323,8 @@ pub(crate) fn figures(root: &Path, out: &Path) -> Result<()> {
     ] {
         let run = r(key)?;
         let paths = paths_3d(&run)?;
-        let spheres = spheres(&run.summary);
-        plot::save_3d(out, stem, label, title, &paths, &spheres)?;
+        let obstacles = obstacles(&run.summary)?;
+        plot::save_3d(out, stem, label, title, &paths, &obstacles)?;
         index.push(FigureIndex {
             figure: stem.into(),
             title: title.into(),
@@ -399,24 +399,14 @@ pub(crate) fn paths_3d(run: &Run) -> Result<Vec<Path3>> {
     Ok(paths)
 }
 
-/// The obstacle spheres of a run, from its summary.json parameters.
-pub(crate) fn spheres(summary: &serde_json::Value) -> Vec<([f64; 3], f64)> {
-    summary["parameters"]["obstacles"]
-        .as_array()
-        .map(|list| {
-            list.iter()
-                .filter_map(|o| {
-                    let c = o["center"].as_array()?;
-                    let c = [
-                        c.first()?.as_f64()?,
-                        c.get(1)?.as_f64()?,
-                        c.get(2)?.as_f64()?,
-                    ];
-                    Some((c, o["radius"].as_f64()?))
-                })
-                .collect()
-        })
-        .unwrap_or_default()
+/// The run's obstacles as its summary echoes them (`parameters.obstacles`, generated
+/// scenes included).
+pub(crate) fn obstacles(summary: &serde_json::Value) -> Result<Vec<skyform::planner::Obstacle>> {
+    match summary["parameters"].get("obstacles") {
+        None | Some(serde_json::Value::Null) => Ok(Vec::new()),
+        Some(list) => serde_json::from_value(list.clone())
+            .context("summary.json: parameters.obstacles is not a list of obstacles"),
+    }
 }
 
 use plotters::style::RGBColor;

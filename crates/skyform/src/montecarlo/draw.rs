@@ -190,8 +190,13 @@ impl Drawer {
             // each agent: start = point + (0, 0, altitude) − velocity·(meet_time + timing)
             Some(e) => {
                 let mut v = Vec::with_capacity(6 * self.agents);
-                for x in &u.encounter {
-                    let h = lerp(e.heading_deg, x[0]).to_radians();
+                let first = u.encounter.first().map_or(0.0, |x| lerp(e.heading_deg, x[0]));
+                for (k, x) in u.encounter.iter().enumerate() {
+                    let h = match e.relative_heading_deg {
+                        Some(r) if k > 0 => first + lerp(r, x[0]),
+                        _ => lerp(e.heading_deg, x[0]),
+                    }
+                    .to_radians();
                     let vel = Vec3::new(h.cos(), h.sin(), 0.0) * lerp(e.speed, x[1]);
                     let meet = Vec3::from(e.point) + Vec3::z() * lerp(e.altitude, x[3]);
                     let start = meet - vel * (e.meet_time + lerp(e.timing, x[2]));
