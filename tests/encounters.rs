@@ -267,6 +267,50 @@ fn keep_right_passes_150_random_encounters() {
     assert!(close > 120, "only {close} of 150 draws came within 5 m");
 }
 
+/// The failures of the encounter table need symmetry: near head-on swaps drawn from
+/// `montecarlo-encounters-head-on.toml` with every drawn width shrunk to `w` (heading
+/// jitter ±w deg, timing ±w s, altitude ±w m, speed 1 ± w m/s; agent 0's heading any).
+/// Measured over 100 draws (docs/encounters.md): the head-on rule deadlocks in 100 % at
+/// w = 1e-7 and in none at 1e-4; keep-right, detour and the paper's rule in none at
+/// either. Asserted on 20 draws (seed 1): head-on ≥ 18 at 1e-7 and 0 at 1e-4, the
+/// others 0 at both.
+#[test]
+fn near_exact_head_on_swaps_deadlock_the_head_on_rule_and_no_other() {
+    use skyform::montecarlo::{checked_draw, fly, spec_for, Drawer};
+    let text =
+        std::fs::read_to_string(scenario_path("montecarlo-encounters-head-on.toml")).unwrap();
+    let pair = |lo: f64, hi: f64| toml::Value::Array(vec![lo.into(), hi.into()]);
+    for (w, head_on_at_least, head_on_at_most) in [(1e-7, 18, 20), (1e-4, 0, 0)] {
+        let sets = vec![
+            ("montecarlo.encounter.ring_jitter_deg".to_string(), pair(-w, w)),
+            ("montecarlo.encounter.timing".to_string(), pair(-w, w)),
+            ("montecarlo.encounter.altitude".to_string(), pair(-w, w)),
+            ("montecarlo.encounter.speed".to_string(), pair(1.0 - w, 1.0 + w)),
+        ];
+        let s = Scenario::from_toml_with(&text, &sets).unwrap();
+        let spec = spec_for(&s, None, None).unwrap();
+        for v in &s.variants {
+            let drawer = Drawer::new(&spec, &v.file);
+            let failed = (0..20)
+                .filter(|&i| {
+                    let (_, file) = checked_draw(&drawer, &v.name, spec.seed, i).unwrap();
+                    !fly(&file, &mut []).unwrap().passed()
+                })
+                .count();
+            let (lo, hi) = match v.name.as_str() {
+                "head-on" => (head_on_at_least, head_on_at_most),
+                "cbf" => continue,
+                _ => (0, 0),
+            };
+            assert!(
+                (lo..=hi).contains(&failed),
+                "w = {w}: {} failed {failed} of 20, expected {lo}..={hi}",
+                v.name
+            );
+        }
+    }
+}
+
 #[test]
 fn keep_right_fades_its_obstacle_slide_behind_a_sphere_so_the_plan_does_not_chatter() {
     // swarm-1000's agent 495 alone: its reference runs through a sphere's centre (1 m

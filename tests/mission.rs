@@ -112,7 +112,6 @@ fn an_infeasible_mission_is_refused_naming_the_segment_the_need_and_the_limit() 
 #[test]
 fn bad_missions_exit_2_naming_the_field_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let three = "points = [[0.0, 0.0, 5.0], [0.0, 20.0, 5.0], [10.0, 30.0, 6.0]]";
     for (toml, field) in [
         // a waypoint list of one point
         (

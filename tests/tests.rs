@@ -26,6 +26,7 @@ mod paper43;
 mod reliability;
 mod rigid;
 mod rotorpy_live;
+mod se3_integral;
 mod sensing;
 mod serve;
 mod swarm;

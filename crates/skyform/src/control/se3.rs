@@ -3,7 +3,9 @@
 //! `controllers/quadrotor_control.py:124-162`), the baseline that RotorPy, crazyflow and
 //! PX4 users know.
 //!
-//! Position (`controller.position.kind = "se3"`): F_des/m = −K_p e_x − K_d e_v + ẍ_d + g e3.
+//! Position (`controller.position.kind = "se3"`): F_des/m = −K_p e_x − K_d e_v + ẍ_d + g e3,
+//! and optionally (ours, not RotorPy's) − K_i∘∫e_x with the integral held within
+//! |K_i∘∫e_x| ≤ `i_limit` per axis (docs/model.md §10.4).
 //! Attitude (`controller.attitude.kind = "se3"`): R_d from b3d = F_des/‖F_des‖ and the
 //! heading c1d = [cos ψ_d, sin ψ_d, 0], e_R = ½ vee(R_dᵀR − RᵀR_d), e_ω = ω − [0, 0, ψ̇_d],
 //! u1 = F_des·(R e3), u2 = J(−kp_att e_R − kd_att e_ω) + ω × Jω. RotorPy's simplifications
@@ -14,7 +16,7 @@
 //! τ = W⁻¹(ω̇_d − Ẇ Ȧ) with ω̇_d = −kp_att e_R − kd_att e_ω, so the body torque is exactly
 //! RotorPy's u2 (J cancels).
 
-use super::{PositionControl, Surface};
+use super::{LawState, PositionControl, Surface};
 use crate::math::Vec3;
 use crate::plant::rigid::{euler_to_body, euler_to_body_rate};
 use crate::plant::{Kinematics, NominalModel};
@@ -30,14 +32,50 @@ pub struct Se3Position {
     pub kp: [f64; 3],
     /// K_d per axis (s⁻¹). RotorPy: [4, 4, 9].
     pub kd: [f64; 3],
+    /// K_i per axis (s⁻³), ours: integral action on the position error. Default 0 (none,
+    /// RotorPy's law; the law then has no state).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub ki: [f64; 3],
+    /// Limit of the integral term |K_i∘∫e| per axis (m/s²): the integral stops growing
+    /// there (clamping anti-windup). Default 2.
+    #[serde(skip_serializing_if = "is_default_limit")]
+    pub i_limit: f64,
 }
+
+fn is_zero(k: &[f64; 3]) -> bool {
+    k.iter().all(|x| *x == 0.0)
+}
+
+fn is_default_limit(l: &f64) -> bool {
+    *l == DEFAULT_I_LIMIT
+}
+
+const DEFAULT_I_LIMIT: f64 = 2.0;
 
 impl Default for Se3Position {
     fn default() -> Self {
         Self {
             kp: [6.5, 6.5, 15.0],
             kd: [4.0, 4.0, 9.0],
+            ki: [0.0; 3],
+            i_limit: DEFAULT_I_LIMIT,
         }
+    }
+}
+
+impl Se3Position {
+    /// The integral's rate over one step: İ = e, except where |K_i I| would pass
+    /// `i_limit`, where the integral is held at the limit.
+    fn integrate(&self, e: &Vec3, st: &mut LawState<'_>) -> Vec3 {
+        let mut term = Vec3::zeros();
+        for i in 0..3 {
+            let ki = self.ki[i];
+            let next = st.z[i] + e[i] * st.dt;
+            let cap = self.i_limit / ki;
+            st.reach(i, next.clamp(-cap, cap));
+            term[i] = ki * st.z[i];
+        }
+        term
     }
 }
 
@@ -73,6 +111,31 @@ impl PositionControl for Se3Position {
     /// slowest axis.
     fn settling_bound(&self) -> f64 {
         8.0 / self.kd.iter().fold(f64::INFINITY, |m, k| m.min(*k))
+    }
+
+    /// The integral ∫e per axis when `ki` is set; none otherwise.
+    fn states(&self) -> usize {
+        if is_zero(&self.ki) {
+            0
+        } else {
+            3
+        }
+    }
+
+    fn control_with(
+        &self,
+        model: &NominalModel,
+        s: &Surface,
+        k: &Kinematics,
+        d: &RefPoint,
+        f_hat: &Vec3,
+        st: &mut LawState<'_>,
+    ) -> Vec3 {
+        let u = self.control(model, s, k, d, f_hat);
+        if st.z.is_empty() {
+            return u;
+        }
+        u - self.integrate(&s.e, st)
     }
 }
 

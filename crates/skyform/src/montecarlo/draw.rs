@@ -192,8 +192,9 @@ impl Drawer {
                 let mut v = Vec::with_capacity(6 * self.agents);
                 let first = u.encounter.first().map_or(0.0, |x| lerp(e.heading_deg, x[0]));
                 for (k, x) in u.encounter.iter().enumerate() {
-                    let h = match e.relative_heading_deg {
-                        Some(r) if k > 0 => first + lerp(r, x[0]),
+                    let ring = 360.0 * k as f64 / self.agents as f64;
+                    let h = match e.ring_jitter_deg {
+                        Some(r) if k > 0 => first + ring + lerp(r, x[0]),
                         _ => lerp(e.heading_deg, x[0]),
                     }
                     .to_radians();

@@ -66,11 +66,12 @@ pub struct EncounterDraw {
     pub meet_time: f64,
     /// Heading of travel in the horizontal plane, from +x (deg). Default [0, 360].
     pub heading_deg: [f64; 2],
-    /// With it, agent k ≥ 1 flies agent 0's heading plus an angle drawn here (deg), in
-    /// place of its own `heading_deg` draw: [165, 195] makes every sample a near head-on
-    /// meeting. Default none (every heading independent).
+    /// With it, the N headings are spread evenly: agent k ≥ 1 flies agent 0's heading plus
+    /// 360°·k/N plus an angle drawn here (deg), in place of its own `heading_deg` draw —
+    /// a jittered antipodal swap ([-15, 15] with two agents: near head-on meetings).
+    /// Default none (every heading independent).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub relative_heading_deg: Option<[f64; 2]>,
+    pub ring_jitter_deg: Option<[f64; 2]>,
     /// Speed (m/s). Default [0.5, 2].
     pub speed: [f64; 2],
     /// Timing offset (s). Default [-3, 3].
@@ -85,7 +86,7 @@ impl Default for EncounterDraw {
             point: [0.0, 0.0, 10.0],
             meet_time: 20.0,
             heading_deg: [0.0, 360.0],
-            relative_heading_deg: None,
+            ring_jitter_deg: None,
             speed: [0.5, 2.0],
             timing: [-3.0, 3.0],
             altitude: [-1.0, 1.0],
@@ -272,8 +273,8 @@ impl MonteCarloFile {
                 None,
                 " deg",
             );
-            if let Some(r) = e.relative_heading_deg {
-                range(&mut out, "encounter.relative_heading_deg", r, None, " deg");
+            if let Some(r) = e.ring_jitter_deg {
+                range(&mut out, "encounter.ring_jitter_deg", r, None, " deg");
             }
             range(
                 &mut out,

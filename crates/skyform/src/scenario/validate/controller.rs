@@ -117,7 +117,9 @@ pub(super) fn check_controller(c: &mut Checker, f: &ScenarioFile) {
             for k in 0..3 {
                 c.positive(&format!("controller.position.kp[{k}]"), p.kp[k], "1/s^2");
                 c.positive(&format!("controller.position.kd[{k}]"), p.kd[k], "1/s");
+                c.non_negative(&format!("controller.position.ki[{k}]"), p.ki[k], "1/s^3");
             }
+            c.positive("controller.position.i_limit", p.i_limit, "m/s^2");
         }
     }
     match &k.attitude {
