@@ -271,9 +271,9 @@ fn keep_right_passes_150_random_encounters() {
 /// `montecarlo-encounters-head-on.toml` with every drawn width shrunk to `w` (heading
 /// jitter ±w deg, timing ±w s, altitude ±w m, speed 1 ± w m/s; agent 0's heading any).
 /// Measured over 100 draws (docs/encounters.md): the head-on rule deadlocks in 100 % at
-/// w = 1e-7 and in none at 1e-4; keep-right, detour and the paper's rule in none at
-/// either. Asserted on 20 draws (seed 1): head-on ≥ 18 at 1e-7 and 0 at 1e-4, the
-/// others 0 at both.
+/// w = 1e-7, 32 % at 1e-6 and none from 1e-5; keep-right, detour, CBF and the paper's
+/// rule in none at any width. Asserted on 20 draws (seed 1): head-on ≥ 18 at 1e-7 and
+/// 0 at 1e-4, the others 0 at both.
 #[test]
 fn near_exact_head_on_swaps_deadlock_the_head_on_rule_and_no_other() {
     use skyform::montecarlo::{checked_draw, fly, spec_for, Drawer};
@@ -282,10 +282,16 @@ fn near_exact_head_on_swaps_deadlock_the_head_on_rule_and_no_other() {
     let pair = |lo: f64, hi: f64| toml::Value::Array(vec![lo.into(), hi.into()]);
     for (w, head_on_at_least, head_on_at_most) in [(1e-7, 18, 20), (1e-4, 0, 0)] {
         let sets = vec![
-            ("montecarlo.encounter.ring_jitter_deg".to_string(), pair(-w, w)),
+            (
+                "montecarlo.encounter.ring_jitter_deg".to_string(),
+                pair(-w, w),
+            ),
             ("montecarlo.encounter.timing".to_string(), pair(-w, w)),
             ("montecarlo.encounter.altitude".to_string(), pair(-w, w)),
-            ("montecarlo.encounter.speed".to_string(), pair(1.0 - w, 1.0 + w)),
+            (
+                "montecarlo.encounter.speed".to_string(),
+                pair(1.0 - w, 1.0 + w),
+            ),
         ];
         let s = Scenario::from_toml_with(&text, &sets).unwrap();
         let spec = spec_for(&s, None, None).unwrap();
@@ -299,7 +305,6 @@ fn near_exact_head_on_swaps_deadlock_the_head_on_rule_and_no_other() {
                 .count();
             let (lo, hi) = match v.name.as_str() {
                 "head-on" => (head_on_at_least, head_on_at_most),
-                "cbf" => continue,
                 _ => (0, 0),
             };
             assert!(

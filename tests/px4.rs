@@ -96,11 +96,16 @@ fn step_responses_on_each_preset_rise_as_the_loop_gains_predict() {
         ] {
             let (y, dt) = fly(&step_file(preset, axis, extra), axis);
             let (t_r, peak) = rise(&y, dt);
-            let what = format!("{preset} axis {axis}: rise {t_r} s, peak {peak} (model {expected:?})");
+            let what =
+                format!("{preset} axis {axis}: rise {t_r} s, peak {peak} (model {expected:?})");
             assert!((t_r / expected.0 - 1.0).abs() < 0.05, "{what}");
             assert!((peak - expected.1).abs() < 0.03, "{what}");
             // it arrives: within 1 cm at the end
-            assert!((y[y.len() - 1] - 1.0).abs() < 0.01, "{what}: ends at {}", y[y.len() - 1]);
+            assert!(
+                (y[y.len() - 1] - 1.0).abs() < 0.01,
+                "{what}: ends at {}",
+                y[y.len() - 1]
+            );
         }
     }
     // the linear model's own numbers, as the doc comment gives them
@@ -168,9 +173,21 @@ fn bad_px4_gains_exit_2_naming_the_field_and_write_nothing() {
     let base = step_file("px4-quadx", 0, "");
     for (extra, field, says) in [
         // PX4's name is MPC_XY_VEL_P_ACC
-        ("xy_vel_p = 1.0\n", "controller.position.xy_vel_p", "unknown field"),
-        ("z_vel_i_acc = -2.0\n", "controller.position.z_vel_i_acc", "-2"),
-        ("tiltmax_air = 95.0\n", "controller.position.tiltmax_air", "(0, 90)"),
+        (
+            "xy_vel_p = 1.0\n",
+            "controller.position.xy_vel_p",
+            "unknown field",
+        ),
+        (
+            "z_vel_i_acc = -2.0\n",
+            "controller.position.z_vel_i_acc",
+            "-2",
+        ),
+        (
+            "tiltmax_air = 95.0\n",
+            "controller.position.tiltmax_air",
+            "(0, 90)",
+        ),
         (
             "[controller.attitude]\nrate_p = [-0.15, 0.15, 0.2]\n",
             "controller.attitude.rate_p[0]",
@@ -188,13 +205,19 @@ fn bad_px4_gains_exit_2_naming_the_field_and_write_nothing() {
         let t = text(&o);
         assert_eq!(o.status.code(), Some(2), "{extra}: {t}");
         assert!(t.contains(field) && t.contains(says), "{extra}: {t}");
-        assert!(!d.path().join("o").exists(), "{extra}: something was written");
+        assert!(
+            !d.path().join("o").exists(),
+            "{extra}: something was written"
+        );
     }
     // the hummingbird hovers at 0.098 of its thrust: PX4's default floor 0.12 would lift it
     let (o, d) = run(&step_file("hummingbird", 2, ""));
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
-    assert!(t.contains("controller.position.thr_min") && t.contains("0.0978"), "{t}");
+    assert!(
+        t.contains("controller.position.thr_min") && t.contains("0.0978"),
+        "{t}"
+    );
     assert!(!d.path().join("o").exists());
     // the paper's vehicle has no rotor limits to normalise by
     let e = Scenario::from_toml(
@@ -202,5 +225,8 @@ fn bad_px4_gains_exit_2_naming_the_field_and_write_nothing() {
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("controller.attitude.kind") && e.contains("rotor-speed"), "{e}");
+    assert!(
+        e.contains("controller.attitude.kind") && e.contains("rotor-speed"),
+        "{e}"
+    );
 }

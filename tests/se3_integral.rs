@@ -32,14 +32,24 @@ fn the_integral_removes_a_constant_offset_and_its_limit_leaves_the_closed_form_r
     let d = 0.5;
     let kp = 6.5;
     let e = final_x(d, "");
-    assert!((e - d / kp).abs() < 1e-4, "without ki: {e} m, closed form {}", d / kp);
+    assert!(
+        (e - d / kp).abs() < 1e-4,
+        "without ki: {e} m, closed form {}",
+        d / kp
+    );
     let e = final_x(d, "ki = [2.0, 2.0, 2.0]\n");
     assert!(e.abs() < 1e-3, "with ki: {e} m");
     let e = final_x(d, "ki = [2.0, 2.0, 2.0]\ni_limit = 0.3\n");
     let rest = (d - 0.3) / kp;
-    assert!((e - rest).abs() < 1e-4, "clamped: {e} m, closed form {rest}");
+    assert!(
+        (e - rest).abs() < 1e-4,
+        "clamped: {e} m, closed form {rest}"
+    );
     // the default (ki = 0) writes no new keys into a scenario copy
     let s = Scenario::from_toml("[controller.position]\nkind = \"se3\"\n").unwrap();
     let text = toml::to_string(&s.variants[0].file.controller.position).unwrap();
-    assert!(!text.contains("ki") && !text.contains("i_limit"), "{text}");
+    assert!(
+        !text.contains("ki =") && !text.contains("i_limit"),
+        "{text}"
+    );
 }

@@ -204,6 +204,9 @@ mod tests {
         let x: Vec<f64> = points(&lines).map(|p| p[0]).collect();
         let lo = x.iter().cloned().fold(f64::MAX, f64::min);
         let hi = x.iter().cloned().fold(f64::MIN, f64::max);
-        assert!((lo + 10.0).abs() < 1e-12 && (hi - 10.0).abs() < 1e-12, "{lo} … {hi}");
+        assert!(
+            (lo + 10.0).abs() < 1e-12 && (hi - 10.0).abs() < 1e-12,
+            "{lo} … {hi}"
+        );
     }
 }

@@ -190,7 +190,10 @@ impl Drawer {
             // each agent: start = point + (0, 0, altitude) − velocity·(meet_time + timing)
             Some(e) => {
                 let mut v = Vec::with_capacity(6 * self.agents);
-                let first = u.encounter.first().map_or(0.0, |x| lerp(e.heading_deg, x[0]));
+                let first = u
+                    .encounter
+                    .first()
+                    .map_or(0.0, |x| lerp(e.heading_deg, x[0]));
                 for (k, x) in u.encounter.iter().enumerate() {
                     let ring = 360.0 * k as f64 / self.agents as f64;
                     let h = match e.ring_jitter_deg {

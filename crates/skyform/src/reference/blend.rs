@@ -33,10 +33,10 @@ impl OffsetPath {
             return (z, z, z);
         };
         let n = self.times.len().min(self.offsets.len());
-        if n < 2 || !(t > self.times[0]) {
+        if n < 2 || t.is_nan() || t <= self.times[0] {
             return (*first, z, z);
         }
-        if !(t < self.times[n - 1]) {
+        if t >= self.times[n - 1] {
             return (*last, z, z);
         }
         let k = (self.times.partition_point(|&tk| tk <= t) - 1).min(n - 2);

@@ -52,7 +52,7 @@ impl Spline {
     pub fn solve(points: &[[f64; 3]], times: &[f64], order: Order) -> Option<Spline> {
         let m = points.len().checked_sub(1).filter(|&m| m >= 1)?;
         let finite = points.iter().flatten().chain(times).all(|v| v.is_finite());
-        if !finite || times.len() != points.len() || times.windows(2).any(|w| !(w[1] > w[0])) {
+        if !finite || times.len() != points.len() || times.windows(2).any(|w| w[1] <= w[0]) {
             return None;
         }
         let r = order.r();
@@ -164,7 +164,8 @@ fn gauss(a: &mut [f64], b: &mut [[f64; 3]], n: usize) -> Option<Vec<[f64; 3]>> {
     for col in 0..n {
         let pivot =
             (col..n).max_by(|&i, &j| a[i * n + col].abs().total_cmp(&a[j * n + col].abs()))?;
-        if !(a[pivot * n + col].abs() > 1e-13 * scale) {
+        let p_abs = a[pivot * n + col].abs();
+        if p_abs.is_nan() || p_abs <= 1e-13 * scale {
             return None;
         }
         if pivot != col {
@@ -182,8 +183,9 @@ fn gauss(a: &mut [f64], b: &mut [[f64; 3]], n: usize) -> Option<Vec<[f64; 3]>> {
             for j in col..n {
                 a[i * n + j] -= f * a[col * n + j];
             }
-            for axis in 0..3 {
-                b[i][axis] -= f * b[col][axis];
+            let pivot_row = b[col];
+            for (v, c) in b[i].iter_mut().zip(pivot_row) {
+                *v -= f * c;
             }
         }
     }
@@ -242,10 +244,10 @@ mod tests {
             }
             // at each interior waypoint, the piece before's end values of derivatives
             // 1 … 2r−2 against the piece after's start values
-            for k in 1..POINTS.len() - 1 {
+            for (k, &t_k) in TIMES.iter().enumerate().take(POINTS.len() - 1).skip(1) {
                 for d in 1..=smooth {
                     let left = piece_end(&s, k - 1, d);
-                    let right = s.derivative(TIMES[k], d);
+                    let right = s.derivative(t_k, d);
                     let mag = left
                         .iter()
                         .chain(&right)
@@ -258,7 +260,7 @@ mod tests {
                 // and the next derivative jumps (the curve is not smoother than promised)
                 let (l, r) = (
                     piece_end(&s, k - 1, smooth + 1),
-                    s.derivative(TIMES[k], smooth + 1),
+                    s.derivative(t_k, smooth + 1),
                 );
                 assert!(
                     !close(l, r, 1e-6),

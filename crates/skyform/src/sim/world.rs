@@ -96,7 +96,10 @@ impl World {
             setup.controller.position.states(),
             setup.controller.attitude.states(),
         );
-        assert!(np + na <= MAX_LAW_STATES, "the laws' state counts are fixed");
+        assert!(
+            np + na <= MAX_LAW_STATES,
+            "the laws' state counts are fixed"
+        );
         let layout = Layout {
             filter: dp,
             plan: dp + 6,

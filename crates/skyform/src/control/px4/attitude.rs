@@ -10,8 +10,8 @@
 
 use super::rate::{self, RateGains};
 use super::Airframe;
-use crate::control::LawState;
 use crate::control::se3::Geometric;
+use crate::control::LawState;
 use crate::math::Vec3;
 use crate::plant::rigid::euler_to_body;
 use crate::plant::Kinematics;
@@ -111,11 +111,7 @@ impl Px4Attitude {
 
     /// AttitudeControl::update: the body-rate setpoint (rad/s) and the error 2 vec(q_e)
     /// for attitude q and desired attitude q_d.
-    pub fn rate_setpoint(
-        &self,
-        q: &UnitQuaternion<f64>,
-        qd: &UnitQuaternion<f64>,
-    ) -> (Vec3, Vec3) {
+    pub fn rate_setpoint(&self, q: &UnitQuaternion<f64>, qd: &UnitQuaternion<f64>) -> (Vec3, Vec3) {
         let e_z = q * Vec3::z();
         let e_z_d = qd * Vec3::z();
         let qd_red = match UnitQuaternion::rotation_between(&e_z, &e_z_d) {
@@ -126,7 +122,12 @@ impl Px4Attitude {
         dyaw.w = dyaw.w.clamp(-1.0, 1.0);
         dyaw.k = dyaw.k.clamp(-1.0, 1.0);
         let w = self.yaw_weight.clamp(0.0, 1.0);
-        let scaled = Quaternion::new((w * dyaw.w.acos()).cos(), 0.0, 0.0, (w * dyaw.k.asin()).sin());
+        let scaled = Quaternion::new(
+            (w * dyaw.w.acos()).cos(),
+            0.0,
+            0.0,
+            (w * dyaw.k.asin()).sin(),
+        );
         let qd = qd_red.into_inner() * scaled;
         let qe = canonical(q.inverse().into_inner() * qd);
         let e_q = qe.imag() * 2.0;

@@ -165,11 +165,7 @@ impl Px4Position {
     /// PositionControl::_positionControl: v_sp.
     pub fn velocity_setpoint(&self, k: &Kinematics, d: &RefPoint) -> Vec3 {
         let from_pos = self.pos_gain().component_mul(&(d.p - k.position));
-        let xy = constrain_xy(
-            [from_pos.x, from_pos.y],
-            [d.v.x, d.v.y],
-            self.xy_vel_max,
-        );
+        let xy = constrain_xy([from_pos.x, from_pos.y], [d.v.x, d.v.y], self.xy_vel_max);
         let z = (from_pos.z + d.v.z).clamp(-self.z_vel_max_dn, self.z_vel_max_up);
         Vec3::new(xy[0], xy[1], z)
     }
@@ -213,7 +209,9 @@ impl Px4Position {
         let xy_norm = thr.x.hypot(thr.y);
         let max2 = self.thr_max * self.thr_max;
         let allocated_xy = xy_norm.min(self.thr_xy_marg);
-        thr.z = thr.z.min((max2 - allocated_xy * allocated_xy).max(0.0).sqrt());
+        thr.z = thr
+            .z
+            .min((max2 - allocated_xy * allocated_xy).max(0.0).sqrt());
         let xy_left = max2 - thr.z * thr.z;
         let xy_max = if xy_left > 0.0 { xy_left.sqrt() } else { 0.0 };
         if xy_norm > xy_max {
@@ -326,7 +324,10 @@ mod tests {
         assert_eq!(constrain_xy([20.0, 0.0], [0.0, 5.0], 10.0), [10.0, 0.0]);
         // part of v1: |[6, 8 s]| = 10 → s = 1
         let v = constrain_xy([6.0, 0.0], [0.0, 16.0], 10.0);
-        assert!((v[0] - 6.0).abs() < 1e-12 && (v[1] - 8.0).abs() < 1e-12, "{v:?}");
+        assert!(
+            (v[0] - 6.0).abs() < 1e-12 && (v[1] - 8.0).abs() < 1e-12,
+            "{v:?}"
+        );
     }
 
     /// Anti-windup, by hand: a vehicle held at the origin (it cannot move) ordered to
@@ -351,11 +352,17 @@ mod tests {
         let i_eq = 0.3 * g / h - 1.8 * 9.5 / 2.0;
         for _ in 0..2000 {
             let mut z_dot = [0.0; STATES];
-            let out = p.step(&k, &d, g, h, &mut LawState {
-                z: &z,
-                z_dot: &mut z_dot,
-                dt,
-            });
+            let out = p.step(
+                &k,
+                &d,
+                g,
+                h,
+                &mut LawState {
+                    z: &z,
+                    z_dot: &mut z_dot,
+                    dt,
+                },
+            );
             assert!((out.thrust.norm() - 1.0).abs() < 1e-12, "{out:?}");
             for (zi, r) in z.iter_mut().zip(z_dot) {
                 *zi += r * dt;
@@ -364,7 +371,11 @@ mod tests {
             assert!(z[0] <= 0.0 && z[0] > i_eq, "{z:?}");
         }
         let expected = i_eq * (1.0 - (-0.4 * 2.0 / 1.8 * 2.0f64).exp());
-        assert!((z[0] - expected).abs() < 0.01 * expected.abs(), "{} vs {expected}", z[0]);
+        assert!(
+            (z[0] - expected).abs() < 0.01 * expected.abs(),
+            "{} vs {expected}",
+            z[0]
+        );
     }
 
     #[test]

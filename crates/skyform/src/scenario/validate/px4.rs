@@ -55,7 +55,11 @@ pub(super) fn check_position(c: &mut Checker, p: &Px4Position, v: &VehicleParams
         B::Closed(1.0),
         "",
     );
-    let top = if p.thr_max.is_finite() { p.thr_max } else { 1.0 };
+    let top = if p.thr_max.is_finite() {
+        p.thr_max
+    } else {
+        1.0
+    };
     c.range(
         &format!("{pre}.thr_min"),
         p.thr_min,

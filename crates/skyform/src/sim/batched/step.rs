@@ -10,8 +10,8 @@
 use super::neighbours;
 use super::plant::{ActLanes, LanePlant};
 use super::Batched;
-use crate::control::{extract, MAX_LAW_STATES};
 use crate::control::filter;
+use crate::control::{extract, MAX_LAW_STATES};
 use crate::math::lanes::{F, V3};
 use crate::math::Vec3;
 use crate::planner::field;
