@@ -1,6 +1,7 @@
 //! End-to-end checks of the paper's claims and of the command-line tool
 //! (one test binary, several modules: fewer link steps).
 
+mod aero;
 mod batched;
 mod cli;
 mod closed_form;

@@ -13,6 +13,7 @@
 //! random samples of a scenario, [`scenario`] parses and validates
 //! scenario files (from text: the crate does no I/O).
 
+pub mod aerodynamics;
 pub mod communication;
 pub mod control;
 pub mod disturbance;

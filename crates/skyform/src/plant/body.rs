@@ -10,6 +10,7 @@
 
 use super::allocation::Forward;
 use super::VehicleParams;
+use crate::aerodynamics::GroundEffect;
 use crate::math::{Real, Vec3, V3};
 
 /// State entries of the rigid body: `[P, Ṗ, q(w, x, y, z), ω, r(4)]`.
@@ -44,6 +45,7 @@ pub struct BodyDynamics {
     inertia: Vec3,
     time_constant: f64,
     rotors: Rotors,
+    ground: Option<GroundEffect>,
 }
 
 impl BodyDynamics {
@@ -56,7 +58,14 @@ impl BodyDynamics {
             inertia: Vec3::from(p.inertia),
             time_constant: p.rotors.time_constant,
             rotors,
+            ground: None,
         }
+    }
+
+    /// This body with the thrust gain `g` near the ground (docs/model.md §17.1): the
+    /// collective thrust is multiplied by it, the torques are not.
+    pub fn with_ground_effect(self, g: Option<GroundEffect>) -> Self {
+        Self { ground: g, ..self }
     }
 
     /// Collective thrust and body torque from the rotors' acting state `r` (the mixer).
@@ -96,6 +105,10 @@ impl BodyDynamics {
             *cmd
         };
         let (thrust, tau_b) = self.wrench(&r);
+        let thrust = match &self.ground {
+            Some(g) => thrust * g.gain(x[2]),
+            None => thrust,
+        };
         // R(q)e₃ with q normalised as `UnitQuaternion::from_quaternion`: coordinates
         // (x, y, z, w), |q|² = (x² + z²) + (y² + w²), each divided by |q|
         let (qw, qv) = (x[6], V3::new(x[7], x[8], x[9]));

@@ -185,10 +185,22 @@ impl VehicleParams {
 
     /// The plant these parameters describe.
     pub fn plant(&self) -> std::sync::Arc<dyn Plant> {
+        self.plant_with(None)
+    }
+
+    /// The plant these parameters describe, its thrust multiplied by the ground-effect
+    /// gain `g` (docs/model.md §17.1) when given.
+    pub fn plant_with(
+        &self,
+        g: Option<crate::aerodynamics::GroundEffect>,
+    ) -> std::sync::Arc<dyn Plant> {
+        use std::sync::Arc;
         match self.model {
-            PlantModel::Paper => std::sync::Arc::new(PaperQuadrotor::new(*self)),
-            PlantModel::RigidBody => std::sync::Arc::new(RigidQuadrotor::new(*self)),
-            PlantModel::RotorSpeed => std::sync::Arc::new(RotorSpeedQuadrotor::new(*self)),
+            PlantModel::Paper => Arc::new(PaperQuadrotor::new(*self).with_ground_effect(g)),
+            PlantModel::RigidBody => Arc::new(RigidQuadrotor::new(*self).with_ground_effect(g)),
+            PlantModel::RotorSpeed => {
+                Arc::new(RotorSpeedQuadrotor::new(*self).with_ground_effect(g))
+            }
         }
     }
 

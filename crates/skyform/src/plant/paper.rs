@@ -2,6 +2,7 @@
 //! z force; the attitude loop is a double integrator Ä = τ.
 
 use super::{thrust_direction_of, Actuation, Kinematics, NominalModel, Plant, VehicleParams};
+use crate::aerodynamics::GroundEffect;
 use crate::math::{Real, Vec3, V3};
 
 /// The quadrotor of the paper. State layout: `[P(3), Ṗ(3), A(3), Ȧ(3)]`.
@@ -11,6 +12,8 @@ pub struct PaperQuadrotor {
     pub params: VehicleParams,
     /// What the controller is told ([`VehicleParams::nominal`]).
     pub known: NominalModel,
+    /// The thrust gain near the ground (docs/model.md §17.1); `None`: none.
+    pub ground_effect: Option<GroundEffect>,
 }
 
 impl PaperQuadrotor {
@@ -20,6 +23,23 @@ impl PaperQuadrotor {
         Self {
             params: params.actual(),
             known: params.nominal(),
+            ground_effect: None,
+        }
+    }
+
+    /// This plant with the thrust gain `g` near the ground.
+    pub fn with_ground_effect(self, g: Option<GroundEffect>) -> Self {
+        Self {
+            ground_effect: g,
+            ..self
+        }
+    }
+
+    /// The flown plant's constants.
+    pub fn dynamics(&self) -> PaperDynamics {
+        PaperDynamics {
+            ground: self.ground_effect,
+            ..PaperDynamics::new(&self.params)
         }
     }
 }
@@ -54,7 +74,7 @@ impl Plant for PaperQuadrotor {
     }
 
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]) {
-        PaperDynamics::new(&self.params).derivative(
+        self.dynamics().derivative(
             x,
             u.thrust,
             &u.tau.into(),
@@ -81,6 +101,8 @@ pub struct PaperDynamics {
     pub g: Vec3,
     /// K = k/m.
     pub k: Vec3,
+    /// The thrust gain near the ground (docs/model.md §17.1); `None`: none.
+    pub ground: Option<GroundEffect>,
 }
 
 impl PaperDynamics {
@@ -90,6 +112,7 @@ impl PaperDynamics {
             mass: p.mass,
             g: Vec3::new(0.0, 0.0, p.gravity),
             k: p.drag_per_mass(),
+            ground: None,
         }
     }
 
@@ -102,12 +125,17 @@ impl PaperDynamics {
             .plus(f)
     }
 
-    /// [Ṗ, P̈, Ȧ, τ] of the state `[P, Ṗ, A, Ȧ]` (eq 7, 9–10: Ä = τ).
+    /// [Ṗ, P̈, Ȧ, τ] of the state `[P, Ṗ, A, Ȧ]` (eq 7, 9–10: Ä = τ), the thrust times the
+    /// ground-effect gain at P_z when there is one (§17.1).
     #[inline(always)]
     pub fn derivative<R: Real>(&self, x: &[R], thrust: R, tau: &V3<R>, f: &V3<R>, dx: &mut [R]) {
         let x: &[R; 12] = x.try_into().expect("the paper plant has 12 states");
         let dx: &mut [R; 12] = dx.try_into().expect("the paper plant has 12 states");
         let vel = V3::at(x, 3);
+        let thrust = match &self.ground {
+            Some(g) => thrust * g.gain(x[2]),
+            None => thrust,
+        };
         let acc = self.acceleration(&vel, &V3::at(x, 6), thrust, f);
         vel.put(dx, 0);
         acc.put(dx, 3);
@@ -129,6 +157,23 @@ mod tests {
         let mut dx = [1.0; 12];
         q.derivative(&x, &u, &Vec3::zeros(), &mut dx);
         assert!(dx.iter().all(|d| d.abs() < 1e-12), "{dx:?}");
+    }
+
+    /// Near the ground the thrust m g / (T_IGE/T_OGE) hovers (docs/model.md §17.1).
+    #[test]
+    fn ground_effect_multiplies_the_thrust() {
+        let g = crate::aerodynamics::GroundEffect::new(0.0, 0.127, None);
+        let q = PaperQuadrotor::new(VehicleParams::default()).with_ground_effect(Some(g));
+        let mut x = [0.0; 12];
+        q.init(&Kinematics::at_rest(Vec3::new(0.0, 0.0, 0.3)), &mut x);
+        let gain = 1.0 / (1.0 - (0.127f64 / 1.2).powi(2));
+        let u = Actuation::new(1.1 * 9.81 / gain, Vec3::zeros());
+        let mut dx = [1.0; 12];
+        q.derivative(&x, &u, &Vec3::zeros(), &mut dx);
+        assert!(dx.iter().all(|d| d.abs() < 1e-14), "{dx:?}");
+        let u = Actuation::new(1.1 * 9.81, Vec3::zeros());
+        q.derivative(&x, &u, &Vec3::zeros(), &mut dx);
+        assert!((dx[5] - 9.81 * (gain - 1.0)).abs() < 1e-12, "{}", dx[5]);
     }
 
     #[test]

@@ -11,6 +11,7 @@
 //! the paper's controller does not model.
 
 use super::body::{BodyDynamics, Rotors};
+use crate::aerodynamics::GroundEffect;
 use super::{Actuation, Kinematics, NominalModel, Plant, VehicleParams};
 use crate::math::Vec3;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
@@ -89,6 +90,8 @@ pub struct RigidQuadrotor {
     pub known: NominalModel,
     /// The inertia the rotor allocation assumes (the nominal J).
     pub known_inertia: Vec3,
+    /// The thrust gain near the ground (docs/model.md §17.1); `None`: none.
+    pub ground_effect: Option<GroundEffect>,
 }
 
 pub(super) fn v3(x: &[f64], i: usize) -> Vec3 {
@@ -158,6 +161,15 @@ impl RigidQuadrotor {
             params: params.actual(),
             known: params.nominal(),
             known_inertia: Vec3::from(params.inertia),
+            ground_effect: None,
+        }
+    }
+
+    /// This plant with the thrust gain `g` near the ground.
+    pub fn with_ground_effect(self, g: Option<GroundEffect>) -> Self {
+        Self {
+            ground_effect: g,
+            ..self
         }
     }
 
@@ -174,6 +186,7 @@ impl RigidQuadrotor {
                 yaw_coefficient: self.rotors().yaw_coefficient,
             },
         )
+        .with_ground_effect(self.ground_effect)
     }
 
     pub(super) fn attitude(x: &[f64]) -> UnitQuaternion<f64> {

@@ -10,6 +10,7 @@
 //! (`multirotor.py:234`, `quadrotor_control.py:159-162`).
 
 use super::body::{BodyDynamics, Rotors};
+use crate::aerodynamics::GroundEffect;
 use super::rigid::{body_kinematics, body_torque, RigidQuadrotor};
 use super::{Actuation, Kinematics, NominalModel, Plant, VehicleParams};
 use crate::math::Vec3;
@@ -68,6 +69,14 @@ impl RotorSpeedQuadrotor {
             known_inertia: Vec3::from(params.inertia),
             mixer,
             body,
+        }
+    }
+
+    /// This plant with the thrust gain `g` near the ground.
+    pub fn with_ground_effect(self, g: Option<GroundEffect>) -> Self {
+        Self {
+            body: self.body.with_ground_effect(g),
+            ..self
         }
     }
 

@@ -218,6 +218,9 @@ pub struct ScenarioFile {
     /// The world around the agents (the ground).
     #[serde(skip_serializing_if = "WorldFile::is_default")]
     pub world: WorldFile,
+    /// Ground effect and downwash (ours; none without the table).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub aerodynamics: Option<crate::aerodynamics::AerodynamicsFile>,
     /// Sensors (none by default: the controllers read the truth).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensors: Option<SensorsFile>,
@@ -261,6 +264,7 @@ impl Default for ScenarioFile {
             metrics: MetricsConfig::default(),
             collisions: CollisionsFile::default(),
             world: WorldFile::default(),
+            aerodynamics: None,
             sensors: None,
             estimation: None,
             output: output::OutputFile::default(),
@@ -745,7 +749,7 @@ impl ScenarioFile {
                 kind: self.simulation.integrator,
                 tolerance: self.simulation.tolerance,
             },
-            plant: self.vehicle.plant(),
+            plant: self.vehicle.plant_with(self.ground_effect()),
             controller,
             planner: self.planner.map(|p| Apf::new(p, self.obstacles.clone())),
             agents,
@@ -760,7 +764,33 @@ impl ScenarioFile {
                 obstacles: self.obstacles.clone(),
             }),
             sensing: self.sensing(),
+            downwash: self.downwash(),
         }
+    }
+
+    /// The rotor radius R of the aerodynamic models (m): `aerodynamics.rotor_radius`, else
+    /// `metrics.propeller_radius`.
+    pub fn rotor_radius(&self) -> f64 {
+        self.aerodynamics
+            .and_then(|a| a.rotor_radius)
+            .unwrap_or(self.metrics.propeller_radius)
+    }
+
+    /// The ground effect (docs/model.md §17.1) when `[aerodynamics.ground_effect]` is on
+    /// and there is a ground (`world.ground`).
+    pub fn ground_effect(&self) -> Option<crate::aerodynamics::GroundEffect> {
+        let g = self.aerodynamics?.ground_effect.filter(|g| g.enabled)?;
+        Some(crate::aerodynamics::GroundEffect::new(
+            self.world.ground?,
+            self.rotor_radius(),
+            g.min_height,
+        ))
+    }
+
+    /// The downwash model (docs/model.md §17.2) when `[aerodynamics.downwash]` is on.
+    pub fn downwash(&self) -> Option<crate::aerodynamics::Downwash> {
+        let d = self.aerodynamics?.downwash.filter(|d| d.enabled)?;
+        Some(crate::aerodynamics::Downwash::new(d, self.rotor_radius()))
     }
 
     /// The collision model the metrics report (`on_contact`, r_b); `None` with

@@ -25,6 +25,9 @@ pub(super) struct Held {
     pub(super) gamma: Option<Vec3>,
     /// Rates of the laws' own states ([`LawState`]), position law's first.
     pub(super) law_rates: [f64; MAX_LAW_STATES],
+    /// The downwash acceleration on the z axis over the step (docs/model.md §17.2),
+    /// from the positions at its start; `None` without downwash.
+    pub(super) wake: Option<f64>,
 }
 
 impl Default for Held {
@@ -36,6 +39,7 @@ impl Default for Held {
             mode: VfMode::default(),
             gamma: None,
             law_rates: [0.0; MAX_LAW_STATES],
+            wake: None,
         }
     }
 }
@@ -320,6 +324,7 @@ pub(super) fn evaluate_agent(
             _ => None,
         },
         law_rates,
+        wake: None,
     };
     *out = Sample {
         agent: i,
@@ -364,7 +369,10 @@ pub(super) fn advance_agent(
         .integrator
         .advance(x, t, setup.dt, scratch, |ts, x, dx| {
             let kin = plant.kinematics(&x[..l.filter]);
-            let f = agent.disturbance.eval(ts, &kin);
+            let mut f = agent.disturbance.eval(ts, &kin);
+            if let Some(a) = held.wake {
+                f.z += a;
+            }
             plant.derivative(&x[..l.filter], &held.act, &f, &mut dx[..l.filter]);
             let xf = v3(x, l.filter);
             let vf = v3(x, l.filter + 3);

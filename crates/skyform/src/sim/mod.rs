@@ -203,6 +203,9 @@ pub struct WorldSetup {
     /// Sensors and state estimation (`None`: the controllers read the truth and no
     /// sensor is sampled).
     pub sensing: Option<crate::estimation::SensingSetup>,
+    /// The wake of each vehicle acting on those below it (ours, docs/model.md §17.2);
+    /// `None`: no downwash.
+    pub downwash: Option<crate::aerodynamics::Downwash>,
 }
 
 /// Why a run stopped early.

@@ -52,6 +52,9 @@ pub struct World {
     sensed: Vec<Sensed>,
     /// The estimated kinematics the controllers read at the last evaluation.
     estimates: Vec<Kinematics>,
+    /// The flown positions at the start of the step and the downwash acceleration they
+    /// give each agent (with downwash).
+    wake: (Vec<Vec3>, Vec<f64>),
 }
 
 /// One agent's slice of the world during [`World::evaluate`].
@@ -168,6 +171,7 @@ impl World {
             flown: Vec::new(),
             contacts: setup.collisions.clone().map(|c| Detector::new(c, n)),
             bodies: (Vec::new(), Vec::new()),
+            wake: (Vec::new(), Vec::new()),
             state,
             setup,
         }
@@ -386,8 +390,26 @@ impl World {
             }
         }
         self.evaluate_all()?;
+        self.downwash();
         self.detect();
         Ok(())
+    }
+
+    /// The downwash over the coming step (docs/model.md §17.2): from the flown positions
+    /// at its start, held over the step as part of each agent's F (and its sample's).
+    fn downwash(&mut self) {
+        let Some(d) = &self.setup.downwash else {
+            return;
+        };
+        let crashed = self.contacts.as_ref().map_or(&[][..], Detector::crashed);
+        let (p, a) = &mut self.wake;
+        p.clear();
+        p.extend(self.samples.iter().map(|s| s.kin.position));
+        d.field(p, crashed, self.setup.parallel, a);
+        for ((h, s), a) in self.held.iter_mut().zip(&mut self.samples).zip(a.iter()) {
+            h.wake = Some(*a);
+            s.disturbance.z += a;
+        }
     }
 
     /// Samples every agent's sensors and advances its estimator to the current step.

@@ -1,6 +1,7 @@
 //! Range and consistency checks of a deserialized scenario. Every message names the
 //! field path, the value and the allowed range.
 
+mod aero;
 mod controller;
 mod mission;
 mod px4;
@@ -506,6 +507,7 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
         }
     }
     world::check_world(&mut c, f);
+    aero::check_aerodynamics(&mut c, f);
     c.errors.extend(super::output::check(f));
     c.errors
 }

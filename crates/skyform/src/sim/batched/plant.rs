@@ -80,7 +80,7 @@ impl LanePlant {
     /// The lane-wise form of `plant`, or why there is none.
     pub fn new(plant: &dyn Plant) -> Result<Self, &'static str> {
         if let Some(p) = plant.as_paper() {
-            Ok(Self::Paper(PaperDynamics::new(&p.params)))
+            Ok(Self::Paper(p.dynamics()))
         } else if let Some(b) = plant.body() {
             Ok(Self::Rigid(RigidPlant::new(b)))
         } else {

@@ -272,6 +272,7 @@ pub(super) fn evaluate_block<const W: usize>(
             mode,
             gamma: None,
             law_rates: [0.0; MAX_LAW_STATES],
+            wake: None,
         };
         for (j, d) in b.drive[lane * cx.nodes.max(1)..]
             .iter_mut()
@@ -320,6 +321,8 @@ struct HeldLanes<'a, const W: usize> {
     disturbed: bool,
     /// some lane's disturbance depends on the state (quadratic drag), not on t alone
     disturbance_reads_state: bool,
+    /// the held downwash accelerations (docs/model.md §17.2), 0 in a lane without one
+    wake: Option<F<W>>,
 }
 
 /// The derivative of one block's state (`agent::advance_agent`'s closure, lane-wise).
@@ -353,6 +356,9 @@ fn derivative<const W: usize>(
                 fe.set_lane(lane, &d.eval(ts, &k));
             }
         }
+    }
+    if let Some(w) = &h.wake {
+        fe.z = fe.z + *w;
     }
     kn.plant.derivative(xp, &h.act, &fe, dxp);
     let xf = V3::at(xc, 0);
@@ -412,6 +418,10 @@ pub(super) fn advance_block<const W: usize>(
         external_gamma: held.iter().any(|h| h.gamma.is_some()),
         disturbed: (0..W).any(|a| !setup.agents[first + a].disturbance.is_none()),
         disturbance_reads_state: (0..W).any(|a| setup.agents[first + a].disturbance.reads_state()),
+        wake: held
+            .iter()
+            .any(|h| h.wake.is_some())
+            .then(|| F(std::array::from_fn(|k| held[k].wake.unwrap_or(0.0)))),
     };
     for (lane, hl) in held.iter().enumerate() {
         h.cmd.set_lane(lane, &hl.attitude_cmd);
