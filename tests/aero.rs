@@ -56,18 +56,23 @@ fn hover_near_the_ground_needs_the_thrust_over_the_cheeseman_bennett_gain() {
              [controller.attitude]\nkind = \"skyform\"\n"
         );
         let off = file(&format!("{LOW_HOVER}{extra}"));
-        let on = file(&format!(
-            "{LOW_HOVER}{extra}[aerodynamics.ground_effect]\n"
-        ));
+        let on = file(&format!("{LOW_HOVER}{extra}[aerodynamics.ground_effect]\n"));
         let g = on.ground_effect().expect("on");
         let weight = on.vehicle.mass * on.vehicle.gravity;
         let (w_off, w_on) = (flown(&off), flown(&on));
         let (s_off, s_on) = (w_off.samples()[0], w_on.samples()[0]);
-        assert!(s_on.kin.velocity.norm() < 1e-8, "{name}: {:?}", s_on.kin.velocity);
+        assert!(
+            s_on.kin.velocity.norm() < 1e-8,
+            "{name}: {:?}",
+            s_on.kin.velocity
+        );
         let h = s_on.kin.position.z;
         let gain = 1.0 / (1.0 - (0.127 / (4.0 * h)).powi(2));
         assert!((g.gain(h) - gain).abs() < 1e-15);
-        assert!(gain > 1.011 && gain < 1.012, "{name}: gain {gain} at h = {h}");
+        assert!(
+            gain > 1.011 && gain < 1.012,
+            "{name}: gain {gain} at h = {h}"
+        );
         assert!(
             ((s_off.thrust - weight) / weight).abs() < 1e-8,
             "{name}: {} vs {weight}",
@@ -134,13 +139,19 @@ fn the_wake_field_is_the_same_on_any_thread_count_and_in_lanes() {
     // the wake acted on the bottom layer: about 2.81 (1 + 1/4 + … + 1/49) m/s²
     let f = file(base);
     let w = flown(&f);
-    assert!(w.samples()[0].disturbance.z < -1.0, "{}", w.samples()[0].disturbance.z);
+    assert!(
+        w.samples()[0].disturbance.z < -1.0,
+        "{}",
+        w.samples()[0].disturbance.z
+    );
 }
 
 /// A table switched off is the file without it, bit for bit.
 #[test]
 fn switched_off_the_tables_change_nothing() {
-    let plain = file(&format!("{LOW_HOVER}[formation]\noffsets = [[0.0, 0.0, 1.0]]\n"));
+    let plain = file(&format!(
+        "{LOW_HOVER}[formation]\noffsets = [[0.0, 0.0, 1.0]]\n"
+    ));
     let off = file(&format!(
         "{LOW_HOVER}[formation]\noffsets = [[0.0, 0.0, 1.0]]\n\
          [aerodynamics.downwash]\nenabled = false\n[aerodynamics.ground_effect]\nenabled = false\n"

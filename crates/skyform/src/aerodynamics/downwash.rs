@@ -209,7 +209,11 @@ mod tests {
         let mut p: Vec<Vec3> = (0..300)
             .map(|k| {
                 let k = k as f64;
-                Vec3::new((k * 0.37).sin() * 8.0, (k * 0.11).cos() * 8.0, (k * 0.05) % 4.0)
+                Vec3::new(
+                    (k * 0.37).sin() * 8.0,
+                    (k * 0.11).cos() * 8.0,
+                    (k * 0.05) % 4.0,
+                )
             })
             .collect();
         p[7] = Vec3::repeat(f64::NAN);

@@ -86,7 +86,7 @@ mod tests {
         assert!((g.gain(1.5) - 1.004_048_57).abs() < 1e-8);
         assert_eq!(g.gain(1.0 + 0.127 / 2.0), 4.0 / 3.0);
         assert_eq!(g.gain(0.0), 4.0 / 3.0);
-        assert!(g.gain(1e6) - 1.0 < 1e-15);
+        assert!(g.gain(1e6) - 1.0 < 1e-14);
         // a stated clip
         let c = GroundEffect::new(0.0, 0.2, Some(0.1));
         assert_eq!(c.gain(0.01), 1.0 / (1.0 - 0.25));

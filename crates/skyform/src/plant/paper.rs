@@ -74,13 +74,8 @@ impl Plant for PaperQuadrotor {
     }
 
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]) {
-        self.dynamics().derivative(
-            x,
-            u.thrust,
-            &u.tau.into(),
-            &(*f_ext).into(),
-            dx,
-        );
+        self.dynamics()
+            .derivative(x, u.thrust, &u.tau.into(), &(*f_ext).into(), dx);
     }
 
     fn nominal(&self) -> NominalModel {

@@ -11,8 +11,8 @@
 //! the paper's controller does not model.
 
 use super::body::{BodyDynamics, Rotors};
-use crate::aerodynamics::GroundEffect;
 use super::{Actuation, Kinematics, NominalModel, Plant, VehicleParams};
+use crate::aerodynamics::GroundEffect;
 use crate::math::Vec3;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 use serde::{Deserialize, Serialize};

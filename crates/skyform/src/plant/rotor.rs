@@ -10,9 +10,9 @@
 //! (`multirotor.py:234`, `quadrotor_control.py:159-162`).
 
 use super::body::{BodyDynamics, Rotors};
-use crate::aerodynamics::GroundEffect;
 use super::rigid::{body_kinematics, body_torque, RigidQuadrotor};
 use super::{Actuation, Kinematics, NominalModel, Plant, VehicleParams};
+use crate::aerodynamics::GroundEffect;
 use crate::math::Vec3;
 use crate::plant::allocation::{AllocationMode, Mixer};
 
