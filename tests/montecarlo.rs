@@ -618,3 +618,67 @@ fn plot_redraws_the_certificate_figure_from_the_folder() {
         assert!(a == b, "{f} differs when redrawn by skyform plot");
     }
 }
+
+/// `[[montecarlo.draws]]`: a drawn field gets its own column, in range; every other
+/// column keeps its values (the entries' uniforms come last in each stream); a worst
+/// sample with the draws written in replays to its row; and a bad entry exits 2.
+#[test]
+fn drawn_fields_get_columns_keep_the_other_draws_and_replay() {
+    let drawn = SCENARIO.replace(
+        "[[variants]]\nname = \"robust\"",
+        "[[disturbance]]\nkind = \"constant\"\naxis = \"z\"\nvalue = 0.5\n\
+         [[montecarlo.draws]]\npath = \"reference.radius\"\nrange = [0.5, 2.0]\n\
+         [[montecarlo.draws]]\npath = \"disturbance[0].value\"\nscale = [0.5, 2.0]\n\
+         [[variants]]\nname = \"robust\"",
+    );
+    let plain = SCENARIO.replace(
+        "[[variants]]\nname = \"robust\"",
+        "[[disturbance]]\nkind = \"constant\"\naxis = \"z\"\nvalue = 0.5\n\
+         [[variants]]\nname = \"robust\"",
+    );
+    let out_of = |body: &str| {
+        let (dir, sc) = setup(body);
+        let out = dir.path().join("o");
+        run_ok(
+            &["montecarlo", &sc, "--samples", "8", "--out", out.to_str().unwrap()],
+            dir.path(),
+        );
+        rows(&out.join("robust/samples.csv"))
+    };
+    let (with, without) = (out_of(&drawn), out_of(&plain));
+    for (a, b) in with.iter().zip(&without) {
+        for col in ["e0", "initial.position[0]", "initial.velocity[2]", "vehicle.mismatch.mass"] {
+            assert_eq!(a[col], b[col], "{col} moved");
+        }
+        let r: f64 = a["reference.radius"].parse().unwrap();
+        let v: f64 = a["disturbance[0].value"].parse().unwrap();
+        assert!((0.5..=2.0).contains(&r), "{a:?}");
+        assert!((0.25..=1.0).contains(&v), "{a:?}");
+    }
+    // the draws vary from sample to sample
+    assert_ne!(with[0]["reference.radius"], with[1]["reference.radius"]);
+    assert!(replay_worst(&drawn, &["robust", "faithful"], 4) == 8);
+
+    for (entry, expect) in [
+        ("path = \"reference.raduis\"\nrange = [0.5, 2.0]", "no `raduis`"),
+        ("path = \"disturbance[2].value\"\nscale = [0.5, 2.0]", "past the end of an array of 1"),
+        ("path = \"reference.radius\"\nscale = [0.0, 2.0]", "0 < lo < hi"),
+        ("path = \"reference.radius\"\nhorizontal = [0.0, 2.0]", "three numbers"),
+        ("path = \"montecarlo.samples\"\nrange = [1.0, 2.0]", "[montecarlo] itself"),
+    ] {
+        let body = SCENARIO.replace(
+            "[[variants]]\nname = \"robust\"",
+            &format!(
+                "[[disturbance]]\nkind = \"constant\"\nvalue = 0.5\n\
+                 [[montecarlo.draws]]\n{entry}\n[[variants]]\nname = \"robust\""
+            ),
+        );
+        refuses(&[], &body, &["montecarlo.draws[0]", expect]);
+    }
+    // --set reaches an array element; a missing one is refused with the field
+    refuses(
+        &["--set", "disturbance[1].value=2.0"],
+        &plain,
+        &["disturbance[1].value", "past the end"],
+    );
+}

@@ -25,12 +25,14 @@ struct Uniforms {
     motor: f64,
     disturbance: f64,
     seed: u64,
-    /// per agent: heading, speed, timing, altitude (drawn after everything else)
+    /// per agent: heading, speed, timing, altitude (drawn after the above)
     encounter: Vec<[f64; 4]>,
+    /// per `[[montecarlo.draws]]` entry, two (drawn last)
+    paths: Vec<[f64; 2]>,
 }
 
 impl Uniforms {
-    fn new(seed: u64, sample: u64, agents: usize) -> Self {
+    fn new(seed: u64, sample: u64, agents: usize, paths: usize) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(sample);
         let mut u = || rng.random::<f64>();
@@ -47,8 +49,15 @@ impl Uniforms {
                 [u(), u(), u(), u()]
             })
             .collect();
+        let paths = (0..paths)
+            .map(|_| {
+                let mut u = || rng.random::<f64>();
+                [u(), u()]
+            })
+            .collect();
         Self {
             encounter,
+            paths,
             direction,
             radius,
             velocity,
@@ -89,6 +98,8 @@ pub struct Drawer {
     start: Vec3,
     columns: Vec<String>,
     agents: usize,
+    /// The variant as TOML, which `[[montecarlo.draws]]` read and write (when there are any).
+    root: Option<toml::Value>,
 }
 
 fn vec_columns(out: &mut Vec<String>, path: &str) {
@@ -136,8 +147,16 @@ impl Drawer {
                 columns.push(path.to_string());
             }
         }
+        let root = (!spec.draws.is_empty())
+            .then(|| toml::Value::try_from(base).expect("a scenario serialises to TOML"));
+        if let Some(r) = &root {
+            for d in &spec.draws {
+                columns.extend(d.columns(r));
+            }
+        }
         Self {
-            spec: *spec,
+            root,
+            spec: spec.clone(),
             start: base.reference.eval(0.0).p,
             base: base.clone(),
             columns,
@@ -170,6 +189,7 @@ impl Drawer {
             } else {
                 0
             },
+            self.spec.draws.len(),
         );
         let s = &self.spec;
         let b = &self.base;
@@ -237,6 +257,11 @@ impl Drawer {
         if s.gust_seed {
             values.push(u.seed as f64);
         }
+        if let Some(root) = &self.root {
+            for (d, x) in s.draws.iter().zip(&u.paths) {
+                values.extend(d.values(root, *x));
+            }
+        }
         Draw {
             sample,
             e0,
@@ -293,6 +318,17 @@ impl Drawer {
         }
         if s.gust_seed {
             f.seed = next() as u64;
+        }
+        if let Some(root) = &self.root {
+            // written into the variant as TOML and read back: the same file a scenario
+            // with these values would give (checked at load: every path exists)
+            let mut t = toml::Value::try_from(&f).expect("a scenario serialises to TOML");
+            for d in &s.draws {
+                let n = d.columns(root).len();
+                let values: Vec<f64> = (0..n).map(|_| next()).collect();
+                d.write(&mut t, &values).expect("the path was checked at load");
+            }
+            f = t.try_into().expect("drawn numbers keep the scenario's shape");
         }
         f
     }

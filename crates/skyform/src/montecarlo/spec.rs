@@ -2,6 +2,7 @@
 
 use crate::plant::PlantModel;
 use crate::scenario::ScenarioFile;
+use super::paths::PathDraw;
 use serde::{Deserialize, Serialize};
 
 /// Largest `samples`.
@@ -96,7 +97,7 @@ impl Default for EncounterDraw {
 
 /// What `skyform montecarlo` draws per sample (`[montecarlo]`). Every range is `[lo, hi]`
 /// with lo < hi, drawn uniformly; `None` draws nothing for that quantity.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MonteCarloFile {
     /// Number of samples. Default 100 (`--samples` wins).
@@ -129,6 +130,9 @@ pub struct MonteCarloFile {
     pub gust_seed: bool,
     /// Random encounters instead of random starts (see [`EncounterDraw`]).
     pub encounter: Option<EncounterDraw>,
+    /// Draws of any numeric scenario field (`[[montecarlo.draws]]`, [`PathDraw`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub draws: Vec<PathDraw>,
 }
 
 impl Default for MonteCarloFile {
@@ -149,6 +153,7 @@ impl Default for MonteCarloFile {
             disturbance_scale: None,
             gust_seed: false,
             encounter: None,
+            draws: Vec::new(),
         }
     }
 }
@@ -196,6 +201,23 @@ impl MonteCarloFile {
     /// scenario file).
     pub fn check(&self, f: &ScenarioFile) -> Vec<Problem> {
         let mut out = Vec::new();
+        if !self.draws.is_empty() {
+            match toml::Value::try_from(f) {
+                Ok(root) => {
+                    for (k, d) in self.draws.iter().enumerate() {
+                        if d.path.split(['.', '[']).next() == Some("montecarlo") {
+                            out.push((
+                                format!("montecarlo.draws[{k}].path"),
+                                format!("= \"{}\" draws into [montecarlo] itself; allowed any other field", d.path),
+                            ));
+                            continue;
+                        }
+                        out.extend(d.check(k, &root));
+                    }
+                }
+                Err(e) => out.push(("montecarlo.draws".into(), format!("cannot be checked: {e}"))),
+            }
+        }
         count(&mut out, "samples", self.samples, 1, MAX_SAMPLES);
         count(&mut out, "bins", self.bins, 1, MAX_BINS);
         count(&mut out, "worst", self.worst, 0, MAX_WORST);

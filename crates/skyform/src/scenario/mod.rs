@@ -13,6 +13,7 @@ mod governor;
 mod hints;
 mod locate;
 pub mod output;
+pub mod path;
 pub mod scene;
 mod validate;
 
@@ -560,6 +561,15 @@ fn set_path(
     path: &str,
     value: toml::Value,
 ) -> Result<Vec<Vec<String>>, String> {
+    if path::has_index(path) {
+        // an array element: everything up to it must exist (docs/scenarios.md, overrides)
+        let mut v = toml::Value::Table(std::mem::take(root));
+        let r = path::set(&mut v, path, value);
+        if let toml::Value::Table(t) = v {
+            *root = t;
+        }
+        return r.map(|()| Vec::new());
+    }
     let mut parts: Vec<&str> = path.split('.').collect();
     let last = parts
         .pop()
