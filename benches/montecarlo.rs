@@ -27,7 +27,7 @@ fn drawer(variant: &str) -> (Drawer, u64) {
         .iter()
         .find(|v| v.name == variant)
         .expect("variant of the certificate");
-    let spec = v.file.montecarlo.expect("[montecarlo] table");
+    let spec = v.file.montecarlo.clone().expect("[montecarlo] table");
     (Drawer::new(&spec, &v.file), spec.seed)
 }
 

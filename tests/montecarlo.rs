@@ -640,14 +640,26 @@ fn drawn_fields_get_columns_keep_the_other_draws_and_replay() {
         let (dir, sc) = setup(body);
         let out = dir.path().join("o");
         run_ok(
-            &["montecarlo", &sc, "--samples", "8", "--out", out.to_str().unwrap()],
+            &[
+                "montecarlo",
+                &sc,
+                "--samples",
+                "8",
+                "--out",
+                out.to_str().unwrap(),
+            ],
             dir.path(),
         );
         rows(&out.join("robust/samples.csv"))
     };
     let (with, without) = (out_of(&drawn), out_of(&plain));
     for (a, b) in with.iter().zip(&without) {
-        for col in ["e0", "initial.position[0]", "initial.velocity[2]", "vehicle.mismatch.mass"] {
+        for col in [
+            "e0",
+            "initial.position[0]",
+            "initial.velocity[2]",
+            "vehicle.mismatch.mass",
+        ] {
             assert_eq!(a[col], b[col], "{col} moved");
         }
         let r: f64 = a["reference.radius"].parse().unwrap();
@@ -660,11 +672,26 @@ fn drawn_fields_get_columns_keep_the_other_draws_and_replay() {
     assert!(replay_worst(&drawn, &["robust", "faithful"], 4) == 8);
 
     for (entry, expect) in [
-        ("path = \"reference.raduis\"\nrange = [0.5, 2.0]", "no `raduis`"),
-        ("path = \"disturbance[2].value\"\nscale = [0.5, 2.0]", "past the end of an array of 1"),
-        ("path = \"reference.radius\"\nscale = [0.0, 2.0]", "0 < lo < hi"),
-        ("path = \"reference.radius\"\nhorizontal = [0.0, 2.0]", "three numbers"),
-        ("path = \"montecarlo.samples\"\nrange = [1.0, 2.0]", "[montecarlo] itself"),
+        (
+            "path = \"reference.raduis\"\nrange = [0.5, 2.0]",
+            "no `raduis`",
+        ),
+        (
+            "path = \"disturbance[2].value\"\nscale = [0.5, 2.0]",
+            "past the end of an array of 1",
+        ),
+        (
+            "path = \"reference.radius\"\nscale = [0.0, 2.0]",
+            "0 < lo < hi",
+        ),
+        (
+            "path = \"reference.radius\"\nhorizontal = [0.0, 2.0]",
+            "three numbers",
+        ),
+        (
+            "path = \"montecarlo.samples\"\nrange = [1.0, 2.0]",
+            "[montecarlo] itself",
+        ),
     ] {
         let body = SCENARIO.replace(
             "[[variants]]\nname = \"robust\"",

@@ -326,9 +326,12 @@ impl Drawer {
             for d in &s.draws {
                 let n = d.columns(root).len();
                 let values: Vec<f64> = (0..n).map(|_| next()).collect();
-                d.write(&mut t, &values).expect("the path was checked at load");
+                d.write(&mut t, &values)
+                    .expect("the path was checked at load");
             }
-            f = t.try_into().expect("drawn numbers keep the scenario's shape");
+            f = t
+                .try_into()
+                .expect("drawn numbers keep the scenario's shape");
         }
         f
     }

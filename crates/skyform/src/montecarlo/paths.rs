@@ -90,7 +90,10 @@ impl PathDraw {
             };
             out.push((
                 format!("{at}.{name}"),
-                format!("= [{}, {}] is not a range; allowed [lo, hi] with {floor}", r[0], r[1]),
+                format!(
+                    "= [{}, {}] is not a range; allowed [lo, hi] with {floor}",
+                    r[0], r[1]
+                ),
             ));
         }
         let mut copy = root.clone();
@@ -210,7 +213,10 @@ mod tests {
         // one factor 1.25 on every element (the integer 10 read as 10.0)
         assert_eq!(s.values(&r, [0.5, 0.0]), [25.0, 25.0, 12.5]);
         let h = entry("disturbance[0].mean", "horizontal", [0.0, 10.0]);
-        assert_eq!(h.columns(&r), ["disturbance[0].mean[0]", "disturbance[0].mean[1]"]);
+        assert_eq!(
+            h.columns(&r),
+            ["disturbance[0].mean[0]", "disturbance[0].mean[1]"]
+        );
         let v = h.values(&r, [0.5, 0.25]);
         assert!(v[0].abs() < 1e-12 && (v[1] - 5.0).abs() < 1e-12, "{v:?}");
         h.write(&mut r, &v).unwrap();
@@ -226,16 +232,47 @@ mod tests {
     fn bad_entries_name_the_field_and_what_is_allowed() {
         let r = root();
         for (d, field, says) in [
-            (entry("reference.radius", "range", [2.0, 1.0]), "montecarlo.draws[0].range", "[2, 1]"),
-            (entry("reference.radius", "scale", [0.0, 1.0]), "montecarlo.draws[0].scale", "0 < lo"),
-            (entry("reference.raduis", "range", [0.0, 1.0]), "montecarlo.draws[0].path", "no `raduis`"),
-            (entry("disturbance[3].mean", "scale", [0.5, 1.0]), "montecarlo.draws[0].path", "past the end of an array of 1"),
-            (entry("disturbance[0].mean", "range", [0.0, 1.0]), "montecarlo.draws[0].path", "needs a number"),
-            (entry("reference.radius", "horizontal", [0.0, 1.0]), "montecarlo.draws[0].path", "three numbers"),
-            (entry("reference..radius", "range", [0.0, 1.0]), "montecarlo.draws[0].path", "empty key"),
+            (
+                entry("reference.radius", "range", [2.0, 1.0]),
+                "montecarlo.draws[0].range",
+                "[2, 1]",
+            ),
+            (
+                entry("reference.radius", "scale", [0.0, 1.0]),
+                "montecarlo.draws[0].scale",
+                "0 < lo",
+            ),
+            (
+                entry("reference.raduis", "range", [0.0, 1.0]),
+                "montecarlo.draws[0].path",
+                "no `raduis`",
+            ),
+            (
+                entry("disturbance[3].mean", "scale", [0.5, 1.0]),
+                "montecarlo.draws[0].path",
+                "past the end of an array of 1",
+            ),
+            (
+                entry("disturbance[0].mean", "range", [0.0, 1.0]),
+                "montecarlo.draws[0].path",
+                "needs a number",
+            ),
+            (
+                entry("reference.radius", "horizontal", [0.0, 1.0]),
+                "montecarlo.draws[0].path",
+                "three numbers",
+            ),
+            (
+                entry("reference..radius", "range", [0.0, 1.0]),
+                "montecarlo.draws[0].path",
+                "empty key",
+            ),
         ] {
             let e = d.check(0, &r);
-            assert!(e.iter().any(|(f, m)| f == field && m.contains(says)), "{d:?}: {e:?}");
+            assert!(
+                e.iter().any(|(f, m)| f == field && m.contains(says)),
+                "{d:?}: {e:?}"
+            );
         }
         let mut two = entry("reference.radius", "range", [0.0, 1.0]);
         two.scale = Some([0.5, 1.0]);

@@ -12,8 +12,8 @@ pub fn spec_for(
     seed: Option<u64>,
     samples: Option<u64>,
 ) -> Result<MonteCarloFile, Vec<String>> {
-    let first = scenario.variants[0].file.montecarlo;
-    let mut spec = first.unwrap_or_default();
+    let first = scenario.variants[0].file.montecarlo.clone();
+    let mut spec = first.clone().unwrap_or_default();
     if let Some(v) = scenario
         .variants
         .iter()

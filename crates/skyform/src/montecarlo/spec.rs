@@ -1,8 +1,8 @@
 //! The `[montecarlo]` table: what is drawn per sample, with its checks.
 
+use super::paths::PathDraw;
 use crate::plant::PlantModel;
 use crate::scenario::ScenarioFile;
-use super::paths::PathDraw;
 use serde::{Deserialize, Serialize};
 
 /// Largest `samples`.

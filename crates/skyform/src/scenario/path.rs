@@ -43,7 +43,10 @@ pub fn has_index(path: &str) -> bool {
 }
 
 /// The value at `path` in `root`, which must exist.
-pub fn lookup_mut<'v>(root: &'v mut toml::Value, path: &str) -> Result<&'v mut toml::Value, String> {
+pub fn lookup_mut<'v>(
+    root: &'v mut toml::Value,
+    path: &str,
+) -> Result<&'v mut toml::Value, String> {
     let mut v = root;
     for s in segments(path)? {
         v = step(v, s)?;
@@ -51,7 +54,7 @@ pub fn lookup_mut<'v>(root: &'v mut toml::Value, path: &str) -> Result<&'v mut t
     Ok(v)
 }
 
-fn step(v: &mut toml::Value, s: Segment<'_>) -> Result<&mut toml::Value, String> {
+fn step<'v>(v: &'v mut toml::Value, s: Segment<'_>) -> Result<&'v mut toml::Value, String> {
     match s {
         Segment::Key(k) => v
             .get_mut(k)
@@ -75,12 +78,12 @@ pub fn set(root: &mut toml::Value, path: &str, value: toml::Value) -> Result<(),
     };
     let mut v = root;
     for s in head {
-        v = match (*s, &mut *v) {
-            (Segment::Key(k), toml::Value::Table(t)) if !t.contains_key(k) => t
-                .entry(k.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new())),
-            (s, v) => step(v, s)?,
-        };
+        if let (Segment::Key(k), toml::Value::Table(t)) = (*s, &mut *v) {
+            if !t.contains_key(k) {
+                t.insert(k.to_string(), toml::Value::Table(toml::Table::new()));
+            }
+        }
+        v = step(v, *s)?;
     }
     match (*last, v) {
         (Segment::Key(k), toml::Value::Table(t)) => {
@@ -118,7 +121,12 @@ mod tests {
         }
         assert_eq!(
             segments("a.b[2][0]").unwrap(),
-            [Segment::Key("a"), Segment::Key("b"), Segment::Index(2), Segment::Index(0)]
+            [
+                Segment::Key("a"),
+                Segment::Key("b"),
+                Segment::Index(2),
+                Segment::Index(0)
+            ]
         );
     }
 }
