@@ -7,7 +7,7 @@
 //! Each entry takes two uniforms of the sample's stream, after every other draw, so adding
 //! an entry changes no other draw.
 
-use crate::scenario::path::lookup_mut;
+use crate::scenario::path::{lookup, lookup_mut};
 use serde::{Deserialize, Serialize};
 
 /// One `[[montecarlo.draws]]` entry: `path` and exactly one of `range`, `scale`,
@@ -96,8 +96,7 @@ impl PathDraw {
                 ),
             ));
         }
-        let mut copy = root.clone();
-        match lookup_mut(&mut copy, &self.path) {
+        match lookup(root, &self.path) {
             Err(e) => out.push((format!("{at}.path"), format!("= \"{}\" {e}", self.path))),
             Ok(v) => {
                 let n = numbers(v);
@@ -125,8 +124,7 @@ impl PathDraw {
 
     /// The columns this entry writes on `root`: the path, or one per element.
     pub fn columns(&self, root: &toml::Value) -> Vec<String> {
-        let mut copy = root.clone();
-        let n = lookup_mut(&mut copy, &self.path)
+        let n = lookup(root, &self.path)
             .ok()
             .and_then(|v| if v.is_array() { numbers(v) } else { None })
             .map_or(0, |x| x.len());
@@ -141,10 +139,9 @@ impl PathDraw {
 
     /// The drawn values for uniforms `u` on `root` (one per column).
     pub fn values(&self, root: &toml::Value, u: [f64; 2]) -> Vec<f64> {
-        let mut copy = root.clone();
-        let base = lookup_mut(&mut copy, &self.path)
+        let base = lookup(root, &self.path)
             .ok()
-            .and_then(|v| numbers(v))
+            .and_then(numbers)
             .unwrap_or_default();
         match self.how() {
             Ok(How::Range(r)) => vec![lerp(r, u[0])],

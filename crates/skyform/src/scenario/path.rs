@@ -43,6 +43,30 @@ pub fn has_index(path: &str) -> bool {
 }
 
 /// The value at `path` in `root`, which must exist.
+pub fn lookup<'v>(root: &'v toml::Value, path: &str) -> Result<&'v toml::Value, String> {
+    let mut v = root;
+    for s in segments(path)? {
+        v = match s {
+            Segment::Key(k) => v.get(k),
+            Segment::Index(i) => v.get(i),
+        }
+        .ok_or_else(|| missing(v, s))?;
+    }
+    Ok(v)
+}
+
+/// Why step `s` finds nothing in `v`.
+fn missing(v: &toml::Value, s: Segment<'_>) -> String {
+    match (s, v.as_array()) {
+        (Segment::Key(k), _) => format!("names no field of the scenario (no `{k}`)"),
+        (Segment::Index(i), Some(a)) => {
+            format!("index [{i}] is past the end of an array of {}", a.len())
+        }
+        (Segment::Index(i), None) => format!("index [{i}] of something that is not an array"),
+    }
+}
+
+/// The value at `path` in `root`, which must exist, to change it.
 pub fn lookup_mut<'v>(
     root: &'v mut toml::Value,
     path: &str,
@@ -55,18 +79,12 @@ pub fn lookup_mut<'v>(
 }
 
 fn step<'v>(v: &'v mut toml::Value, s: Segment<'_>) -> Result<&'v mut toml::Value, String> {
+    let why = missing(v, s);
     match s {
-        Segment::Key(k) => v
-            .get_mut(k)
-            .ok_or_else(|| format!("names no field of the scenario (no `{k}`)")),
-        Segment::Index(i) => {
-            let n = v.as_array().map(|a| a.len());
-            v.get_mut(i).ok_or_else(|| match n {
-                Some(n) => format!("index [{i}] is past the end of an array of {n}"),
-                None => format!("index [{i}] of something that is not an array"),
-            })
-        }
+        Segment::Key(k) => v.get_mut(k),
+        Segment::Index(i) => v.get_mut(i),
     }
+    .ok_or(why)
 }
 
 /// Sets `path` in `root` to `value`: every step up to the last array index must exist;
