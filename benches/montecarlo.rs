@@ -7,7 +7,7 @@
 
 use divan::counter::ItemsCount;
 use divan::Bencher;
-use skyform::montecarlo::{fly, Drawer, SampleResult};
+use skyform::montecarlo::{fly, Drawer, SampleResult, Yardstick};
 use skyform::scenario::{Scenario, ScenarioFile};
 use skyform::sim::{run, World};
 
@@ -20,7 +20,7 @@ const CERTIFICATE: &str = include_str!("../scenarios/montecarlo-4.1.toml");
 /// Samples 0..16 of the certificate's seed (e0 from 0.01 to 20 m, some diverging).
 const SAMPLES: u64 = 16;
 
-fn drawer(variant: &str) -> (Drawer, u64) {
+fn drawer(variant: &str) -> (Drawer, u64, Yardstick) {
     let s = Scenario::from_toml(CERTIFICATE).expect("shipped certificate is valid");
     let v = s
         .variants
@@ -28,7 +28,8 @@ fn drawer(variant: &str) -> (Drawer, u64) {
         .find(|v| v.name == variant)
         .expect("variant of the certificate");
     let spec = v.file.montecarlo.clone().expect("[montecarlo] table");
-    (Drawer::new(&spec, &v.file), spec.seed)
+    let yardstick = spec.yardstick.resolve(&s);
+    (Drawer::new(&spec, &v.file), spec.seed, yardstick)
 }
 
 const VARIANTS: [&str; 3] = ["ptsmc-robust", "ptsmc-faithful", "ftsmc"];
@@ -37,7 +38,7 @@ const VARIANTS: [&str; 3] = ["ptsmc-robust", "ptsmc-faithful", "ftsmc"];
 /// iteration.
 #[divan::bench(args = VARIANTS, sample_count = 10, sample_size = 1)]
 fn pipeline_16_samples(b: Bencher, variant: &str) {
-    let (d, seed) = drawer(variant);
+    let (d, seed, yardstick) = drawer(variant);
     b.counter(ItemsCount::new(SAMPLES as usize))
         .bench_local(|| {
             (0..SAMPLES)
@@ -45,7 +46,7 @@ fn pipeline_16_samples(b: Bencher, variant: &str) {
                     let draw = d.draw(seed, i);
                     let file = d.apply(&draw);
                     file.validate().expect("valid draw");
-                    let flight = fly(&file, &mut []).expect("no observer errors");
+                    let flight = fly(&file, yardstick, &mut []).expect("no observer errors");
                     SampleResult::new(draw, &flight)
                 })
                 .filter(|r| r.within_bound)
@@ -56,7 +57,7 @@ fn pipeline_16_samples(b: Bencher, variant: &str) {
 /// The same 16 sample files flown bare: world construction and executor only.
 #[divan::bench(args = VARIANTS, sample_count = 10, sample_size = 1)]
 fn bare_simulation_16_samples(b: Bencher, variant: &str) {
-    let (d, seed) = drawer(variant);
+    let (d, seed, _) = drawer(variant);
     let files: Vec<ScenarioFile> = (0..SAMPLES).map(|i| d.apply(&d.draw(seed, i))).collect();
     b.counter(ItemsCount::new(SAMPLES as usize))
         .bench_local(|| {

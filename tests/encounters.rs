@@ -256,7 +256,7 @@ fn keep_right_passes_150_random_encounters() {
     let (mut close, mut failed) = (0, Vec::new());
     for i in 0..150 {
         let (_, file) = checked_draw(&drawer, &v.name, spec.seed, i).unwrap();
-        let flight = fly(&file, &mut []).unwrap();
+        let flight = fly(&file, spec.yardstick.resolve(&s), &mut []).unwrap();
         let a = flight.avoidance.expect("a planner");
         close += usize::from(a.min_separation.is_some_and(|d| d < 5.0));
         if !flight.passed() {
@@ -300,7 +300,9 @@ fn near_exact_head_on_swaps_deadlock_the_head_on_rule_and_no_other() {
             let failed = (0..20)
                 .filter(|&i| {
                     let (_, file) = checked_draw(&drawer, &v.name, spec.seed, i).unwrap();
-                    !fly(&file, &mut []).unwrap().passed()
+                    !fly(&file, spec.yardstick.resolve(&s), &mut [])
+                        .unwrap()
+                        .passed()
                 })
                 .count();
             let (lo, hi) = match v.name.as_str() {

@@ -608,7 +608,7 @@ fn every_variant_monte_carlo_slice() {
         let (mut done, mut within) = (0, 0);
         for i in 0..40 {
             let (_, f) = checked_draw(&drawer, variant, spec.seed, i).expect("valid draw");
-            let flight = fly_sample(&f, &mut []).expect("runs");
+            let flight = fly_sample(&f, spec.yardstick.resolve(&s), &mut []).expect("runs");
             done += flight.divergence.is_none() as u32;
             within += flight.within_bound() as u32;
         }

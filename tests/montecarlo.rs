@@ -575,8 +575,8 @@ fn without_a_table_the_initial_error_is_drawn_log_uniform_in_0_01_to_10_m() {
     );
     assert_eq!(mc["bins"].as_array().unwrap().len(), 10);
     let rs = rows(&out.join("samples.csv"));
-    // only the position is drawn: three columns between the fixed ones and the tail
-    assert_eq!(rs[0].len(), 6 + 3 + 2);
+    // only the position is drawn: three columns between the eight fixed ones and the tail
+    assert_eq!(rs[0].len(), 8 + 3 + 2);
     for r in &rs {
         let e0: f64 = r["e0"].parse().unwrap();
         assert!(
@@ -707,5 +707,128 @@ fn drawn_fields_get_columns_keep_the_other_draws_and_replay() {
         &["--set", "disturbance[1].value=2.0"],
         &plain,
         &["disturbance[1].value", "past the end"],
+    );
+}
+
+/// §4.1's helix flown by the robust PTSMC (own bound 5.5 s) and RotorPy's SE(3) (own
+/// bound 2 s) on the same draws.
+const TWO_BOUNDS: &str = r#"
+name = "mc-yardstick"
+[simulation]
+duration = 7.0
+[reference]
+kind = "helix"
+radius = 1.0
+rate = 0.5
+climb = 0.5
+[montecarlo]
+samples = 12
+seed = 3
+bins = 2
+worst = 0
+position_error = { distribution = "log-uniform", range = [0.05, 5.0] }
+[[variants]]
+name = "ptsmc"
+[[variants]]
+name = "se3"
+[variants.controller.position]
+kind = "se3"
+"#;
+
+/// The nearest-rank quantile (⌈q n⌉-th smallest), written out again.
+fn nearest_rank(mut v: Vec<f64>, q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((q * v.len() as f64).ceil() as usize).max(1) - 1]
+}
+
+#[test]
+fn one_yardstick_judges_every_variant_at_the_same_tolerance_and_time() {
+    let (dir, sc) = setup(TWO_BOUNDS);
+    let d = dir.path();
+    let out = d.join("o");
+    run_ok(&["montecarlo", &sc, "--out", out.to_str().unwrap()], d);
+    let mut late_but_settled = 0;
+    for (v, bound) in [("ptsmc", 5.5), ("se3", 2.0)] {
+        let mc = json(&out.join(v).join("montecarlo.json"));
+        assert_eq!(mc["bound"], bound, "{v}: its own bound");
+        // the default yardstick: metrics.position_tol, the latest own bound, for both
+        let y = &mc["yardstick"];
+        assert_eq!(
+            (y["tolerance"].as_f64(), y["time"].as_f64()),
+            (Some(0.01), Some(5.5))
+        );
+        let rs = rows(&out.join(v).join("samples.csv"));
+        let mut k = 0;
+        let mut errors = Vec::new();
+        for r in &rs {
+            let settled = r["yardstick_settled"] == "true";
+            // settling_time is measured at metrics.position_tol, the yardstick's tolerance
+            let by_time = r["status"] == "completed"
+                && r["settling_time"].parse::<f64>().is_ok_and(|s| s <= 5.5);
+            assert_eq!(settled, by_time, "{v} sample {}", r["sample"]);
+            k += usize::from(settled);
+            late_but_settled += usize::from(settled && r["within_bound"] == "false");
+            let e: f64 = r["error_p95"].parse().unwrap();
+            let miss: f64 = r["miss_distance"].parse().unwrap();
+            // the 95th percentile after 5.5 s is at most the max after the own bound ≤ 5.5 s
+            assert!(
+                e <= miss && e >= 0.0,
+                "{v} sample {}: {e} > {miss}",
+                r["sample"]
+            );
+            errors.push(e);
+        }
+        assert_eq!(y["settled"].as_u64(), Some(k as u64));
+        let w = wilson(k as f64, 12.0);
+        assert!((y["wilson95"][0].as_f64().unwrap() - w[0].clamp(0.0, 1.0)).abs() < 1e-12);
+        let median = nearest_rank(errors.clone(), 0.5);
+        assert_eq!(y["error_p95_median"].as_f64(), Some(median));
+        assert_eq!(
+            y["error_p95_p95"].as_f64(),
+            Some(nearest_rank(errors, 0.95))
+        );
+    }
+    // SE(3) misses its own 2 s bound on some draws it has settled by the common 5.5 s
+    assert!(late_but_settled > 0);
+    let cmp = json(&out.join("comparison.json"));
+    assert_eq!(cmp["variants"][1]["yardstick"]["time"], 5.5);
+
+    // a stated yardstick is used as given
+    let stated = TWO_BOUNDS.replace(
+        "worst = 0\n",
+        "worst = 0\nyardstick = { tolerance = 0.05, time = 3.0 }\n",
+    );
+    let (dir2, sc2) = setup(&stated);
+    let out2 = dir2.path().join("o");
+    run_ok(
+        &["montecarlo", &sc2, "--out", out2.to_str().unwrap()],
+        dir2.path(),
+    );
+    for v in ["ptsmc", "se3"] {
+        let y = &json(&out2.join(v).join("montecarlo.json"))["yardstick"];
+        assert_eq!(
+            (y["tolerance"].as_f64(), y["time"].as_f64()),
+            (Some(0.05), Some(3.0))
+        );
+    }
+}
+
+#[test]
+fn a_yardstick_out_of_range_exits_2_naming_it() {
+    let with = |y: &str| TWO_BOUNDS.replace("worst = 0\n", &format!("worst = 0\n{y}\n"));
+    refuses(
+        &[],
+        &with("yardstick = { time = 9.0 }"),
+        &["montecarlo.yardstick.time", "= 9 s", "(0, 7)"],
+    );
+    refuses(
+        &[],
+        &with("yardstick = { tolerance = -0.01 }"),
+        &["montecarlo.yardstick.tolerance", "(0, inf)"],
+    );
+    refuses(
+        &[],
+        &with("yardstick = { tolerence = 0.01 }"),
+        &["tolerence"],
     );
 }

@@ -8,7 +8,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
-use skyform::montecarlo::{checked_draw, columns, fly, spec_for, Drawer, SampleResult};
+use skyform::montecarlo::{checked_draw, columns, fly, spec_for, Drawer, SampleResult, Yardstick};
 
 /// Seed, sample count, and per variant its name and `samples.csv` columns.
 type PlanInfo = (u64, u64, Vec<(String, Vec<String>)>);
@@ -16,6 +16,7 @@ type PlanInfo = (u64, u64, Vec<(String, Vec<String>)>);
 struct Plan {
     seed: u64,
     samples: u64,
+    yardstick: Yardstick,
     variants: Vec<(String, Drawer)>,
 }
 
@@ -34,6 +35,7 @@ fn plan(scenario: &PyScenario, samples: Option<u64>, seed: Option<u64>) -> PyRes
     Ok(Plan {
         seed: spec.seed,
         samples: spec.samples,
+        yardstick: spec.yardstick.resolve(s),
         variants: s
             .variants
             .iter()
@@ -71,12 +73,14 @@ fn row<'py>(py: Python<'py>, cols: &[String], r: &SampleResult) -> PyResult<Boun
     d.set_item(&cols[3], r.settling_time)?;
     d.set_item(&cols[4], r.within_bound)?;
     d.set_item(&cols[5], r.miss_distance)?;
-    for (c, v) in cols[6..].iter().zip(&r.values) {
+    d.set_item(&cols[6], r.yardstick_settled)?;
+    d.set_item(&cols[7], r.error_p95)?;
+    for (c, v) in cols[8..].iter().zip(&r.values) {
         d.set_item(c, *v)?;
     }
     // then divergence_t, divergence_quantity, and for random encounters the
     // ENCOUNTER_COLUMNS (None where the sample diverged), in `columns` order
-    let n = 6 + r.values.len();
+    let n = 8 + r.values.len();
     d.set_item(&cols[n], r.divergence.as_ref().map(|(t, _)| *t))?;
     d.set_item(&cols[n + 1], r.divergence.as_ref().map(|(_, q)| q.clone()))?;
     if let Some(names) = cols.get(n + 2..n + 9) {
@@ -128,8 +132,8 @@ pub fn montecarlo_rows<'py>(
                     .iter()
                     .map(|(name, drawer)| {
                         let (draw, file) = checked_draw(drawer, name, p.seed, i)?;
-                        let flight =
-                            fly(&file, &mut []).map_err(|e| format!("sample {i} failed: {e}"))?;
+                        let flight = fly(&file, p.yardstick, &mut [])
+                            .map_err(|e| format!("sample {i} failed: {e}"))?;
                         Ok(SampleResult::new(draw, &flight))
                     })
                     .collect()

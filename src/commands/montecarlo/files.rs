@@ -56,6 +56,8 @@ struct VariantRate<'a> {
     wilson95: [f64; 2],
     bound: f64,
     rate99_up_to_e0: Option<f64>,
+    /// The same judgement for every variant.
+    yardstick: &'a skyform::montecarlo::YardstickTally,
 }
 
 /// One pair of `comparison.json`: on how many samples each wins.
@@ -112,6 +114,29 @@ impl Certificate {
                     ))
             );
         }
+        if let Some((_, first)) = self.variants.first() {
+            let y = first.yardstick.yardstick;
+            let _ = writeln!(
+                s,
+                "\none yardstick for every variant: settled to {} m by {} s, and the 95th-percentile |P - xi_d| after {} s\n\
+                 variant              settled  rate     wilson 95 %         p95 error: median   p95 over samples",
+                y.tolerance, y.time, y.time
+            );
+            let m = |x: Option<f64>| x.map_or("diverged".to_string(), |x| format!("{x:.4} m"));
+            for (name, t) in &self.variants {
+                let y = &t.yardstick;
+                let _ = writeln!(
+                    s,
+                    "{name:<20} {:>7}  {:<8} [{:.3}, {:.3}]      {:>17}   {:>16}",
+                    y.settled,
+                    pct(y.rate),
+                    y.wilson95[0],
+                    y.wilson95[1],
+                    m(y.error_p95_median),
+                    m(y.error_p95_p95),
+                );
+            }
+        }
         s
     }
 }
@@ -146,6 +171,8 @@ fn write_samples(path: &Path, header: &[String], rows: &[SampleResult]) -> Resul
             r.settling_time.map_or(String::new(), |s| s.to_string()),
             r.within_bound.to_string(),
             r.miss_distance.to_string(),
+            r.yardstick_settled.to_string(),
+            r.error_p95.to_string(),
         ];
         rec.extend(r.values.iter().map(f64::to_string));
         match &r.divergence {
@@ -248,7 +275,9 @@ fn read_samples(path: &Path, header: &[String]) -> Result<Vec<SampleResult>, Fai
                 s => Some(f(s, "settling_time")?),
             },
             within_bound: &rec[4] == "true",
-            values: (6..n - 2)
+            yardstick_settled: &rec[6] == "true",
+            error_p95: f(&rec[7], "error_p95")?,
+            values: (8..n - 2)
                 .map(|k| f(&rec[k], &header[k]))
                 .collect::<Result<_, _>>()?,
             divergence: match &rec[n - 2] {
@@ -311,7 +340,7 @@ pub(super) fn finalize(
         create(&vdir)?;
         write_samples(&vdir.join("samples.csv"), &header(plan, v), rows)?;
         let bound = vp.drawer.base().bounds().position;
-        let tally = Tally::new(rows, &edges, bound);
+        let tally = Tally::new(rows, &edges, bound, plan.yardstick);
         write_json(
             &vdir.join("montecarlo.json"),
             &McFile {
@@ -355,6 +384,7 @@ pub(super) fn finalize(
                     wilson95: t.wilson95,
                     bound: t.bound,
                     rate99_up_to_e0: t.rate99_up_to_e0,
+                    yardstick: &t.yardstick,
                 })
                 .collect(),
             pairs,

@@ -13,7 +13,9 @@ use crate::output::{progress_mode, AtomicDir, Interrupt};
 use crate::Failure;
 use anyhow::{anyhow, Context};
 use rayon::prelude::*;
-use skyform::montecarlo::{checked_draw, fly, spec_for, Drawer, MonteCarloFile, SampleResult};
+use skyform::montecarlo::{
+    checked_draw, fly, spec_for, Drawer, MonteCarloFile, SampleResult, Yardstick,
+};
 use skyform::sim::SimError;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -89,6 +91,8 @@ pub(crate) struct Plan {
     pub(crate) samples: u64,
     /// The draw specification (flags applied).
     pub(crate) spec: MonteCarloFile,
+    /// What every variant is judged by besides its own bound.
+    pub(crate) yardstick: Yardstick,
     /// The file declares `[[variants]]`.
     pub(crate) has_variants: bool,
     /// The variants in file order.
@@ -124,6 +128,7 @@ impl Plan {
         }
         let scenario = parse(path, &text, &overrides)?;
         let spec = spec_for(&scenario, seed, samples).map_err(|p| invalid(path, p))?;
+        let yardstick = spec.yardstick.resolve(&scenario);
         let name = if scenario.name.is_empty() {
             file_stem.to_string()
         } else {
@@ -144,6 +149,7 @@ impl Plan {
             seed: spec.seed,
             samples: spec.samples,
             spec,
+            yardstick,
             has_variants: scenario.has_variants,
             variants,
         })
@@ -188,13 +194,17 @@ impl Plan {
                         let draw = v.drawer.draw(self.seed, i);
                         let file = v.drawer.apply(&draw);
                         let t1 = Instant::now();
-                        let flight = fly(&file, &mut [&mut Interrupt]).map_err(|e| match e {
-                            SimError::Interrupted => Failure {
-                                code: crate::output::interrupt_code(),
-                                error: anyhow!("interrupted; no results were kept"),
+                        let flight = fly(&file, self.yardstick, &mut [&mut Interrupt]).map_err(
+                            |e| match e {
+                                SimError::Interrupted => Failure {
+                                    code: crate::output::interrupt_code(),
+                                    error: anyhow!("interrupted; no results were kept"),
+                                },
+                                e => {
+                                    Failure::from(anyhow!(e).context(format!("sample {i} failed")))
+                                }
                             },
-                            e => Failure::from(anyhow!(e).context(format!("sample {i} failed"))),
-                        })?;
+                        )?;
                         sim_ns.fetch_add(t1.elapsed().as_nanos() as u64, Ordering::Relaxed);
                         let row = SampleResult::new(draw, &flight);
                         progress.add(row.within_bound);

@@ -67,8 +67,8 @@ pub fn checked_draw(
 }
 
 /// The columns of `samples.csv`: sample, e0, status (`completed`, `lost`, `crashed` or
-/// `diverged`),
-/// settling_time, within_bound, miss_distance, the drawn quantities, divergence_t, divergence_quantity, and for random encounters
+/// `diverged`), settling_time, within_bound, miss_distance, yardstick_settled, error_p95,
+/// the drawn quantities, divergence_t, divergence_quantity, and for random encounters
 /// [`ENCOUNTER_COLUMNS`].
 pub fn columns(drawer: &Drawer) -> Vec<String> {
     let extra: &[&str] = if drawer.encounter() {
@@ -83,6 +83,8 @@ pub fn columns(drawer: &Drawer) -> Vec<String> {
         "settling_time",
         "within_bound",
         "miss_distance",
+        "yardstick_settled",
+        "error_p95",
     ]
     .into_iter()
     .map(str::to_string)

@@ -1,6 +1,8 @@
 //! Flying one sample: the run with a settling observer only (the same per-axis settling
-//! times, miss distance and outcome class as `summary.json`), and its row.
+//! times, miss distance and outcome class as `summary.json`) and the comparison's
+//! [`Yardstick`], and its row.
 
+use super::yardstick::{Yardstick, YardstickAcc};
 use crate::metrics::{ErrorAcc, MetricsObserver, Miss, RunOutcome, RunSummary};
 use crate::scenario::ScenarioFile;
 use crate::sim::{run, Divergence, Observer, Outcome, SimError, StepView, World};
@@ -61,6 +63,12 @@ pub struct Flight {
     pub outcome: RunOutcome,
     /// With a planner: how the agents avoided each other (else `None`).
     pub avoidance: Option<Avoidance>,
+    /// Completed, no deadlock or capture, and every axis of every agent within the
+    /// yardstick's tolerance from its time on ([`super::yardstick`]).
+    pub yardstick_settled: bool,
+    /// The worst agent's 95th-percentile ‖P − ξ_d‖ after the yardstick's time (m; NaN if
+    /// the run diverged).
+    pub error_p95: f64,
 }
 
 /// The inter-agent avoidance numbers of one sample (skyform's, beyond the paper).
@@ -137,8 +145,13 @@ impl Flight {
     }
 }
 
-/// Flies a validated sample file; `extra` observers (progress, Ctrl-C) watch too.
-pub fn fly(file: &ScenarioFile, extra: &mut [&mut dyn Observer]) -> Result<Flight, SimError> {
+/// Flies a validated sample file, judged by its own bound and by `yardstick`; `extra`
+/// observers (progress, Ctrl-C) watch too.
+pub fn fly(
+    file: &ScenarioFile,
+    yardstick: Yardstick,
+    extra: &mut [&mut dyn Observer],
+) -> Result<Flight, SimError> {
     let bound = file.bounds().position;
     let mut settling = Settling {
         tol: file.metrics.position_tol,
@@ -151,7 +164,8 @@ pub fn fly(file: &ScenarioFile, extra: &mut [&mut dyn Observer]) -> Result<Fligh
         MetricsObserver::new(file.metrics, file.bounds(), Some(file.obstacles.clone()))
             .with_collisions(file.collision_model())
     });
-    let mut observers: Vec<&mut dyn Observer> = vec![&mut settling];
+    let mut judge = YardstickAcc::new(yardstick);
+    let mut observers: Vec<&mut dyn Observer> = vec![&mut settling, &mut judge];
     if let Some(m) = metrics.as_mut() {
         observers.push(m);
     }
@@ -169,13 +183,22 @@ pub fn fly(file: &ScenarioFile, extra: &mut [&mut dyn Observer]) -> Result<Fligh
     };
     let miss_distance = settling.miss();
     let crashed = world.crashed().iter().filter(|&&c| c).count();
+    let outcome = RunOutcome::classify(
+        divergence.is_some(),
+        crashed,
+        miss_distance,
+        file.metrics.lost_distance,
+    );
     Ok(Flight {
-        outcome: RunOutcome::classify(
-            divergence.is_some(),
-            crashed,
-            miss_distance,
-            file.metrics.lost_distance,
-        ),
+        yardstick_settled: outcome == RunOutcome::Completed
+            && judge.settled()
+            && avoidance.is_none_or(|a| a.ok()),
+        error_p95: if divergence.is_some() {
+            f64::NAN
+        } else {
+            judge.error_p95()
+        },
+        outcome,
         miss_distance,
         settling_time: if divergence.is_some() {
             None
@@ -203,6 +226,10 @@ pub struct SampleResult {
     pub settling_time: Option<f64>,
     /// See [`Flight::within_bound`].
     pub within_bound: bool,
+    /// See [`Flight::yardstick_settled`].
+    pub yardstick_settled: bool,
+    /// See [`Flight::error_p95`] (m).
+    pub error_p95: f64,
     /// The drawn values, one per column of [`super::Drawer::columns`].
     pub values: Vec<f64>,
     /// Time (s) and quantity of the divergence, if any.
@@ -220,6 +247,8 @@ impl SampleResult {
             outcome: flight.outcome,
             miss_distance: flight.miss_distance,
             settling_time: flight.settling_time,
+            yardstick_settled: flight.yardstick_settled,
+            error_p95: flight.error_p95,
             within_bound: if draw.encounter {
                 flight.passed()
             } else {
@@ -245,6 +274,11 @@ mod tests {
     use crate::metrics::MetricsObserver;
     use crate::scenario::Scenario;
 
+    const YARD: Yardstick = Yardstick {
+        tolerance: 0.01,
+        time: 5.5,
+    };
+
     #[test]
     fn settling_equals_the_summary_s() {
         let s = Scenario::from_toml(
@@ -252,7 +286,7 @@ mod tests {
         )
         .unwrap();
         let f = &s.variants[0].file;
-        let flight = fly(f, &mut []).unwrap();
+        let flight = fly(f, YARD, &mut []).unwrap();
         let mut world = World::new(f.world_setup());
         let mut m = MetricsObserver::new(f.metrics, f.bounds(), None);
         run(&mut world, f.steps(), &mut [&mut m]).unwrap();
@@ -263,6 +297,46 @@ mod tests {
     }
 
     #[test]
+    fn the_yardstick_at_the_own_bound_and_tolerance_is_within_bound_and_a_later_one_is_looser() {
+        let s = Scenario::from_toml(
+            "[simulation]\nduration = 8.0\n[initial]\nposition = [0.3, -0.2, 0.1]\n",
+        )
+        .unwrap();
+        let f = &s.variants[0].file;
+        // YARD is this scenario's own tolerance (0.01 m) and bound (5.5 s)
+        let own = fly(f, YARD, &mut []).unwrap();
+        assert_eq!(own.yardstick_settled, own.within_bound());
+        // the 95th percentile after the bound is at most the largest error after it
+        assert!(own.error_p95 <= own.miss_distance && own.error_p95 > 0.0);
+        // a tolerance below the steady error is never met; a later time sees less error
+        let tight = fly(
+            f,
+            Yardstick {
+                tolerance: 1e-9,
+                time: 5.5,
+            },
+            &mut [],
+        )
+        .unwrap();
+        assert!(!tight.yardstick_settled);
+        let late = fly(
+            f,
+            Yardstick {
+                tolerance: 0.01,
+                time: 7.5,
+            },
+            &mut [],
+        )
+        .unwrap();
+        assert!(
+            late.error_p95 <= own.error_p95,
+            "{} {}",
+            late.error_p95,
+            own.error_p95
+        );
+    }
+
+    #[test]
     fn a_sample_that_ends_100_m_off_is_lost_not_completed() {
         // a hover 100 m away, flown by an SE(3) loop too weak to come back within 6 s
         let text = "[simulation]\nduration = 6.0\n[initial]\nposition = [100.0, 0.0, 0.0]\n\
@@ -270,7 +344,7 @@ mod tests {
                     [controller.position]\nkind = \"se3\"\nkp = [1e-4, 1e-4, 15.0]\nkd = [4.0, 4.0, 9.0]\n";
         let s = Scenario::from_toml(text).unwrap();
         let f = &s.variants[0].file;
-        let flight = fly(f, &mut []).unwrap();
+        let flight = fly(f, YARD, &mut []).unwrap();
         assert!(flight.divergence.is_none());
         assert_eq!(flight.bound, 2.0);
         // P barely moves: max ‖P − ξ_d‖ after the 2 s bound is the 100 m start
@@ -281,6 +355,12 @@ mod tests {
         );
         assert_eq!(flight.outcome, RunOutcome::Lost);
         assert!(!flight.within_bound());
+        assert!(!flight.yardstick_settled);
+        assert!(
+            (flight.error_p95 - 100.0).abs() < 0.1,
+            "{}",
+            flight.error_p95
+        );
         let mut world = World::new(f.world_setup());
         let mut m = MetricsObserver::new(f.metrics, f.bounds(), None);
         run(&mut world, f.steps(), &mut [&mut m]).unwrap();
@@ -298,7 +378,7 @@ mod tests {
             let s = Scenario::from_toml(t).unwrap();
             let f = &s.variants[0].file;
             (
-                fly(f, &mut []).unwrap(),
+                fly(f, YARD, &mut []).unwrap(),
                 f.world_setup().plant.nominal().mass,
             )
         };

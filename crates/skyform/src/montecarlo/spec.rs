@@ -1,6 +1,7 @@
 //! The `[montecarlo]` table: what is drawn per sample, with its checks.
 
 use super::paths::PathDraw;
+use super::yardstick::YardstickFile;
 use crate::plant::PlantModel;
 use crate::scenario::ScenarioFile;
 use serde::{Deserialize, Serialize};
@@ -133,6 +134,10 @@ pub struct MonteCarloFile {
     /// Draws of any numeric scenario field (`[[montecarlo.draws]]`, [`PathDraw`]).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub draws: Vec<PathDraw>,
+    /// The tolerance and time every variant is judged by besides its own bound
+    /// ([`YardstickFile`]).
+    #[serde(skip_serializing_if = "YardstickFile::is_default")]
+    pub yardstick: YardstickFile,
 }
 
 impl Default for MonteCarloFile {
@@ -154,6 +159,7 @@ impl Default for MonteCarloFile {
             gust_seed: false,
             encounter: None,
             draws: Vec::new(),
+            yardstick: YardstickFile::default(),
         }
     }
 }
@@ -218,6 +224,7 @@ impl MonteCarloFile {
                 Err(e) => out.push(("montecarlo.draws".into(), format!("cannot be checked: {e}"))),
             }
         }
+        out.extend(self.yardstick.check(f.simulation.duration));
         count(&mut out, "samples", self.samples, 1, MAX_SAMPLES);
         count(&mut out, "bins", self.bins, 1, MAX_BINS);
         count(&mut out, "worst", self.worst, 0, MAX_WORST);

@@ -3,6 +3,7 @@
 
 use super::sample::SampleResult;
 use super::spec::PositionError;
+use super::yardstick::{Yardstick, YardstickTally};
 use crate::metrics::RunOutcome;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
@@ -113,11 +114,14 @@ pub struct Tally {
     pub largest_bin_rate99: Option<[f64; 2]>,
     /// Per log-spaced e0 bin.
     pub bins: Vec<Bin>,
+    /// Judged by the comparison's common yardstick (the same for every variant).
+    pub yardstick: YardstickTally,
 }
 
 impl Tally {
-    /// Counts `rows` into the bins with `edges` ([`bin_edges`]).
-    pub fn new(rows: &[SampleResult], edges: &[f64], bound: f64) -> Self {
+    /// Counts `rows` into the bins with `edges` ([`bin_edges`]); `yardstick` is the one
+    /// their `yardstick_settled` and `error_p95` were flown against.
+    pub fn new(rows: &[SampleResult], edges: &[f64], bound: f64, yardstick: Yardstick) -> Self {
         let mut bins: Vec<Bin> = edges
             .windows(2)
             .map(|w| Bin {
@@ -171,6 +175,10 @@ impl Tally {
             rate99_up_to_e0: run,
             largest_bin_rate99: largest,
             bins,
+            yardstick: YardstickTally::new(
+                yardstick,
+                rows.iter().map(|r| (r.yardstick_settled, r.error_p95)),
+            ),
         }
     }
 }
@@ -261,6 +269,11 @@ mod tests {
         assert_eq!(wilson95(0, 0), None);
     }
 
+    const Y: Yardstick = Yardstick {
+        tolerance: 0.01,
+        time: 6.0,
+    };
+
     fn row(sample: u64, e0: f64, within: bool) -> SampleResult {
         SampleResult {
             sample,
@@ -269,6 +282,8 @@ mod tests {
             miss_distance: if within { 0.001 } else { 0.05 },
             settling_time: Some(if within { 1.0 } else { 9.0 }),
             within_bound: within,
+            yardstick_settled: within,
+            error_p95: if within { 0.001 } else { 0.04 },
             values: Vec::new(),
             divergence: None,
             avoidance: None,
@@ -314,7 +329,7 @@ mod tests {
             row(3, 6.0, false),
             row(4, 50.0, true),
         ];
-        let t = Tally::new(&rows, &edges, 5.5);
+        let t = Tally::new(&rows, &edges, 5.5, Y);
         assert_eq!(t.bins[0].n, 0);
         assert_eq!(t.bins[0].rate, None);
         assert_eq!(t.rate99_up_to_e0, Some(1.0));
@@ -343,13 +358,13 @@ mod tests {
         rows[3].outcome = RunOutcome::Diverged;
         rows[3].divergence = Some((2.5, "speed".into()));
         assert_eq!(worst_order(&rows, 5), vec![3, 1, 2, 0, 4]);
-        let t = Tally::new(&rows, &[0.01, 10.0], 6.0);
+        let t = Tally::new(&rows, &[0.01, 10.0], 6.0, Y);
         assert_eq!((t.completed, t.lost, t.diverged), (3, 1, 1));
         // a crashed sample comes right after the diverged one, and is counted as crashed
         rows[4].outcome = RunOutcome::Crashed;
         rows[4].within_bound = false;
         assert_eq!(worst_order(&rows, 5), vec![3, 4, 1, 2, 0]);
-        let t = Tally::new(&rows, &[0.01, 10.0], 6.0);
+        let t = Tally::new(&rows, &[0.01, 10.0], 6.0, Y);
         assert_eq!(
             (t.completed, t.lost, t.crashed, t.diverged, t.within_bound),
             (2, 1, 1, 1, 0)
