@@ -267,6 +267,19 @@ fn rates_intervals_and_pairs_follow_from_the_rows() {
     assert_eq!(pair["second_only"], count(|a, b| !a && b));
     assert_eq!(pair["both"], count(|a, b| a && b));
     assert_eq!(pair["neither"], count(|a, b| !a && !b));
+    // one panel per drawn quantity: e0, the velocity (its first element) and the mass
+    let svg = std::fs::read_to_string(out.join("success_vs_axes.svg")).unwrap();
+    for label in [
+        "initial error e0 (m)",
+        "initial.velocity[0]",
+        "flown mass / nominal",
+    ] {
+        assert!(svg.contains(label), "no panel labelled {label}");
+    }
+    assert!(
+        !svg.contains("initial.position"),
+        "the start's direction is not an axis"
+    );
 }
 
 /// Runs `body` and replays every worst sample of each of `variants` (none: the directory

@@ -3,7 +3,7 @@
 //! number is written in Rust's shortest round-trip form, so a merge of shards reads back
 //! exactly the numbers an unsharded run holds and writes the same bytes.
 
-use super::{figure, Plan};
+use super::{axes, figure, Plan};
 use crate::output::write_json;
 use crate::Failure;
 use anyhow::{anyhow, Context};
@@ -107,7 +107,7 @@ impl Certificate {
                 pct(t.rate),
                 t.wilson95[0],
                 t.wilson95[1],
-                t.bound,
+                crate::report::sig3(t.bound),
                 t.rate99_up_to_e0
                     .map_or("— (first bin below 99 %)".to_string(), |e| format!(
                         "{e:.3} m"
@@ -392,6 +392,22 @@ pub(super) fn finalize(
         write_json(&dir.join("comparison.json"), &comparison)?;
     }
     figure::success_vs_e0(dir, &plan.name, &variants).map_err(Failure::from)?;
+    if let Some(first) = plan.variants.first().filter(|v| !v.drawer.encounter()) {
+        let by_variant: Vec<(String, &[SampleResult])> = plan
+            .variants
+            .iter()
+            .zip(rows)
+            .map(|(v, r)| (v.name.clone(), &r[..]))
+            .collect();
+        axes::success_vs_axes(
+            dir,
+            &plan.name,
+            first.drawer.columns(),
+            &by_variant,
+            plan.yardstick,
+        )
+        .map_err(Failure::from)?;
+    }
     Ok(Certificate { variants })
 }
 

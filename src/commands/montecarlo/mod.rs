@@ -3,6 +3,7 @@
 //! `--shard K/M` and `merge` split one certificate over cluster jobs. The science (draws,
 //! judging, statistics) is `skyform::montecarlo`; this module owns files and progress.
 
+mod axes;
 pub(crate) mod certificate;
 pub(crate) mod figure;
 mod files;
