@@ -559,6 +559,13 @@ fn bad_skyform_design_input_exits_2_naming_field_and_range() {
         "[controller.governor]\ntime = 0.0\n",
         &["controller.governor.time", "(0, inf)"],
     );
+    bad(
+        "[controller.governor]
+time = 4.0
+accel = -2.0
+",
+        &["controller.governor.accel", "-2", "(0, inf)"],
+    );
 }
 
 /// P(X ≤ k) and P(X ≥ k) for X ~ Binomial(n, p): the two tails of an observed count.

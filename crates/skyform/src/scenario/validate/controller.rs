@@ -155,6 +155,9 @@ pub(super) fn check_controller(c: &mut Checker, f: &ScenarioFile) {
     }
     if let Some(g) = &k.governor {
         c.positive("controller.governor.time", g.time, "s");
+        if let Some(a) = g.accel {
+            c.positive("controller.governor.accel", a, "m/s^2");
+        }
     }
     c.positive("controller.guard.uz_min", k.guard.uz_min, "m/s^2");
     if let Some(t) = k.guard.max_tilt_deg {
