@@ -5,7 +5,6 @@ command line's `skyform montecarlo` exactly — also when a Ray worker is killed
 from __future__ import annotations
 
 import csv
-import math
 import os
 import signal
 import subprocess
@@ -51,9 +50,6 @@ def same(py_rows: list[dict], csv_rows: list[dict[str, str]], samples: int = SAM
                 assert text == str(v).lower(), (k, v, text)
             elif isinstance(v, str):
                 assert text == v, (k, v, text)
-            elif isinstance(v, float) and math.isnan(v):
-                # error_p95 of a diverged sample
-                assert text == "NaN", (k, v, text)
             else:
                 # the CSV holds Rust's shortest round-trip form: parsing it back is exact
                 assert float(text) == v, (k, v, text)

@@ -74,7 +74,8 @@ fn row<'py>(py: Python<'py>, cols: &[String], r: &SampleResult) -> PyResult<Boun
     d.set_item(&cols[4], r.within_bound)?;
     d.set_item(&cols[5], r.miss_distance)?;
     d.set_item(&cols[6], r.yardstick_settled)?;
-    d.set_item(&cols[7], r.error_p95)?;
+    // None when the sample diverged, as the empty cell of samples.csv
+    d.set_item(&cols[7], (!r.error_p95.is_nan()).then_some(r.error_p95))?;
     for (c, v) in cols[8..].iter().zip(&r.values) {
         d.set_item(c, *v)?;
     }

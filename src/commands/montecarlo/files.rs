@@ -172,7 +172,11 @@ fn write_samples(path: &Path, header: &[String], rows: &[SampleResult]) -> Resul
             r.within_bound.to_string(),
             r.miss_distance.to_string(),
             r.yardstick_settled.to_string(),
-            r.error_p95.to_string(),
+            // empty when the sample diverged (NaN), as settling_time
+            match r.error_p95.is_nan() {
+                true => String::new(),
+                false => r.error_p95.to_string(),
+            },
         ];
         rec.extend(r.values.iter().map(f64::to_string));
         match &r.divergence {
@@ -276,7 +280,10 @@ fn read_samples(path: &Path, header: &[String]) -> Result<Vec<SampleResult>, Fai
             },
             within_bound: &rec[4] == "true",
             yardstick_settled: &rec[6] == "true",
-            error_p95: f(&rec[7], "error_p95")?,
+            error_p95: match &rec[7] {
+                "" => f64::NAN,
+                s => f(s, "error_p95")?,
+            },
             values: (8..n - 2)
                 .map(|k| f(&rec[k], &header[k]))
                 .collect::<Result<_, _>>()?,
