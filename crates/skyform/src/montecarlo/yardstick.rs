@@ -1,7 +1,7 @@
 //! One yardstick for every variant of a comparison (`[montecarlo.yardstick]`; ours).
 //!
-//! Each controller has its own bound (T_c1 + T_c2 for PTSMC, the governor's time plus the
-//! loops' for the others), and `within_bound` judges a sample by it at
+//! Each controller has its own bound (T_c1 + T_c2 for PTSMC and the skyform design, the
+//! FTSMC, SE(3) and PX4 laws' own), and `within_bound` judges a sample by it at
 //! `metrics.position_tol`. A comparison needs one more judgement that is the same for
 //! every variant: **settled to `tolerance` by `time`** (every axis of every agent within
 //! `tolerance` from `time` on, the run neither lost nor diverged nor crashed, no deadlock
