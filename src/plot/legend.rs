@@ -8,7 +8,7 @@ const LINE: i32 = 23;
 
 /// How one legend entry's sample is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Sample {
+pub(crate) enum Sample {
     /// A solid line.
     Solid,
     /// A dashed line.
@@ -18,15 +18,15 @@ pub(super) enum Sample {
 }
 
 /// One legend entry.
-pub(super) struct Entry {
-    pub(super) name: String,
-    pub(super) color: RGBColor,
-    pub(super) sample: Sample,
+pub(crate) struct Entry {
+    pub(crate) name: String,
+    pub(crate) color: RGBColor,
+    pub(crate) sample: Sample,
 }
 
 /// Draws `entries` top down from `top` (units), wrapping names at `chars` characters;
 /// `k` is the backend's pixels per layout unit. Returns the units used.
-pub(super) fn draw<DB: DrawingBackend>(
+pub(crate) fn draw<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     entries: &[Entry],
     top: i32,
@@ -72,7 +72,7 @@ pub(super) fn draw<DB: DrawingBackend>(
 }
 
 /// Splits `s` at spaces into lines of at most about `n` characters.
-pub(super) fn wrap(s: &str, n: usize) -> Vec<String> {
+pub(crate) fn wrap(s: &str, n: usize) -> Vec<String> {
     let mut lines = Vec::new();
     let mut line = String::new();
     for w in s.split(' ') {
@@ -89,7 +89,7 @@ pub(super) fn wrap(s: &str, n: usize) -> Vec<String> {
 }
 
 /// Units a legend of `entries` takes top to bottom (the same arithmetic as [`draw`]).
-pub(super) fn height(entries: &[Entry], chars: usize) -> i32 {
+pub(crate) fn height(entries: &[Entry], chars: usize) -> i32 {
     entries
         .iter()
         .map(|e| LINE * wrap(&e.name, chars).len() as i32 + 8)

@@ -6,7 +6,7 @@
 
 pub(crate) mod curves;
 pub mod labels;
-mod legend;
+pub(crate) mod legend;
 mod panels;
 mod three_d;
 mod wireframe;

@@ -3,7 +3,7 @@
 //! number is written in Rust's shortest round-trip form, so a merge of shards reads back
 //! exactly the numbers an unsharded run holds and writes the same bytes.
 
-use super::{axes, figure, Plan};
+use super::{axes, distribution, figure, Plan};
 use crate::output::write_json;
 use crate::Failure;
 use anyhow::{anyhow, Context};
@@ -414,6 +414,8 @@ pub(super) fn finalize(
             plan.yardstick,
         )
         .map_err(Failure::from)?;
+        distribution::error_distribution(dir, &plan.name, &by_variant, plan.yardstick)
+            .map_err(Failure::from)?;
     }
     Ok(Certificate { variants })
 }

@@ -5,6 +5,7 @@
 
 mod axes;
 pub(crate) mod certificate;
+mod distribution;
 pub(crate) mod figure;
 mod files;
 
