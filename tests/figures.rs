@@ -20,6 +20,12 @@
 //! A line drawn from another column, or scaled by another factor, is elsewhere:
 //! [`check_panel`] is run against the wrong column and against the data doubled and must
 //! fail there (the check can tell).
+//!
+//! `skyform montecarlo` on the two-variant scenario of tests/montecarlo.rs draws
+//! `error_distribution.svg`; its maps are read from its tick labels the same way (x linear
+//! in log10 of the error), and each variant's staircase is checked against the empirical
+//! CDF of its `samples.csv` column `error_p95` ([`check_cdf`]), and must fail against the
+//! other variant's rows.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -201,8 +207,8 @@ fn panel_maps(svg: &str, captions: &[&str]) -> Vec<Map> {
         .collect()
 }
 
-/// The segments of every polyline of stroke colour `color` (`#RRGGBB`) in an SVG.
-fn segments(svg: &str, color: &str) -> Vec<[(f64, f64); 2]> {
+/// The points of every polyline of stroke colour `color` (`#RRGGBB`) in an SVG.
+fn polylines(svg: &str, color: &str) -> Vec<Vec<(f64, f64)>> {
     let mut out = Vec::new();
     for tag in svg.split("<polyline").skip(1) {
         let tag = tag.split("/>").next().unwrap_or_default();
@@ -210,19 +216,28 @@ fn segments(svg: &str, color: &str) -> Vec<[(f64, f64); 2]> {
             continue;
         }
         let points = tag.split("points=\"").nth(1).unwrap_or_default();
-        let pts: Vec<(f64, f64)> = points
-            .split('"')
-            .next()
-            .unwrap_or_default()
-            .split_whitespace()
-            .filter_map(|p| {
-                let (x, y) = p.split_once(',')?;
-                Some((x.parse().ok()?, y.parse().ok()?))
-            })
-            .collect();
-        out.extend(pts.windows(2).map(|w| [w[0], w[1]]));
+        out.push(
+            points
+                .split('"')
+                .next()
+                .unwrap_or_default()
+                .split_whitespace()
+                .filter_map(|p| {
+                    let (x, y) = p.split_once(',')?;
+                    Some((x.parse().ok()?, y.parse().ok()?))
+                })
+                .collect(),
+        );
     }
     out
+}
+
+/// The segments of every polyline of stroke colour `color` (`#RRGGBB`) in an SVG.
+fn segments(svg: &str, color: &str) -> Vec<[(f64, f64); 2]> {
+    polylines(svg, color)
+        .iter()
+        .flat_map(|pts| pts.windows(2).map(|w| [w[0], w[1]]))
+        .collect()
 }
 
 /// Distance from `p` to the nearest of `segs`.
@@ -358,5 +373,196 @@ fn run_figures_draw_the_csv_columns_where_their_axes_say() {
                 );
             }
         }
+    }
+}
+
+/// PALETTE[1] of src/plot/mod.rs (the second variant), rgb(214, 39, 40).
+const VARIANT1: &str = "#D62728";
+/// The yardstick's tolerance line in error_distribution, rgb(80, 80, 80).
+const YARDSTICK: &str = "#505050";
+
+/// The rows at which `line` passes the column `x` along a horizontal segment strictly
+/// through it (a staircase's vertical steps are left out).
+fn heights_at(line: &[(f64, f64)], x: f64) -> Vec<f64> {
+    line.windows(2)
+        .filter(|w| w[0].1 == w[1].1 && w[0].0.min(w[1].0) < x && x < w[0].0.max(w[1].0))
+        .map(|w| w[0].1)
+        .collect()
+}
+
+/// The empirical CDF written out again: the share of all `errors` (None: diverged) ≤ x.
+fn share_within(errors: &[Option<f64>], x: f64) -> f64 {
+    let k = errors.iter().filter(|e| e.is_some_and(|e| e <= x)).count();
+    k as f64 / errors.len() as f64
+}
+
+/// Where the staircase `line` shows the CDF of `errors` through the figure's maps
+/// (`x_of` of an error in m, `y_of` of a share): at probe columns at least 3 units from
+/// every error's column — between every two neighbouring errors more than 6 units apart,
+/// left of the smallest, right of the largest, and at the tolerance `tol` — its height is
+/// the share within the probe's error, to ≤ 2 units (one sample of 24 is ~ 60 units).
+/// `Err` names the first miss; `Ok` the number of probes.
+fn check_cdf(
+    line: &[(f64, f64)],
+    x_of: &dyn Fn(f64) -> f64,
+    y_of: &dyn Fn(f64) -> f64,
+    errors: &[Option<f64>],
+    tol: f64,
+) -> Result<usize, String> {
+    let mut cols: Vec<f64> = errors.iter().flatten().map(|&e| x_of(e)).collect();
+    cols.sort_by(f64::total_cmp);
+    let (left, right) = (line[0].0, line[line.len() - 1].0);
+    let mut probes: Vec<f64> = cols
+        .windows(2)
+        .filter(|w| w[1] - w[0] > 6.0)
+        .map(|w| (w[0] + w[1]) / 2.0)
+        .collect();
+    probes.extend(cols.first().map(|c| (left + c) / 2.0));
+    probes.extend(cols.last().map(|c| (c + right) / 2.0));
+    let at_tol = x_of(tol);
+    if cols.iter().all(|c| (c - at_tol).abs() >= 3.0) {
+        probes.push(at_tol);
+    }
+    // the error at a column, through the inverse of the log map
+    let (a, b) = (x_of(1.0), x_of(10.0) - x_of(1.0));
+    for &px in &probes {
+        let error = 10f64.powf((px - a) / b);
+        let want = y_of(share_within(errors, error));
+        let got = heights_at(line, px);
+        if got.is_empty() || got.iter().any(|y| (y - want).abs() > 2.0) {
+            return Err(format!(
+                "at {error:.5} m (column {px:.0}) the line is at rows {got:?}, the share {} at row {want:.0}",
+                share_within(errors, error)
+            ));
+        }
+    }
+    Ok(probes.len())
+}
+
+#[test]
+fn montecarlo_error_distribution_draws_each_variants_cdf_of_samples_csv() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let body = crate::montecarlo::SCENARIO.replace("worst = 4", "worst = 0");
+    assert_ne!(
+        body,
+        crate::montecarlo::SCENARIO,
+        "no worst samples: faster"
+    );
+    std::fs::write(dir.path().join("mc.toml"), body).expect("scenario");
+    skyform(&["montecarlo", "mc.toml", "--out", "o", "-q"], dir.path());
+    let out = dir.path().join("o");
+    let svg = std::fs::read_to_string(out.join("error_distribution.svg")).expect("svg");
+
+    // the PNG: 170 mm at 300 dpi, with both variants' colours and the yardstick's drawn
+    let png = std::fs::File::open(out.join("error_distribution.png")).expect("png");
+    let mut reader = png::Decoder::new(std::io::BufReader::new(png))
+        .read_info()
+        .expect("png header");
+    let mut px = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut px).expect("png decodes");
+    assert_eq!(info.width, 2008);
+    assert_eq!(info.buffer_size(), (info.width * info.height * 3) as usize);
+    for rgb in [[31, 119, 180], [214, 39, 40], [80, 80, 80]] {
+        let n = px[..info.buffer_size()]
+            .chunks(3)
+            .filter(|p| *p == rgb)
+            .count();
+        assert!(n > 500, "{rgb:?}: {n} pixels");
+    }
+
+    // the axis labels with units, the yardstick and each variant's legend from its rows
+    let all = texts(&svg);
+    let words: Vec<String> = all.iter().map(|t| t.text.replace('\u{a0}', " ")).collect();
+    let words = words.join(" ");
+    for label in [
+        "95th-percentile position error after 5.5 s, worst agent (m)",
+        "fraction of samples",
+        "yardstick 0.01 m",
+    ] {
+        assert!(words.contains(label), "{label} missing in {words}");
+    }
+    let errors = |v: &str| -> Vec<Option<f64>> {
+        let mut r = csv::Reader::from_path(out.join(v).join("samples.csv")).expect("csv");
+        let k = r
+            .headers()
+            .expect("header")
+            .iter()
+            .position(|h| h == "error_p95")
+            .expect("error_p95 column");
+        r.records()
+            .map(|rec| rec.expect("row")[k].parse().ok())
+            .collect()
+    };
+    let robust = errors("robust");
+    let faithful = errors("faithful");
+    assert_eq!((robust.len(), faithful.len()), (24, 24));
+    let diverged = |e: &[Option<f64>]| e.iter().filter(|e| e.is_none()).count() as f64 / 24.0;
+    for (v, e) in [("robust", &robust), ("faithful", &faithful)] {
+        let entry = format!(
+            "{v}: {:.1} % within 0.01 m, diverged: {:.1} %",
+            100.0 * share_within(e, 0.01),
+            100.0 * diverged(e)
+        );
+        assert!(words.contains(&entry), "no legend `{entry}` in {words}");
+    }
+    // the curves tell the variants apart: robust's crosses the tolerance strictly between
+    // 0 and its end; faithful diverges on some samples, so its curve ends below 1
+    let within = share_within(&robust, 0.01);
+    assert!(0.0 < within && within < 1.0 - diverged(&robust), "{within}");
+    assert!(diverged(&faithful) > diverged(&robust));
+
+    // the maps from the tick labels: y linear in the share, x linear in log10(error)
+    let number = |t: &Text| t.text.parse::<f64>().ok();
+    let ys: Vec<(f64, f64)> = all
+        .iter()
+        .filter(|t| t.anchor == "end")
+        .filter_map(|t| number(t).map(|v| (v, t.y)))
+        .collect();
+    let low = ys.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+    let xs: Vec<(f64, f64)> = all
+        .iter()
+        .filter(|t| t.anchor == "middle" && t.y > low)
+        .filter_map(|t| number(t).map(|v| (v.log10(), t.x)))
+        .collect();
+    assert!(ys.len() >= 5 && xs.len() >= 3, "ticks {ys:?} {xs:?}");
+    let (ya, yb, yr) = fit(&ys);
+    let (xa, xb, xr) = fit(&xs);
+    assert!(yr <= 1.0 && xr <= 1.0, "residuals {yr} {xr}");
+    assert!(
+        yb < 0.0 && xb > 0.0,
+        "shares grow upward, errors to the right"
+    );
+    let x_of = move |e: f64| xa + xb * e.log10();
+    let y_of = move |s: f64| ya + yb * s;
+
+    // the yardstick: one vertical dashed line at 0.01 m through the plot
+    let dashes: Vec<[(f64, f64); 2]> = segments(&svg, YARDSTICK)
+        .into_iter()
+        .filter(|[p, q]| p.0 == q.0)
+        .collect();
+    assert!(dashes.len() >= 5, "{dashes:?}");
+    for [p, _] in &dashes {
+        assert!((p.0 - x_of(0.01)).abs() <= 1.5, "yardstick at {}", p.0);
+    }
+
+    // each variant's staircase (its longest line) is the CDF of its rows, not the other's
+    for (colour, own, other) in [(AGENT0, &robust, &faithful), (VARIANT1, &faithful, &robust)] {
+        let line = polylines(&svg, colour)
+            .into_iter()
+            .max_by_key(Vec::len)
+            .expect("a line of the variant's colour");
+        let probes =
+            check_cdf(&line, &x_of, &y_of, own, 0.01).unwrap_or_else(|e| panic!("{colour}: {e}"));
+        assert!(probes >= 5, "{colour}: only {probes} probes");
+        assert!(
+            check_cdf(&line, &x_of, &y_of, other, 0.01).is_err(),
+            "{colour}: also matches the other variant's rows"
+        );
+        // it ends at the share that did not diverge
+        let end = line[line.len() - 1].1;
+        assert!(
+            (end - y_of(1.0 - diverged(own))).abs() <= 2.0,
+            "{colour}: ends at {end}"
+        );
     }
 }

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// §4.1 on a short run (6 s > the 5.5 s bound), two paired variants, a few draws.
-const SCENARIO: &str = r#"
+pub(crate) const SCENARIO: &str = r#"
 name = "mc-test"
 [simulation]
 duration = 6.0
@@ -844,4 +844,37 @@ fn a_yardstick_out_of_range_exits_2_naming_it() {
         &with("yardstick = { tolerence = 0.01 }"),
         &["tolerence"],
     );
+}
+
+#[test]
+fn random_encounter_certificates_draw_neither_the_axes_nor_the_error_distribution() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/montecarlo-encounters.toml"
+    );
+    run_ok(
+        &[
+            "montecarlo",
+            scenario,
+            "--samples",
+            "4",
+            "--set",
+            "montecarlo.worst=0",
+            "--out",
+            "o",
+            "-q",
+        ],
+        d,
+    );
+    let out = d.join("o");
+    assert!(out.join("success_vs_e0.png").exists());
+    for stem in ["success_vs_axes", "error_distribution"] {
+        for ext in ["png", "svg"] {
+            assert!(!out.join(format!("{stem}.{ext}")).exists(), "{stem}.{ext}");
+        }
+    }
+    let captions = std::fs::read_to_string(out.join("figures.md")).expect("figures.md");
+    assert!(!captions.contains("error_distribution"), "{captions}");
 }
