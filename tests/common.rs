@@ -39,9 +39,15 @@ pub fn simulate(file: &ScenarioFile) -> (Outcome, RunSummary) {
 /// by `scripts/test` (tests/python/requirements.txt); a missing RotorPy fails the test, in
 /// CI or not: without it the comparison did not happen.
 pub fn run_rotorpy(script: &std::path::Path, dir: &std::path::Path) {
+    run_rotorpy_with(script, dir, &[]);
+}
+
+/// [`run_rotorpy`] with more arguments after the folder.
+pub fn run_rotorpy_with(script: &std::path::Path, dir: &std::path::Path, args: &[&str]) {
     let out = std::process::Command::new("python3")
         .arg(script)
         .arg(dir)
+        .args(args)
         .output();
     if !matches!(&out, Ok(o) if o.status.success()) {
         let why = match &out {

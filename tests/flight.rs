@@ -290,8 +290,8 @@ fn dryden_wind_pushes_a_vehicle_through_its_drag_and_bad_values_are_refused() {
     // held over each 10 ms sample
     assert_eq!(d.eval(0.101, &rest), d.eval(0.109, &rest));
     bad(
-        "[[disturbance]]\nkind = \"dryden\"\nsigma = [1.0, 0.0, 1.0]\n",
-        &["disturbance[0].sigma[1]", "(0, inf)"],
+        "[[disturbance]]\nkind = \"dryden\"\nsigma = [1.0, -0.5, 1.0]\n",
+        &["disturbance[0].sigma[1]", "-0.5", "[0, inf)"],
     );
     bad(
         "[[disturbance]]\nkind = \"dryden\"\nsigma = [1.0, 1.0, 1.0]\naltitude = -2.0\n",
@@ -566,6 +566,95 @@ accel = -2.0
 ",
         &["controller.governor.accel", "-2", "(0, inf)"],
     );
+    // anti-windup needs a limited command to hold the learning against
+    bad(
+        "[controller.estimator]\nkind = \"rbf\"\nanti_windup = true\n",
+        &["controller.estimator.anti_windup", "skyform", "limit = true"],
+    );
+}
+
+#[test]
+fn bad_aerodynamics_input_exits_2_naming_field_and_range() {
+    bad(
+        "[vehicle]\npreset = \"crazyflie\"\n[vehicle.aero]\nenabled = true\nrotor_drag = -1e-6\n",
+        &["vehicle.aero.rotor_drag", "-0.000001", "[0, inf)"],
+    );
+    bad(
+        "[vehicle]\npreset = \"px4-quadx\"\n[vehicle.aero]\nparasitic = [0.01, -0.01, 0.01]\n",
+        &["vehicle.aero.parasitic[1]", "-0.01", "[0, inf)"],
+    );
+    // the paper's plant has no rotors for the model to act on
+    bad(
+        "[vehicle.aero]\nenabled = true\n",
+        &["vehicle.aero.enabled", "rotor-speed"],
+    );
+}
+
+/// The skyform variant of flight-crazyflie.toml started `below` m under its reference with
+/// no governor, its estimator's anti-windup on or off: (seconds with U_z on the thrust cap
+/// f_max = thrust_share · T_max/m, the largest |Ŵ| while on the cap, the largest |Ŵ| over
+/// the run, the last |e|, diverged at).
+fn windup(below: f64, anti_windup: bool) -> (f64, f64, f64, f64, Option<f64>) {
+    use skyform::control::PositionLaw;
+    use skyform::scenario::EstimatorFile;
+    let s = crate::common::scenario("flight-crazyflie.toml");
+    let v = s.variants.iter().find(|v| v.name == "skyform").unwrap();
+    let mut f = v.file.clone();
+    f.controller.governor = None;
+    f.initial.position[2] -= below;
+    let Some(EstimatorFile::Rbf(r)) = &mut f.controller.estimator else {
+        panic!("the skyform variant has the integrator");
+    };
+    r.anti_windup = anti_windup;
+    let PositionLaw::Skyform(p) = f.controller.position else {
+        panic!("the skyform variant flies the skyform position law");
+    };
+    let setup = f.world_setup();
+    let model = setup.plant.nominal();
+    let f_max = p.thrust_share * model.thrust_range.1 / model.mass;
+    let mut world = skyform::sim::World::new(setup);
+    let (mut capped, mut w_cap, mut w_max, mut e_last) = (0u64, 0.0f64, 0.0f64, 0.0);
+    for _ in 0..f.steps() {
+        if let Err(d) = world.evaluate() {
+            return (
+                capped as f64 * f.simulation.dt,
+                w_cap,
+                w_max,
+                e_last,
+                Some(d.t),
+            );
+        }
+        let smp = world.samples()[0];
+        if smp.u.z >= f_max - 1e-9 {
+            capped += 1;
+            w_cap = w_cap.max(smp.weight_max);
+        }
+        w_max = w_max.max(smp.weight_max);
+        e_last = smp.e.norm();
+        world.advance();
+    }
+    (capped as f64 * f.simulation.dt, w_cap, w_max, e_last, None)
+}
+
+/// Anti-windup of the integrator (docs/model.md §10.10), by a number. Started 30 m under its
+/// reference without the governor, the crazyflie's U_c,z sits above the thrust cap for
+/// more than 2 s. The integrator of S (Ŵ̇ ≈ 2s per axis) then integrates s_z ≈ −(ż + Ψ₁(e_z))
+/// — tens of m/s — for as long as the cap holds. With conditional integration it learns
+/// nothing while the cap holds and S pushes into it. Measured: without, 6.7 s on the cap
+/// and |Ŵ| = 318 m/s² (the vehicle overshoots and is still 2.1 cm off at 20 s); with it,
+/// 3.6 s on the cap, |Ŵ| ≤ 1.33 m/s² while there and ≤ 2.28 over the run, 2 mm off at 20 s.
+#[test]
+fn anti_windup_holds_the_integrator_while_the_thrust_cap_is_hit() {
+    let (cap_off, w_cap_off, w_off, e_off, div_off) = windup(30.0, false);
+    let (cap_on, w_cap_on, w_on, e_on, div_on) = windup(30.0, true);
+    eprintln!("off: {cap_off} s on the cap, |W| there {w_cap_off}, max {w_off}, |e(20 s)| {e_off}");
+    eprintln!("on:  {cap_on} s on the cap, |W| there {w_cap_on}, max {w_on}, |e(20 s)| {e_on}");
+    assert_eq!((div_off, div_on), (None, None));
+    assert!(cap_on >= 2.0 && cap_off >= 2.0, "{cap_on} {cap_off}");
+    // bounded by a number while the cap holds, and a hundred times below the wound-up value
+    assert!(w_cap_on < 2.0 && w_on < 3.0, "{w_cap_on} {w_on}");
+    assert!(w_cap_off > 100.0 * w_cap_on, "{w_cap_off} vs {w_cap_on}");
+    assert!(e_on < 0.005 && e_off > 0.01, "{e_on} {e_off}");
 }
 
 /// P(X ≤ k) and P(X ≥ k) for X ~ Binomial(n, p): the two tails of an observed count.

@@ -35,6 +35,17 @@ impl Observer for Positions {
 
 /// skyform's run of one case: (t, position) after every 10 ms step, and the outcome.
 fn skyform_run(preset: &str, kp_att: f64, kd_att: f64, yaw: f64) -> (Vec<(f64, Vec3)>, Outcome) {
+    skyform_run_with(preset, kp_att, kd_att, yaw, "")
+}
+
+/// [`skyform_run`] with `extra` TOML appended to the scenario.
+fn skyform_run_with(
+    preset: &str,
+    kp_att: f64,
+    kd_att: f64,
+    yaw: f64,
+    extra: &str,
+) -> (Vec<(f64, Vec3)>, Outcome) {
     let toml = format!(
         "[simulation]\ndt = 0.01\nduration = 3.0\nintegrator = \"dopri5\"\n\
          tolerance = {{ rtol = 1e-12, atol = 1e-14 }}\n\
@@ -43,7 +54,7 @@ fn skyform_run(preset: &str, kp_att: f64, kd_att: f64, yaw: f64) -> (Vec<(f64, V
          [vehicle]\npreset = \"{preset}\"\n\
          [controller]\nyaw_deg = {}\n\
          [controller.position]\nkind = \"se3\"\n\
-         [controller.attitude]\nkind = \"se3\"\nkp_att = {kp_att}\nkd_att = {kd_att}\n",
+         [controller.attitude]\nkind = \"se3\"\nkp_att = {kp_att}\nkd_att = {kd_att}\n{extra}",
         yaw.to_degrees()
     );
     let s = Scenario::from_toml(&toml).unwrap_or_else(|e| panic!("{preset}: {e}"));
@@ -132,5 +143,48 @@ fn se3_closed_loop_matches_rotorpy_run_now_on_every_airframe() {
     // max); both sides agree on it. Every other case tracks the step.
     assert_eq!(flipped.len(), 1, "{flipped:?}");
     assert_eq!((flipped[0].0, flipped[0].1), ("hummingbird", 0.3));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The same step at ψ_d = 0 with the airframes' aerodynamics on (RotorPy's `aero=True`:
+/// parasitic drag, rotor drag, induced inflow, translational lift; `[vehicle.aero]`,
+/// docs/model.md §10.14) in a constant wind w = (4, −2, 0.5) m/s (skyform: a Dryden term
+/// with σ = 0, the mean alone). SE(3) has no integral action, so the wind's drag moves the
+/// whole trajectory; both sides must still agree to the integrators' error, and the wind
+/// must have moved each airframe by more than 1 cm from its still-air run (so a model
+/// that ignored the air would fail).
+#[test]
+fn se3_with_aerodynamics_in_wind_matches_rotorpy_run_now_on_every_airframe() {
+    let dir: PathBuf =
+        std::env::temp_dir().join(format!("skyform-rotorpy-aero-{}", std::process::id()));
+    let script =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/rotorpy/se3_closedloop.py");
+    crate::common::run_rotorpy_with(&script, &dir, &["aero"]);
+    let air = "[vehicle.aero]\nenabled = true\n\
+               [[disturbance]]\nkind = \"dryden\"\nmean = [4.0, -2.0, 0.5]\nsigma = [0.0, 0.0, 0.0]\n";
+    for (file, preset, kp_att, kd_att) in AIRFRAMES {
+        let rotorpy = read_rows(&dir.join(format!("se3aero_{file}.csv")));
+        assert_eq!(rotorpy.len(), 300, "{file}: 3 s of 10 ms steps");
+        let (ours, outcome) = skyform_run_with(preset, kp_att, kd_att, 0.0, air);
+        let (still, _) = skyform_run(preset, kp_att, kd_att, 0.0);
+        assert!(
+            matches!(outcome, Outcome::Completed { .. }),
+            "{preset}: {outcome:?}"
+        );
+        let (mut dx, mut moved) = (0.0f64, 0.0f64);
+        for ((row, (t, p)), (_, q)) in rotorpy.iter().zip(&ours[1..]).zip(&still[1..]) {
+            assert!(
+                (row[0] - t).abs() < 1e-9,
+                "{file}: rows at {} and {t}",
+                row[0]
+            );
+            dx = dx.max((p - Vec3::new(row[1], row[2], row[3])).amax());
+            moved = moved.max((p - q).amax());
+        }
+        eprintln!("{preset} in wind: max |Δx| = {dx:.2e} m; the wind moved it {moved:.3} m");
+        assert_eq!(ours.len(), 301, "{preset}: every step compared");
+        assert!(dx < 1e-6, "{preset}: {dx:e} m");
+        assert!(moved > 0.01, "{preset}: the wind moved it only {moved} m");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -184,6 +184,25 @@ impl SkyformPosition {
     }
 }
 
+impl SkyformPosition {
+    /// U_c before the tilt and thrust limit: eq 30 with the practical Ψ₁, Ψ₂ and a
+    /// boundary-layer switching term.
+    pub fn unlimited(
+        &self,
+        model: &NominalModel,
+        s: &Surface,
+        k: &Kinematics,
+        d: &RefPoint,
+        f_hat: &Vec3,
+    ) -> Vec3 {
+        d.a + model.drag_per_mass.component_mul(&k.velocity) + model.gravity_vector()
+            - self.manifold().psi_dot(&s.e, &s.e_dot)
+            - self.reaching().psi(&s.s)
+            - f_hat
+            - switch3(&s.s, Some(self.boundary_layer)) * self.epsilon
+    }
+}
+
 impl PositionControl for SkyformPosition {
     fn surface(&self, k: &Kinematics, d: &RefPoint) -> Surface {
         let e = k.position - d.p; // eq 24
@@ -200,12 +219,7 @@ impl PositionControl for SkyformPosition {
         d: &RefPoint,
         f_hat: &Vec3,
     ) -> Vec3 {
-        // eq 30 with the practical Ψ₁, Ψ₂ and a boundary-layer switching term
-        let u = d.a + model.drag_per_mass.component_mul(&k.velocity) + model.gravity_vector()
-            - self.manifold().psi_dot(&s.e, &s.e_dot)
-            - self.reaching().psi(&s.s)
-            - f_hat
-            - switch3(&s.s, Some(self.boundary_layer)) * self.epsilon;
+        let u = self.unlimited(model, s, k, d, f_hat);
         if self.limit {
             self.limited(model, &u)
         } else {

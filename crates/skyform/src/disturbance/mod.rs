@@ -213,6 +213,18 @@ impl Disturbance {
         self
     }
 
+    /// The wind w(t) of the Dryden terms (m/s, inertial; zero without one), which a plant
+    /// with an aerodynamic model flies in (docs/model.md §10.14).
+    pub fn wind(&self, t: f64) -> Vec3 {
+        let mut w = Vec3::zeros();
+        for term in &self.terms {
+            if let Term::Dryden(d, _) = term {
+                w += d.at(t);
+            }
+        }
+        w
+    }
+
     /// True when there is no term at all.
     pub fn is_none(&self) -> bool {
         self.terms.is_empty()

@@ -6,7 +6,7 @@
 //! c_w = (½)^{1+η₂/2} k₂ 2^{η₂/2} β₂ C n^{η₂/2}.
 
 use crate::control::{PtsmcPosition, Surface};
-use crate::math::{Real, V3};
+use crate::math::{Real, Vec3, V3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -66,6 +66,11 @@ pub struct RbfParams {
     pub leakage: Option<f64>,
     /// Estimated axes: `"z"` (the paper) or `"xyz"` (skyform's). Default z.
     pub axes: RbfAxes,
+    /// Beyond the paper: conditional integration (docs/model.md §10.10). No learning on an
+    /// axis while the skyform position law's tilt and thrust limit holds its command and
+    /// S pushes the command further into the limit. Default false (the paper).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub anti_windup: bool,
 }
 
 impl Default for RbfParams {
@@ -82,6 +87,7 @@ impl Default for RbfParams {
             c_w: None,
             leakage: None,
             axes: RbfAxes::Z,
+            anti_windup: false,
         }
     }
 }
@@ -106,6 +112,7 @@ pub struct RbfNetwork {
     pub(crate) leak: f64,
     pub(crate) power: f64,
     axes: RbfAxes,
+    anti_windup: bool,
 }
 
 impl RbfNetwork {
@@ -140,6 +147,7 @@ impl RbfNetwork {
             leak: params.leakage.unwrap_or(gains.alpha2 * upsilon),
             power: 1.0 + eta,
             axes: params.axes,
+            anti_windup: params.anti_windup,
         }
     }
 
@@ -159,6 +167,25 @@ impl RbfNetwork {
     /// Weights per agent: nodes × estimated axes.
     pub fn states(&self) -> usize {
         self.nodes * self.axes().len()
+    }
+
+    /// Whether learning stops while the command is held by a limit (docs/model.md §10.10).
+    pub fn anti_windup(&self) -> bool {
+        self.anti_windup
+    }
+
+    /// Conditional integration (docs/model.md §10.10): on each estimated axis k whose excess
+    /// Δ_k = U_k − U_c,k (the limited command minus the law's own) has the sign of S_k, the
+    /// driving terms Γ h s_k are zeroed. A drive along S_k moves f̂_k with S_k and so U_c,k
+    /// against it (eq 30 subtracts f̂): with Δ_k S_k > 0 it would push U_c,k further past
+    /// the limit, which is the wind-up; the leakage terms of eq 35 still act.
+    pub fn hold_windup(&self, excess: &Vec3, s: &Vec3, drive: &mut [f64]) {
+        let n = self.nodes;
+        for (j, &k) in self.axes().iter().enumerate() {
+            if excess[k] * s[k] > 0.0 {
+                drive[j * n..(j + 1) * n].fill(0.0);
+            }
+        }
     }
 
     /// c_w of eq 35.
@@ -260,7 +287,6 @@ impl RbfNetwork {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::Vec3;
 
     fn net() -> RbfNetwork {
         RbfNetwork::new(&RbfParams::default(), &PtsmcPosition::default())

@@ -8,6 +8,7 @@
 //! rotation, Hamilton product, cross products), so at `f64` it is the one-agent plant and
 //! at [`crate::math::lanes::F`] a block of the batched kernel, each lane with the same bits.
 
+use super::aero::Aero;
 use super::allocation::Forward;
 use super::VehicleParams;
 use crate::aerodynamics::GroundEffect;
@@ -46,6 +47,8 @@ pub struct BodyDynamics {
     time_constant: f64,
     rotors: Rotors,
     ground: Option<GroundEffect>,
+    /// The aerodynamic model and the rotor positions it acts at (rotor speeds only).
+    aero: Option<(Aero, [[f64; 2]; 4])>,
 }
 
 impl BodyDynamics {
@@ -59,7 +62,19 @@ impl BodyDynamics {
             time_constant: p.rotors.time_constant,
             rotors,
             ground: None,
+            aero: match rotors {
+                Rotors::Speed { .. } if p.aero.enabled => {
+                    Some((p.aero, super::rotor::rotor_positions(p)))
+                }
+                _ => None,
+            },
         }
+    }
+
+    /// Whether the aerodynamic model of [`super::aero`] acts (then the derivative reads
+    /// the wind).
+    pub fn has_aero(&self) -> bool {
+        self.aero.is_some()
     }
 
     /// This body with the thrust gain `g` near the ground (docs/model.md §17.1): the
@@ -91,9 +106,23 @@ impl BodyDynamics {
     }
 
     /// [Ṗ, P̈, q̇, ω̇, ṙ] under held rotor commands `cmd` and external acceleration
-    /// `f_ext`, written into `dx`.
+    /// `f_ext`, written into `dx` (in still air: [`Self::derivative_in_wind`] at w = 0).
     #[inline(always)]
     pub fn derivative<R: Real>(&self, x: &[R], cmd: &[R; 4], f_ext: &V3<R>, dx: &mut [R]) {
+        self.derivative_in_wind(x, cmd, f_ext, &V3::zero(), dx);
+    }
+
+    /// [`Self::derivative`] in air moving at `wind` (m/s, inertial), which only the
+    /// aerodynamic model reads.
+    #[inline(always)]
+    pub fn derivative_in_wind<R: Real>(
+        &self,
+        x: &[R],
+        cmd: &[R; 4],
+        f_ext: &V3<R>,
+        wind: &V3<R>,
+        dx: &mut [R],
+    ) {
         let x: &[R; DIM] = x.try_into().expect("the rigid body has 17 states");
         let dx: &mut [R; DIM] = dx.try_into().expect("the rigid body has 17 states");
         let vel = V3::at(x, 3);
@@ -104,17 +133,33 @@ impl BodyDynamics {
         } else {
             *cmd
         };
-        let (thrust, tau_b) = self.wrench(&r);
-        let thrust = match &self.ground {
-            Some(g) => thrust * g.gain(x[2]),
-            None => thrust,
-        };
         // R(q)e₃ with q normalised as `UnitQuaternion::from_quaternion`: coordinates
         // (x, y, z, w), |q|² = (x² + z²) + (y² + w²), each divided by |q|
         let (qw, qv) = (x[6], V3::new(x[7], x[8], x[9]));
         let n = ((qv.x * qv.x + qv.z * qv.z) + (qv.y * qv.y + qw * qw)).sqrt();
         let (uw, uv) = (qw / n, V3::new(qv.x / n, qv.y / n, qv.z / n));
         // q·v = t w + (v × t) + v with t = 2 (q_v × v)
+        let rotate = |q_v: &V3<R>, v: &V3<R>| {
+            let t = q_v.cross(v).scale1(2.0);
+            t.scale(uw).plus(&q_v.cross(&t)).plus(v)
+        };
+        let (thrust, tau_b) = self.wrench(&r);
+        // the aerodynamic model (docs/model.md §10.14): body airspeed Rᵀ(Ṗ − w)
+        let (thrust, tau_b, aero_force) = match (&self.aero, &self.rotors) {
+            (Some((aero, positions)), Rotors::Speed { mixer, .. }) => {
+                let v_b = rotate(&uv.negate(), &vel.minus(wind));
+                let a = aero.wrench(positions, &v_b, &omega, &r);
+                let (lift, lift_moment) = mixer.mix_of(&a.lift);
+                let tau = V3::new(tau_b.x + lift_moment.x, tau_b.y + lift_moment.y, tau_b.z)
+                    .plus(&a.torque);
+                (thrust + lift, tau, Some(rotate(&uv, &a.force)))
+            }
+            _ => (thrust, tau_b, None),
+        };
+        let thrust = match &self.ground {
+            Some(g) => thrust * g.gain(x[2]),
+            None => thrust,
+        };
         let e3 = V3::splat(&Vec3::z());
         let t = uv.cross(&e3).scale1(2.0);
         let dir = t.scale(uw).plus(&uv.cross(&t)).plus(&e3);
@@ -123,6 +168,10 @@ impl BodyDynamics {
             .plus(&dir.scale(thrust / self.mass))
             .minus(&V3::splat(&self.k).cmul(&vel))
             .plus(f_ext);
+        let acc = match aero_force {
+            Some(f) => acc.plus(&f.scale1(1.0 / self.mass)),
+            None => acc,
+        };
         vel.put(dx, 0);
         acc.put(dx, 3);
         // q̇ = ½ q ⊗ (0, ω) on the stored quaternion (nalgebra's Hamilton product)

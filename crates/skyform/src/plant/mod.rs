@@ -4,6 +4,7 @@
 //! (P, Ṗ, A, Ȧ). Controllers never see the state layout, so a second plant (for example a
 //! rigid body with quaternion attitude) can be added without touching them.
 
+pub mod aero;
 pub mod allocation;
 pub mod body;
 pub mod paper;
@@ -11,6 +12,7 @@ pub mod presets;
 pub mod rigid;
 pub mod rotor;
 
+pub use aero::Aero;
 pub use paper::PaperQuadrotor;
 pub use presets::Preset;
 pub use rigid::{RigidQuadrotor, RotorParams};
@@ -108,6 +110,11 @@ pub struct VehicleParams {
     pub arm: f64,
     /// The plant model. Default: the paper's.
     pub model: PlantModel,
+    /// Beyond the paper: RotorPy's aerodynamic model of the airframe (`[vehicle.aero]`,
+    /// rotor-speed model only; docs/model.md §10.14). A preset carries its airframe's
+    /// coefficients; off by default. Written back only when on.
+    #[serde(skip_serializing_if = "Aero::is_off")]
+    pub aero: Aero,
     /// Rotors (used by the rigid-body model only).
     pub rotors: RotorParams,
     /// How the flown vehicle differs from these parameters, which are what the controller
@@ -150,6 +157,7 @@ impl Default for VehicleParams {
             inertia: [1.22, 1.22, 1.22],
             arm: 0.21,
             model: PlantModel::Paper,
+            aero: Aero::default(),
             rotors: RotorParams::default(),
             mismatch: Mismatch::default(),
         }
@@ -282,6 +290,24 @@ pub trait Plant: Send + Sync {
     /// Time derivative of the state under actuation `u` and external acceleration `f_ext`
     /// (the unknown disturbance F, m/s²), written into `dx`.
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]);
+    /// [`Plant::derivative`] in air moving at `wind` (m/s, inertial). A plant with an
+    /// aerodynamic model ([`Plant::reads_wind`]) acts on its airspeed Ṗ − w; the others
+    /// ignore `wind`, which reaches them through `f_ext` as drag.
+    fn derivative_in_wind(
+        &self,
+        x: &[f64],
+        u: &Actuation,
+        f_ext: &Vec3,
+        wind: &Vec3,
+        dx: &mut [f64],
+    ) {
+        let _ = wind;
+        self.derivative(x, u, f_ext, dx);
+    }
+    /// Whether [`Plant::derivative_in_wind`] reads the wind.
+    fn reads_wind(&self) -> bool {
+        false
+    }
     /// What a controller is allowed to know about this plant.
     fn nominal(&self) -> NominalModel;
     /// This plant as the paper's model, if it is one (the batched kernel steps it).

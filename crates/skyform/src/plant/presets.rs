@@ -1,9 +1,10 @@
 //! Airframe presets (`vehicle.preset`, beyond the paper): the three vehicles of RotorPy
 //! 3.0.0, taken from `rotorpy/vehicles/{crazyflie,hummingbird,px4_sihsim_quadx}_params.py`
 //! (docs/model.md §10.1): mass, principal inertia, rotor positions and spin directions, k_η,
-//! k_m, τ_m and the rotor-speed limits. Aerodynamic terms are off (RotorPy's
-//! `aero=False`): `vehicle.drag` is 0. Every value can be overridden in the file; the
-//! preset is the base the `[vehicle]` table is merged over.
+//! k_m, τ_m and the rotor-speed limits, and RotorPy's aerodynamic coefficients
+//! (`[vehicle.aero]`, [`super::aero`]), off as RotorPy's `aero=False` until
+//! `vehicle.aero.enabled = true`; `vehicle.drag` is 0. Every value can be overridden in
+//! the file; the preset is the base the `[vehicle]` table is merged over.
 
 use super::{PlantModel, RotorParams, VehicleParams};
 use crate::plant::allocation::AllocationMode;
@@ -51,6 +52,20 @@ impl Preset {
                 [-d * S, d * S],
             ]
         };
+        // RotorPy's aerodynamic coefficients (c_D, k_d, k_z, k_h, k_flap), off until enabled
+        let (parasitic, rotor_drag, induced_inflow, translational_lift) = match self {
+            Preset::Crazyflie => ([0.0; 3], 10.2506e-07, 7.553e-07, 0.0),
+            Preset::Hummingbird => ([0.5e-2, 0.5e-2, 1e-2], 1.19e-04, 2.32e-04, 3.39e-3),
+            Preset::Px4Quadx => ([1e-2; 3], 0.0, 0.0, 0.0),
+        };
+        let aero = super::Aero {
+            enabled: false,
+            parasitic,
+            rotor_drag,
+            induced_inflow,
+            translational_lift,
+            flapping: 0.0,
+        };
         let (mass, inertia, arm, positions, directions, k_eta, k_m, tau_m, w_max) = match self {
             Preset::Crazyflie => (
                 0.03,
@@ -97,6 +112,7 @@ impl Preset {
             inertia,
             arm,
             model: PlantModel::RotorSpeed,
+            aero,
             rotors: RotorParams {
                 time_constant: tau_m,
                 thrust_coefficient: k_eta,
@@ -135,6 +151,10 @@ pub fn expand(vehicle: &mut toml::Table, merge: impl Fn(&mut toml::Table, toml::
     let Ok(toml::Value::Table(mut base)) = toml::Value::try_from(preset.params()) else {
         return;
     };
+    // the aerodynamic coefficients are written back only when on: the base carries them
+    if let Ok(aero) = toml::Value::try_from(preset.params().aero) {
+        base.insert("aero".into(), aero);
+    }
     merge(&mut base, std::mem::take(vehicle));
     *vehicle = base;
 }
@@ -159,7 +179,7 @@ mod tests {
             // 1e-9 rad/s: a few ulp of f64 at 10³
             assert!((wh - w).abs() < 1e-9, "{p:?}: {wh} vs {w}");
         }
-        // 0.075 × 9.81 / 4 = 0.073575 N for the crazyflie → 1788.55 rad/s = 71.5 % of ω_max
+        // 0.03 × 9.81 / 4 = 0.073575 N for the crazyflie → 1788.55 rad/s = 71.5 % of ω_max
         let (_, w) = RotorSpeedQuadrotor::new(Preset::Crazyflie.params()).hover();
         assert!((w / 2500.0 - 0.7154).abs() < 1e-4);
     }

@@ -1,5 +1,5 @@
 //! Beyond the paper (docs/model.md §2.5): a rigid body flown by four rotors modelled as RotorPy
-//! 3.0.0's `Multirotor` with its aerodynamic terms off — a first-order lag on each rotor
+//! 3.0.0's `Multirotor` (its aerodynamic terms with `[vehicle.aero]`, [`super::aero`]) — a first-order lag on each rotor
 //! *speed* toward its held, clipped command, ω̇_i = (ω_c,i − ω_i)/τ_m, thrust k_η ω_i²
 //! along +z_B and yaw moment d_i k_m ω_i² from the lagged speeds, rotors anywhere in the
 //! body x–y plane ([`crate::plant::allocation::Mixer`]).
@@ -160,6 +160,22 @@ impl Plant for RotorSpeedQuadrotor {
 
     fn derivative(&self, x: &[f64], u: &Actuation, f_ext: &Vec3, dx: &mut [f64]) {
         self.body.derivative(x, &u.rotors, &(*f_ext).into(), dx);
+    }
+
+    fn derivative_in_wind(
+        &self,
+        x: &[f64],
+        u: &Actuation,
+        f_ext: &Vec3,
+        wind: &Vec3,
+        dx: &mut [f64],
+    ) {
+        self.body
+            .derivative_in_wind(x, &u.rotors, &(*f_ext).into(), &(*wind).into(), dx);
+    }
+
+    fn reads_wind(&self) -> bool {
+        self.body.has_aero()
     }
 
     fn nominal(&self) -> NominalModel {

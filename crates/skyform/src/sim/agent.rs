@@ -6,7 +6,7 @@
 
 use super::{Divergence, External, Sample, Scratch, WorldSetup};
 use crate::control::{
-    extract, AttitudeControl, AttitudeLaw, AttitudeTarget, LawState, PositionControl,
+    extract, AttitudeControl, AttitudeLaw, AttitudeTarget, LawState, PositionControl, PositionLaw,
     MAX_LAW_STATES,
 };
 use crate::math::Vec3;
@@ -224,6 +224,13 @@ pub(super) fn evaluate_agent(
             dt: setup.dt,
         },
     );
+    // conditional integration of the estimator (docs/model.md §10.10)
+    if let (Some(net), PositionLaw::Skyform(p)) = (&c.estimator, &c.position) {
+        if net.anti_windup() && p.limit {
+            let own = p.unlimited(&model, &surface, &kin, &desired, &f_hat);
+            net.hold_windup(&(u - own), &surface.s, drive);
+        }
+    }
     let u = match external {
         Some(External::AddU(d)) => u + d,
         Some(External::SetU(u)) | Some(External::Setpoint { u: Some(u), .. }) => *u,
@@ -373,7 +380,12 @@ pub(super) fn advance_agent(
             if let Some(a) = held.wake {
                 f.z += a;
             }
-            plant.derivative(&x[..l.filter], &held.act, &f, &mut dx[..l.filter]);
+            if plant.reads_wind() {
+                let w = agent.disturbance.wind(ts);
+                plant.derivative_in_wind(&x[..l.filter], &held.act, &f, &w, &mut dx[..l.filter]);
+            } else {
+                plant.derivative(&x[..l.filter], &held.act, &f, &mut dx[..l.filter]);
+            }
             let xf = v3(x, l.filter);
             let vf = v3(x, l.filter + 3);
             put(dx, l.filter, &vf);

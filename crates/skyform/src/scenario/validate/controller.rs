@@ -201,6 +201,15 @@ pub(super) fn check_controller(c: &mut Checker, f: &ScenarioFile) {
                 ),
             );
         }
+        let limited = matches!(k.position, PositionLaw::Skyform(p) if p.limit);
+        if r.anti_windup && !limited {
+            c.push(
+                &format!("{pre}.anti_windup"),
+                "= true needs a limited command to hold the learning against: set \
+                 controller.position.kind = \"skyform\" with limit = true"
+                    .to_string(),
+            );
+        }
         let m = r.inputs.len();
         if m == 0 || m > 3 {
             c.push(

@@ -240,6 +240,30 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     c.positive("vehicle.mismatch.mass", v.mismatch.mass, "");
     c.positive("vehicle.mismatch.inertia", v.mismatch.inertia, "");
     c.non_negative("vehicle.mismatch.drag", v.mismatch.drag, "");
+    let a = &v.aero;
+    for k in 0..3 {
+        c.non_negative(
+            &format!("vehicle.aero.parasitic[{k}]"),
+            a.parasitic[k],
+            "N/(m/s)^2",
+        );
+    }
+    c.non_negative("vehicle.aero.rotor_drag", a.rotor_drag, "kg/rad");
+    c.non_negative("vehicle.aero.induced_inflow", a.induced_inflow, "kg/rad");
+    c.non_negative(
+        "vehicle.aero.translational_lift",
+        a.translational_lift,
+        "N/(m/s)^2",
+    );
+    c.non_negative("vehicle.aero.flapping", a.flapping, "kg*m/rad");
+    if a.enabled && v.model != crate::plant::PlantModel::RotorSpeed {
+        c.push(
+            "vehicle.aero.enabled",
+            "= true needs the rotor-speed plant (vehicle.model = \"rotor-speed\" or a \
+             vehicle.preset): the model acts on each rotor's speed"
+                .to_string(),
+        );
+    }
     let r = &v.rotors;
     c.positive("vehicle.rotors.yaw_coefficient", r.yaw_coefficient, "m");
     // one RK4 step of ḟ = (f_cmd − f)/τ_m per dt is stable and meaningful only for τ_m ≥ dt;
@@ -328,7 +352,7 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
             } => {
                 c.vec3(&format!("{p}.mean"), &mean, "m/s");
                 for (a, s) in sigma.iter().enumerate() {
-                    c.positive(&format!("{p}.sigma[{a}]"), *s, "m/s");
+                    c.non_negative(&format!("{p}.sigma[{a}]"), *s, "m/s");
                 }
                 // MIL-F-8785C's low-altitude form holds below 1000 ft
                 c.range(

@@ -67,8 +67,9 @@ impl<const W: usize> ActLanes<W> {
     }
 }
 
-/// A plant the batched kernel steps.
+/// A plant the batched kernel steps (one per kernel, so the variants' sizes do not matter).
 #[derive(Debug, Clone, Copy)]
+#[allow(clippy::large_enum_variant)]
 pub enum LanePlant {
     /// The paper's model (eq 7–10), state `[P, Ṗ, A, Ȧ]`.
     Paper(PaperDynamics),
@@ -82,6 +83,9 @@ impl LanePlant {
         if let Some(p) = plant.as_paper() {
             Ok(Self::Paper(p.dynamics()))
         } else if let Some(b) = plant.body() {
+            if b.has_aero() {
+                return Err("the batched kernel has no airframe aerodynamics (vehicle.aero)");
+            }
             Ok(Self::Rigid(RigidPlant::new(b)))
         } else {
             Err("the batched kernel steps the paper plant and the rigid body only")
