@@ -240,6 +240,11 @@ pub struct MonteCarloArgs {
     /// Set a scenario field before validation (`VARIANT:PATH=VALUE` for one variant only).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub set: Vec<String>,
+    /// Also write `table.md`'s table into the block between `<!-- skyform montecarlo: NAME
+    /// -->` and `<!-- /skyform montecarlo: NAME -->` of this file (NAME: the scenario's
+    /// `name`; repeatable), e.g. docs/flight.md. Not with `--shard`.
+    #[arg(long, value_name = "FILE")]
+    pub readme: Vec<PathBuf>,
     /// Output options.
     #[command(flatten)]
     pub output: OutputArgs,

@@ -878,3 +878,86 @@ fn random_encounter_certificates_draw_neither_the_axes_nor_the_error_distributio
     let captions = std::fs::read_to_string(out.join("figures.md")).expect("figures.md");
     assert!(!captions.contains("error_distribution"), "{captions}");
 }
+
+/// `table.md` holds one row per variant whose shares are the rows' own counts (recounted
+/// here from samples.csv), and `--readme` writes exactly that table into the file's block
+/// for the scenario, leaving the rest of the file as it was. A file without the block is
+/// refused before anything is flown or written.
+#[test]
+fn table_md_and_the_readme_block_are_the_certificate_of_the_rows() {
+    let (dir, sc) = setup(TWO_BOUNDS);
+    let d = dir.path();
+    let doc = d.join("doc.md");
+    let before = "intro\n<!-- skyform montecarlo: mc-yardstick -->\nold table\n\
+                  <!-- /skyform montecarlo: mc-yardstick -->\noutro\n";
+    std::fs::write(&doc, before).unwrap();
+    let out = d.join("o");
+    run_ok(
+        &[
+            "montecarlo",
+            &sc,
+            "--out",
+            out.to_str().unwrap(),
+            "--readme",
+            doc.to_str().unwrap(),
+        ],
+        d,
+    );
+    let table = std::fs::read_to_string(out.join("table.md")).expect("table.md");
+    let after = std::fs::read_to_string(&doc).unwrap();
+    assert_eq!(
+        after,
+        format!(
+            "intro\n<!-- skyform montecarlo: mc-yardstick -->\n{table}\
+             <!-- /skyform montecarlo: mc-yardstick -->\noutro\n"
+        )
+    );
+    assert!(table.contains("settled to 0.01 m by 5.5 s"), "{table}");
+    let pct = |k: usize| format!("{:.1} %", 100.0 * k as f64 / 12.0);
+    for v in ["ptsmc", "se3"] {
+        let rs = rows(&out.join(v).join("samples.csv"));
+        let count = |col: &str, val: &str| rs.iter().filter(|r| r[col] == val).count();
+        let row = table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {v} |")))
+            .unwrap_or_else(|| panic!("no row for {v}: {table}"));
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        assert_eq!(cells[2], pct(count("status", "completed")), "{row}");
+        assert_eq!(cells[3], pct(count("status", "lost")), "{row}");
+        assert_eq!(cells[4], pct(count("status", "diverged")), "{row}");
+        assert_eq!(cells[6], pct(count("within_bound", "true")), "{row}");
+        assert!(
+            cells[7].starts_with(&pct(count("yardstick_settled", "true"))),
+            "{row}"
+        );
+    }
+    assert_ne!(table.lines().count(), 0);
+
+    // no block for this scenario: refused before flying, nothing written
+    let other = tempfile::tempdir().unwrap();
+    let plain = other.path().join("plain.md");
+    std::fs::write(&plain, "no markers here\n").unwrap();
+    let never = d.join("never");
+    let o = skyform(
+        &[
+            "montecarlo",
+            &sc,
+            "--out",
+            never.to_str().unwrap(),
+            "--readme",
+            plain.to_str().unwrap(),
+        ],
+        d,
+    );
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{msg}");
+    assert!(
+        msg.contains("plain.md") && msg.contains("<!-- skyform montecarlo: mc-yardstick -->"),
+        "{msg}"
+    );
+    assert!(!never.exists());
+    assert_eq!(
+        std::fs::read_to_string(&plain).unwrap(),
+        "no markers here\n"
+    );
+}

@@ -8,6 +8,7 @@ pub(crate) mod certificate;
 mod distribution;
 pub(crate) mod figure;
 mod files;
+mod table;
 
 use super::{default_out, parse, parse_assignment, parse_value, set_progress, set_threads, stem};
 use crate::args::{MonteCarloArgs, MonteCarloCommand};
@@ -40,6 +41,13 @@ pub fn dispatch(args: MonteCarloArgs) -> Result<u8, Failure> {
                 .with_context(|| format!("cannot read scenario file {}", path.display()))
                 .map_err(Failure::input)?;
             let plan = Plan::new(&path, &stem(&path), text, args.set, args.seed, args.samples)?;
+            if args.shard.is_some() && !args.readme.is_empty() {
+                return Err(Failure::input(anyhow!(
+                    "--readme needs the whole certificate: write it from `skyform montecarlo \
+                     merge`'s table.md, not from a --shard"
+                )));
+            }
+            let targets = table::read_targets(&args.readme, &plan.name)?;
             let default = match args.shard {
                 Some((k, m)) => format!("{}-shard-{k}-of-{m}", folder_name(&stem(&path))),
                 None => folder_name(&stem(&path)),
@@ -52,12 +60,18 @@ pub fn dispatch(args: MonteCarloArgs) -> Result<u8, Failure> {
                 files::write_shard(dir.path(), &plan, k, m, &rows)?;
                 None
             } else {
-                Some(files::finalize(dir.path(), &plan, &rows)?)
+                let c = files::finalize(dir.path(), &plan, &rows)?;
+                let markdown = table::markdown(&plan.name, plan.seed, &c);
+                table::write(dir.path(), &markdown)?;
+                Some((c, markdown))
             };
             let final_path = dir.commit()?;
+            if let Some((_, markdown)) = &certificate {
+                table::splice_into(&targets, &plan.name, markdown)?;
+            }
             // everything but the parallel loop: parsing, checks of the draws, files
             timing.report(started.elapsed().as_secs_f64() - timing.wall);
-            if let Some(c) = certificate {
+            if let Some((c, _)) = certificate {
                 println!("{}", c.table());
             } else {
                 println!(
@@ -348,6 +362,10 @@ fn merge(dirs: &[PathBuf], out: Option<PathBuf>, force: bool) -> Result<u8, Fail
     let out = default_out(out, &folder_name(&plan.name));
     let dir = AtomicDir::create(&out, force).map_err(Failure::input)?;
     let certificate = files::finalize(dir.path(), &plan, &rows)?;
+    table::write(
+        dir.path(),
+        &table::markdown(&plan.name, plan.seed, &certificate),
+    )?;
     let final_path = dir.commit()?;
     println!("{}", certificate.table());
     println!("results written to {}", final_path.display());
