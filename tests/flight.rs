@@ -569,7 +569,11 @@ accel = -2.0
     // anti-windup needs a limited command to hold the learning against
     bad(
         "[controller.estimator]\nkind = \"rbf\"\nanti_windup = true\n",
-        &["controller.estimator.anti_windup", "skyform", "limit = true"],
+        &[
+            "controller.estimator.anti_windup",
+            "skyform",
+            "limit = true",
+        ],
     );
 }
 

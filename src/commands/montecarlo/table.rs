@@ -76,7 +76,10 @@ pub(crate) fn markdown(name: &str, seed: u64, certificate: &Certificate) -> Stri
 
 /// The `--readme` files read before flying: every one must hold scenario `name`'s block,
 /// so that a missing marker is an input error and nothing is flown or written.
-pub(crate) fn read_targets(files: &[PathBuf], name: &str) -> Result<Vec<(PathBuf, String)>, Failure> {
+pub(crate) fn read_targets(
+    files: &[PathBuf],
+    name: &str,
+) -> Result<Vec<(PathBuf, String)>, Failure> {
     files
         .iter()
         .map(|p| {
@@ -98,7 +101,11 @@ pub(crate) fn read_targets(files: &[PathBuf], name: &str) -> Result<Vec<(PathBuf
 }
 
 /// Writes `table` into scenario `name`'s block of each target.
-pub(crate) fn splice_into(targets: &[(PathBuf, String)], name: &str, table: &str) -> Result<(), Failure> {
+pub(crate) fn splice_into(
+    targets: &[(PathBuf, String)],
+    name: &str,
+    table: &str,
+) -> Result<(), Failure> {
     for (path, text) in targets {
         let new = splice_tagged(text, TAG, &[(name, table.to_string())])
             .with_context(|| format!("--readme {}", path.display()))
