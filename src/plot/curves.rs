@@ -2,7 +2,7 @@
 //! with the legend below the plot; a log-spaced sweep gets a logarithmic x axis.
 
 use super::legend::{self, Entry, Sample};
-use super::{range, size_svg, tick_label, Width, PALETTE, PNG_SCALE, SVG_SCALE};
+use super::{range, tick_label, Width, PALETTE};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -188,19 +188,9 @@ pub fn save_curves(dir: &Path, stem: &str, fig: &Curves) -> Result<()> {
     super::fonts()?;
     let w = Width::Single.units();
     let h = PLOT + 14 + legend::height(&entries(fig), LEGEND_CHARS) as u32 + 6;
-    let png = dir.join(format!("{stem}.png"));
-    draw_curves(
-        BitMapBackend::new(&png, (w * PNG_SCALE, h * PNG_SCALE)).into_drawing_area(),
-        fig,
-        PNG_SCALE,
-    )?;
-    let svg = dir.join(format!("{stem}.svg"));
-    draw_curves(
-        SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
-        fig,
-        SVG_SCALE,
-    )?;
-    size_svg(&svg, w, h)?;
+    super::png_and_svg!(dir, stem, (w, h), |area, scale| draw_curves(
+        area, fig, scale
+    ));
     let caption = if fig.note.is_empty() {
         fig.title.clone()
     } else {

@@ -175,6 +175,34 @@ impl Width {
     }
 }
 
+/// Draws one figure twice, as `DIR/STEM.png` at [`PNG_SCALE`] px per layout unit and as
+/// `DIR/STEM.svg` at [`SVG_SCALE`] with its displayed size set in mm ([`size_svg`]):
+/// `png_and_svg!(dir, stem, (w, h), |area, scale| draw(area, …, scale))` evaluates the
+/// drawing expression once per backend with `area` the whole drawing area and `scale` its
+/// scale, `?` on each result.
+macro_rules! png_and_svg {
+    ($dir:expr, $stem:expr, ($w:expr, $h:expr), |$area:ident, $scale:ident| $draw:expr) => {{
+        use plotters::prelude::IntoDrawingArea as _;
+        let (w, h): (u32, u32) = ($w, $h);
+        let png = $dir.join(format!("{}.png", $stem));
+        {
+            let $scale = $crate::plot::PNG_SCALE;
+            let $area = plotters::prelude::BitMapBackend::new(&png, (w * $scale, h * $scale))
+                .into_drawing_area();
+            $draw?;
+        }
+        let svg = $dir.join(format!("{}.svg", $stem));
+        {
+            let $scale = $crate::plot::SVG_SCALE;
+            let $area = plotters::prelude::SVGBackend::new(&svg, (w * $scale, h * $scale))
+                .into_drawing_area();
+            $draw?;
+        }
+        $crate::plot::size_svg(&svg, w, h)?;
+    }};
+}
+pub(crate) use png_and_svg;
+
 /// Sets the SVG's displayed size in mm (its drawing keeps [`SVG_SCALE`] per unit).
 pub(crate) fn size_svg(path: &Path, w: u32, h: u32) -> Result<()> {
     let text = std::fs::read_to_string(path)?;

@@ -1,9 +1,7 @@
 //! Stacked time-series panels sharing the x axis, 170 mm wide.
 
 use super::legend::{self, Entry, Sample};
-use super::{
-    caption, range, size_svg, tick_label, Figure, Panel, TickReport, Width, PNG_SCALE, SVG_SCALE,
-};
+use super::{caption, range, tick_label, Figure, Panel, TickReport, Width, PNG_SCALE};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -313,22 +311,18 @@ pub fn save(dir: &Path, stem: &str, fig: &Figure) -> Result<TickReport> {
         .count()
         .max(1) as u32;
     let (w, h) = (Width::Double.units(), PANEL * drawn + HEADER + 20);
-    let png = dir.join(format!("{stem}.png"));
-    let mut ticks = Vec::new();
-    draw(
-        BitMapBackend::new(&png, (w * PNG_SCALE, h * PNG_SCALE)).into_drawing_area(),
+    // the tick labels as the PNG draws them (the SVG's are the same text)
+    let (mut ticks, mut svg_ticks) = (Vec::new(), Vec::new());
+    super::png_and_svg!(dir, stem, (w, h), |area, scale| draw(
+        area,
         fig,
-        PNG_SCALE,
-        &mut ticks,
-    )?;
-    let svg = dir.join(format!("{stem}.svg"));
-    draw(
-        SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
-        fig,
-        SVG_SCALE,
-        &mut Vec::new(),
-    )?;
-    size_svg(&svg, w, h)?;
+        scale,
+        if scale == PNG_SCALE {
+            &mut ticks
+        } else {
+            &mut svg_ticks
+        },
+    ));
     caption(dir, stem, &fig.title)?;
     Ok(ticks)
 }

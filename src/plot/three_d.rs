@@ -3,7 +3,7 @@
 
 use super::legend::{self, Entry, Sample};
 use super::wireframe;
-use super::{range, size_svg, tick_label, Width, PNG_SCALE, SVG_SCALE};
+use super::{range, tick_label, Width};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -186,23 +186,9 @@ pub fn save_3d(
 ) -> Result<()> {
     super::fonts()?;
     let (w, h) = (Width::Double.units(), 800);
-    let png = dir.join(format!("{stem}.png"));
-    draw_3d(
-        BitMapBackend::new(&png, (w * PNG_SCALE, h * PNG_SCALE)).into_drawing_area(),
-        label,
-        paths,
-        obstacles,
-        PNG_SCALE,
-    )?;
-    let svg = dir.join(format!("{stem}.svg"));
-    draw_3d(
-        SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
-        label,
-        paths,
-        obstacles,
-        SVG_SCALE,
-    )?;
-    size_svg(&svg, w, h)?;
+    super::png_and_svg!(dir, stem, (w, h), |area, scale| draw_3d(
+        area, label, paths, obstacles, scale
+    ));
     super::caption(dir, stem, caption)
 }
 

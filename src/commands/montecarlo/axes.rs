@@ -4,7 +4,7 @@
 //! 95 % Wilson band) and the fraction completed — neither lost, crashed nor diverged — (dashed), every variant on
 //! the same draws; 170 mm wide (crate::plot).
 
-use crate::plot::{fonts, labels, size_svg, Width, PALETTE, PNG_SCALE, SVG_SCALE};
+use crate::plot::{fonts, labels, Width, PALETTE};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -282,21 +282,9 @@ pub fn success_vs_axes(
     fonts()?;
     let w = Width::Double.units();
     let h = ROW_HEIGHT * axes.len().div_ceil(COLUMNS) as u32;
-    let png = dir.join("success_vs_axes.png");
-    draw(
-        BitMapBackend::new(&png, (w * PNG_SCALE, h * PNG_SCALE)).into_drawing_area(),
-        &axes,
-        variants,
-        PNG_SCALE,
-    )?;
-    let svg = dir.join("success_vs_axes.svg");
-    draw(
-        SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
-        &axes,
-        variants,
-        SVG_SCALE,
-    )?;
-    size_svg(&svg, w, h)?;
+    crate::plot::png_and_svg!(dir, "success_vs_axes", (w, h), |area, scale| draw(
+        area, &axes, variants, scale
+    ));
     crate::plot::caption(
         dir,
         "success_vs_axes",

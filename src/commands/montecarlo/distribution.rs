@@ -7,7 +7,7 @@
 //! 170 mm wide (crate::plot).
 
 use crate::plot::legend::{self, Entry, Sample};
-use crate::plot::{fonts, size_svg, Width, PALETTE, PNG_SCALE, SVG_SCALE};
+use crate::plot::{fonts, Width, PALETTE};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -227,21 +227,9 @@ pub fn error_distribution(
     let w = Width::Double.units();
     let legend = LEGEND_TOP + legend::height(&entries(&curves, yardstick.tolerance), LEGEND_CHARS);
     let h = HEIGHT.max(legend as u32 + 20);
-    let png = dir.join("error_distribution.png");
-    draw(
-        BitMapBackend::new(&png, (w * PNG_SCALE, h * PNG_SCALE)).into_drawing_area(),
-        &curves,
-        yardstick,
-        PNG_SCALE,
-    )?;
-    let svg = dir.join("error_distribution.svg");
-    draw(
-        SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
-        &curves,
-        yardstick,
-        SVG_SCALE,
-    )?;
-    size_svg(&svg, w, h)?;
+    crate::plot::png_and_svg!(dir, "error_distribution", (w, h), |area, scale| draw(
+        area, &curves, yardstick, scale
+    ));
     crate::plot::caption(
         dir,
         "error_distribution",

@@ -1,7 +1,7 @@
 //! `success_vs_e0.png` / `.svg`: the rate within the bound per e0 bin with its Wilson
 //! 95 % band, log e0 axis, one line per variant; 85 mm wide at 300 dpi (crate::plot).
 
-use crate::plot::{fonts, size_svg, Width, PALETTE, PNG_SCALE, SVG_SCALE};
+use crate::plot::{fonts, Width, PALETTE};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -90,19 +90,9 @@ where
 pub fn success_vs_e0(dir: &Path, scenario: &str, variants: &[(String, Tally)]) -> Result<()> {
     fonts()?;
     let (w, h) = (Width::Single.units(), HEIGHT);
-    let png = dir.join("success_vs_e0.png");
-    draw(
-        BitMapBackend::new(&png, (w * PNG_SCALE, h * PNG_SCALE)).into_drawing_area(),
-        variants,
-        PNG_SCALE,
-    )?;
-    let svg = dir.join("success_vs_e0.svg");
-    draw(
-        SVGBackend::new(&svg, (w * SVG_SCALE, h * SVG_SCALE)).into_drawing_area(),
-        variants,
-        SVG_SCALE,
-    )?;
-    size_svg(&svg, w, h)?;
+    crate::plot::png_and_svg!(dir, "success_vs_e0", (w, h), |area, scale| draw(
+        area, variants, scale
+    ));
     crate::plot::caption(
         dir,
         "success_vs_e0",
