@@ -45,11 +45,6 @@ pub struct AeroWrench<R: Real> {
 }
 
 impl Aero {
-    /// Whether the table is at its default (off, every coefficient 0).
-    pub fn is_default(&self) -> bool {
-        *self == Self::default()
-    }
-
     /// Whether the model is off (then the table is not written back).
     pub fn is_off(&self) -> bool {
         !self.enabled

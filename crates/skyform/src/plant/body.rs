@@ -160,9 +160,7 @@ impl BodyDynamics {
             Some(g) => thrust * g.gain(x[2]),
             None => thrust,
         };
-        let e3 = V3::splat(&Vec3::z());
-        let t = uv.cross(&e3).scale1(2.0);
-        let dir = t.scale(uw).plus(&uv.cross(&t)).plus(&e3);
+        let dir = rotate(&uv, &V3::splat(&Vec3::z()));
         // eq 7 with the rigid body's own thrust direction
         let acc = V3::splat(&-self.g)
             .plus(&dir.scale(thrust / self.mass))
