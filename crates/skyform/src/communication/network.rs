@@ -239,6 +239,18 @@ impl Network {
             .map(|k| t[k])
     }
 
+    /// What `receiver` knows of `sender` now: the newest message's position, held or
+    /// extrapolated as `hold` says, and velocity (`None`: nothing received yet).
+    pub fn known(&self, receiver: usize, sender: usize) -> Option<(Vec3, Vec3)> {
+        self.message(receiver, sender)
+            .map(|e| (self.held(&e, self.now), e.v))
+    }
+
+    /// Whether receivers move a held position on at its velocity (`hold = "extrapolate"`).
+    pub fn extrapolates(&self) -> bool {
+        self.file.hold == Hold::Extrapolate
+    }
+
     /// The age (s) of the message `receiver` holds from `sender` now (`None`: none yet).
     pub fn age(&self, receiver: usize, sender: usize) -> Option<f64> {
         let t = &self.inboxes[receiver].table;

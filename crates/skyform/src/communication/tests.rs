@@ -268,3 +268,96 @@ fn without_sensing_the_estimate_broadcast_is_the_true_state_on_both_kernels() {
         assert!(h.0.iter().any(|x| x[0] != x[3]), "{kernel:?}");
     }
 }
+
+/// Per step: the follower's ξ_r (position, velocity) and the leader's planned state.
+#[derive(Default)]
+struct Anchored(Vec<[crate::math::Vec3; 4]>);
+
+impl Observer for Anchored {
+    fn observe(&mut self, step: &StepView<'_>) -> Result<(), SimError> {
+        let (l, f) = (&step.samples[0], &step.samples[1]);
+        self.0
+            .push([f.reference.p, f.reference.v, l.desired.p, l.desired.v]);
+        Ok(())
+    }
+}
+
+/// The pair with the follower on what it received of the leader, then `link`.
+fn on_received(link: &str) -> (ScenarioFile, Vec<[crate::math::Vec3; 4]>) {
+    let mut f = pair(link);
+    f.formation.reference = crate::scenario::FormationReference::Received;
+    let mut world = World::new(f.world_setup());
+    let mut a = Anchored::default();
+    run(&mut world, f.steps(), &mut [&mut a]).expect("runs");
+    (f, a.0)
+}
+
+#[test]
+fn a_follower_on_the_received_leader_flies_its_plan_plus_the_offset() {
+    let offset = crate::math::Vec3::new(3.0, 0.0, 0.0);
+    let curve = pair("").world_setup().agents[0].reference.clone();
+    // ideal link: the leader's planned state at the same instant
+    let (_, ideal) = on_received("");
+    let mut off_curve = 0.0f64;
+    for (k, [rp, rv, lp, lv]) in ideal.iter().enumerate() {
+        assert_eq!(*rp, lp + offset, "step {k}");
+        assert_eq!(rv, lv, "step {k}");
+        off_curve = off_curve.max((lp - curve.eval(k as f64 * 1e-3).p).norm());
+    }
+    // the pair repels, so the leader's plan is not the shared curve (the test could fail)
+    assert!(off_curve > 1e-3, "{off_curve}");
+
+    // 10 Hz, 100 ms, held: the message of step 100m arrives at step 100(m + 1) and is
+    // flown until the next one; before the first, the follower holds its start
+    let (f, held) = on_received("[communication]\nrate = 10.0\nlatency = 0.1\n");
+    let start = f.start_positions()[1];
+    for (k, [rp, rv, _, _]) in held.iter().enumerate() {
+        if k < 100 {
+            assert_eq!((*rp, *rv), (start, crate::math::Vec3::zeros()), "step {k}");
+        } else {
+            let stamp = 100 * (k / 100) - 100;
+            let [_, _, lp, lv] = held[stamp];
+            assert_eq!(*rp, lp + offset, "step {k}: the leader's plan of step {stamp}");
+            assert_eq!(*rv, lv, "step {k}");
+        }
+    }
+    // extrapolated: moved on at the message's velocity for its age
+    let (_, moved) =
+        on_received("[communication]\nrate = 10.0\nlatency = 0.1\nhold = \"extrapolate\"\n");
+    for (k, [rp, _, _, _]) in moved.iter().enumerate().skip(100) {
+        let stamp = 100 * (k / 100) - 100;
+        let [_, _, lp, lv] = moved[stamp];
+        let want = lp + lv * ((k - stamp) as f64 * 1e-3) + offset;
+        assert!((rp - want).norm() < 1e-12, "step {k}: {rp} vs {want}");
+    }
+}
+
+#[test]
+fn a_follower_that_hears_nothing_holds_its_start() {
+    let (f, a) = on_received("[communication]\nloss = 1.0\n");
+    let start = f.start_positions()[1];
+    assert!(a.iter().all(|x| x[0] == start && x[1] == crate::math::Vec3::zeros()));
+    // while the leader flies on: 3 s at up to 1 m/s
+    let travelled = (a.last().expect("steps")[2] - a[0][2]).norm();
+    assert!(travelled > 1.5, "{travelled}");
+}
+
+#[test]
+fn formation_reference_received_needs_a_planner_and_no_own_references() {
+    let bad = |text: &str| Scenario::from_toml(text).expect_err(text).to_string();
+    let e = bad("[formation]\noffsets = [[3.0, 0.0, 0.0]]\nreference = \"received\"\n");
+    assert!(e.contains("formation.reference") && e.contains("[planner]"), "{e}");
+    let e = bad(
+        "[formation]\noffsets = [[3.0, 0.0, 0.0]]\nreference = \"received\"\n\
+         [[formation.references]]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n[planner]\n",
+    );
+    assert!(e.contains("formation.references"), "{e}");
+    let e = bad("[formation]\noffsets = [[3.0, 0.0, 0.0]]\nreference = \"heard\"\n[planner]\n");
+    assert!(e.contains("formation.reference") && e.contains("received"), "{e}");
+    // and the batched kernel steps the shared reference only: the scalar one runs
+    let mut f = pair("");
+    f.formation.reference = crate::scenario::FormationReference::Received;
+    f.simulation.kernel = crate::sim::Kernel::Batched;
+    let w = World::new(f.world_setup());
+    assert_eq!(w.kernel().0, crate::sim::Kernel::Scalar);
+}

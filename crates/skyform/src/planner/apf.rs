@@ -131,6 +131,21 @@ impl Neighbours<'_> {
             Some(net) => net.for_each_known(i, &self.p[i], reach, f),
         }
     }
+
+    /// What agent `i` knows of the leader (agent 0): its position and velocity, and
+    /// whether that position moves on at the velocity until the next step (an ideal link
+    /// or `hold = "extrapolate"`); `None` when nothing has arrived or the leader is out
+    /// of the world (crashed).
+    pub fn leader(&self, i: usize) -> Option<(Vec3, Vec3, bool)> {
+        let (p, v, moving) = match self.received {
+            None => (*self.p.first()?, *self.v.first()?, true),
+            Some(net) => {
+                let (p, v) = net.known(i, 0)?;
+                (p, v, net.extrapolates())
+            }
+        };
+        (p.iter().chain(v.iter()).all(|x| x.is_finite())).then_some((p, v, moving))
+    }
 }
 
 impl Default for ApfParams {

@@ -176,6 +176,31 @@ pub struct FormationFile {
     /// Optional own references of the followers (one per offset, the offset still
     /// added): lets followers cross or meet head-on instead of flying parallel.
     pub references: Vec<Reference>,
+    /// What the followers' ξ_r is built on (ours, docs/model.md §13.1): the shared
+    /// reference curve (default) or the leader's state as each follower received it.
+    #[serde(skip_serializing_if = "FormationReference::is_curve")]
+    pub reference: FormationReference,
+}
+
+/// What a follower's reference is (`formation.reference`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FormationReference {
+    /// The shared reference ξ_r(t) plus the follower's offset: every follower knows the
+    /// leader's path in advance (the paper's formation).
+    #[default]
+    Curve,
+    /// The leader's state as the follower received it (its planned state at the same
+    /// instant with an ideal link, else the newest message, held or extrapolated as
+    /// `communication.hold` says) plus the follower's offset; before anything arrives
+    /// the follower holds its start position.
+    Received,
+}
+
+impl FormationReference {
+    fn is_curve(&self) -> bool {
+        *self == Self::Curve
+    }
 }
 
 /// The whole file as written (every section optional, paper defaults).
@@ -743,6 +768,7 @@ impl ScenarioFile {
                 reference,
                 offset,
                 shape: self.shape_path(i).map(std::sync::Arc::new),
+                on_received: i > 0 && self.formation.reference == FormationReference::Received,
                 initial: Kinematics {
                     position,
                     velocity: Vec3::from(init.velocity),

@@ -4,7 +4,7 @@
 //! ([`advance_agent`]); the batched kernel runs them for the agents outside full blocks,
 //! and shares the checks.
 
-use super::{Divergence, External, Sample, Scratch, WorldSetup};
+use super::{Anchor, Divergence, External, Sample, Scratch, WorldSetup};
 use crate::control::{
     extract, AttitudeControl, AttitudeLaw, AttitudeTarget, LawState, PositionControl, PositionLaw,
     MAX_LAW_STATES,
@@ -28,6 +28,8 @@ pub(super) struct Held {
     /// The downwash acceleration on the z axis over the step (docs/model.md §17.2),
     /// from the positions at its start; `None` without downwash.
     pub(super) wake: Option<f64>,
+    /// What ξ_r is built on over the step (docs/model.md §13.1).
+    pub(super) anchor: Anchor,
 }
 
 impl Default for Held {
@@ -40,6 +42,7 @@ impl Default for Held {
             gamma: None,
             law_rates: [0.0; MAX_LAW_STATES],
             wake: None,
+            anchor: Anchor::Curve,
         }
     }
 }
@@ -180,9 +183,16 @@ pub(super) fn evaluate_agent(
         }
         None => kin,
     };
+    let anchor = match (agent.on_received, external) {
+        (false, _) | (_, Some(External::Setpoint { .. })) => Anchor::Curve,
+        (true, _) => match nb.leader(i) {
+            Some((p, v, moving)) => Anchor::Leader { p, v, t, moving },
+            None => Anchor::Start,
+        },
+    };
     let (reference, yaw_d) = match external {
         Some(External::Setpoint { reference, yaw, .. }) => (*reference, *yaw),
-        _ => (agent.reference_at(t), c.yaw_d),
+        _ => (agent.reference_on(&anchor, t), c.yaw_d),
     };
     let (desired, inter_push, mode) = plan_agent(setup, l, nb, i, t, x, &reference, external);
     // the reference governor without a planner (control::governor)
@@ -332,6 +342,7 @@ pub(super) fn evaluate_agent(
         },
         law_rates,
         wake: None,
+        anchor,
     };
     *out = Sample {
         agent: i,
@@ -402,7 +413,7 @@ pub(super) fn advance_agent(
                         apf.acceleration(
                             &p,
                             &v,
-                            &agent.reference_at(ts),
+                            &agent.reference_on(&held.anchor, ts),
                             &held.inter_push,
                             held.mode,
                             ts,

@@ -65,6 +65,9 @@ pub struct AgentSetup {
     /// The formation changes of a waypoint mission: this agent's offset over time,
     /// replacing the constant `offset` (docs/model.md §16.3). `None`: constant.
     pub shape: Option<Arc<crate::reference::OffsetPath>>,
+    /// A follower flying on the leader's received state (`formation.reference =
+    /// "received"`, docs/model.md §13.1) instead of the shared reference.
+    pub on_received: bool,
     /// Initial kinematics.
     pub initial: Kinematics,
     /// The unknown disturbance acting on this agent.
@@ -72,13 +75,58 @@ pub struct AgentSetup {
 }
 
 impl AgentSetup {
-    /// ξ_r of this agent at time t.
+    /// ξ_r of this agent at time t on the shared reference.
     pub fn reference_at(&self, t: f64) -> RefPoint {
-        match &self.shape {
-            None => self.reference.eval(t).offset(&self.offset),
-            Some(path) => self.reference.eval(t).shifted(path.eval(t)),
+        self.offset_from(self.reference.eval(t), t)
+    }
+
+    /// ξ_r at time t on `anchor` (docs/model.md §13.1).
+    pub fn reference_on(&self, anchor: &Anchor, t: f64) -> RefPoint {
+        match *anchor {
+            Anchor::Curve => self.reference_at(t),
+            Anchor::Leader { p, v, t: t0, moving } => {
+                let p = if moving { p + v * (t - t0) } else { p };
+                let a = Vec3::zeros();
+                self.offset_from(RefPoint { p, v, a }, t)
+            }
+            Anchor::Start => RefPoint {
+                p: self.initial.position,
+                v: Vec3::zeros(),
+                a: Vec3::zeros(),
+            },
         }
     }
+
+    /// `base` (the leader's point) shifted by this agent's offset at time t.
+    fn offset_from(&self, base: RefPoint, t: f64) -> RefPoint {
+        match &self.shape {
+            None => base.offset(&self.offset),
+            Some(path) => base.shifted(path.eval(t)),
+        }
+    }
+}
+
+/// What an agent's ξ_r is built on over one step (docs/model.md §13.1).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Anchor {
+    /// The shared reference curve.
+    #[default]
+    Curve,
+    /// The leader's position `p` and velocity `v` as this follower knows them at the
+    /// step's start `t`; `moving`: the position moves on at `v` over the step (an ideal
+    /// link or `hold = "extrapolate"`), else it is held.
+    Leader {
+        /// Position (m).
+        p: Vec3,
+        /// Velocity (m/s).
+        v: Vec3,
+        /// The step's start (s).
+        t: f64,
+        /// Whether the position moves on at `v` within the step.
+        moving: bool,
+    },
+    /// Nothing received from the leader yet: hold the start position.
+    Start,
 }
 
 /// Bounds beyond which a run counts as diverged.

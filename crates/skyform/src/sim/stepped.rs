@@ -212,9 +212,8 @@ impl Stepped {
 
     /// Appends the reference ξ_r, ξ̇_r of every agent now (6 each).
     pub fn reference(&self, out: &mut Vec<f64>) {
-        let t = self.world.time();
-        for a in &self.world.setup().agents {
-            let r = a.reference_at(t);
+        for i in 0..self.world.agents() {
+            let r = self.world.reference(i);
             out.extend_from_slice(r.p.as_slice());
             out.extend_from_slice(r.v.as_slice());
         }

@@ -14,6 +14,7 @@ use crate::estimator::RbfNetwork;
 use crate::math::Vec3;
 use crate::planner::{NeighbourGrid, Neighbours};
 use crate::plant::Kinematics;
+use crate::reference::RefPoint;
 use rayon::prelude::*;
 
 /// The simulated world: all agents' states and the held controls of the current step.
@@ -345,6 +346,12 @@ impl World {
         let l = self.layout;
         let x = &self.state[i * l.dim..(i + 1) * l.dim];
         self.setup.plant.kinematics(&x[..l.filter])
+    }
+
+    /// ξ_r of agent `i` at the current time, on what its last evaluation built it on
+    /// (the shared reference, or the leader's state it received: docs/model.md §13.1).
+    pub fn reference(&self, i: usize) -> RefPoint {
+        self.setup.agents[i].reference_on(&self.held[i].anchor, self.time())
     }
 
     /// Position and velocity of ξ_d for agent `i` at the current time: the planned state

@@ -444,6 +444,24 @@ pub(super) fn check(f: &ScenarioFile) -> Vec<FieldError> {
     for (k, r) in fm.references.iter().enumerate() {
         check_reference(&mut c, &format!("formation.references[{k}]"), r);
     }
+    if fm.reference == super::FormationReference::Received {
+        if f.planner.is_none() {
+            c.push(
+                "formation.reference",
+                "= \"received\" needs a [planner]: the followers fly on the leader's planned \
+                 state, which only the planner has; add [planner] or use \"curve\""
+                    .into(),
+            );
+        }
+        if !fm.references.is_empty() {
+            c.push(
+                "formation.reference",
+                "= \"received\" cannot be combined with formation.references (followers with \
+                 their own references fly those); drop one of the two"
+                    .into(),
+            );
+        }
+    }
     mission::check_shapes(&mut c, f);
     if let Some(l) = &fm.lattice {
         if !fm.offsets.is_empty() {

@@ -82,6 +82,9 @@ impl Batched {
         if c.governor.is_some() {
             return Err("the batched kernel has no reference governor");
         }
+        if setup.agents.iter().any(|a| a.on_received) {
+            return Err("the batched kernel flies the shared reference only");
+        }
         Ok(Self {
             position: position_gains.law(),
             attitude: attitude.law(),

@@ -273,6 +273,7 @@ pub(super) fn evaluate_block<const W: usize>(
             gamma: None,
             law_rates: [0.0; MAX_LAW_STATES],
             wake: None,
+            anchor: crate::sim::Anchor::Curve,
         };
         for (j, d) in b.drive[lane * cx.nodes.max(1)..]
             .iter_mut()
