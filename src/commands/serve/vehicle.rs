@@ -2,11 +2,13 @@
 //! landing detection, auto-disarm, the offboard-loss failsafe, and the mission run. Its
 //! output is the reference handed to skyform's chain each step.
 
+mod landing;
 mod route;
+mod step;
 
 use super::mission::Mission;
 use super::params::{id, Params};
-use super::shaper::{Goal, Limits, Shaper};
+use super::shaper::Shaper;
 use skyform::math::Vec3;
 use skyform::plant::Kinematics;
 
@@ -185,17 +187,6 @@ impl Vehicle {
     fn p(&self, i: usize) -> f64 {
         self.params.get(i)
     }
-
-    /// EXTENDED_SYS_STATE's landed state.
-    pub fn landed_state(&self) -> Landed {
-        match (self.landed, self.mode) {
-            (true, _) => Landed::OnGround,
-            (false, Mode::Takeoff) => Landed::Takeoff,
-            (false, Mode::Land) => Landed::Landing,
-            _ => Landed::InAir,
-        }
-    }
-
     /// Arms (`true`) or disarms; `Err` with the reason when refused.
     pub fn arm(&mut self, on: bool, t: f64) -> Result<(), &'static str> {
         if on == self.armed {
@@ -275,111 +266,6 @@ impl Vehicle {
         self.sp_yaw = yaw;
     }
 
-    fn limits(&self) -> Limits {
-        Limits {
-            xy_speed: self.cruise.unwrap_or_else(|| self.p(id::MPC_XY_CRUISE)),
-            up_speed: self.p(id::MPC_Z_VEL_MAX_UP),
-            down_speed: self.p(id::MPC_Z_VEL_MAX_DN),
-            xy_accel: self.p(id::MPC_ACC_HOR),
-            z_accel: self.p(id::MPC_ACC_UP_MAX),
-        }
-    }
-
-    /// Advances the state machine to `t` and the reference over `dt`; returns a thrust
-    /// acceleration U when an attitude target flies the vehicle.
-    pub fn step(
-        &mut self,
-        t: f64,
-        dt: f64,
-        kin: &Kinematics,
-        notices: &mut Notices,
-    ) -> Option<Vec3> {
-        self.detect_landing(t, kin);
-        if self.armed {
-            self.auto_disarm(t, notices);
-        }
-        if self.mode == Mode::Offboard && self.armed {
-            let lost = self
-                .setpoint
-                .is_none_or(|(_, at)| t - at > self.p(id::COM_OF_LOSS_T));
-            if lost {
-                self.enter(Mode::Hold);
-                self.failsafe = Some(t);
-                notices.push("Failsafe: offboard setpoints lost, holding".into());
-            }
-        }
-        if let Some(since) = self.failsafe {
-            if self.mode == Mode::Hold && t - since >= self.p(id::COM_FAIL_ACT_T) {
-                self.enter(Mode::Land);
-                self.failsafe = None;
-                notices.push("Failsafe: landing".into());
-            }
-        }
-        if self.mode == Mode::Offboard && self.armed {
-            match self.sp_yaw {
-                // the nearest equivalent of y: ψ_d never jumps by 2π
-                Yaw::Angle(y) => self.yaw += super::frames::wrap_pi(y - self.yaw),
-                Yaw::Rate(r) => self.yaw += r * dt,
-                Yaw::Keep => {}
-            }
-        }
-        let floor = self.origin.z;
-        let mut lim = self.limits();
-        let mut u = None;
-        let goal = if !self.armed {
-            Goal::Point(Vec3::new(self.shaper.p.x, self.shaper.p.y, floor))
-        } else {
-            match self.mode {
-                Mode::Hold | Mode::Position => {
-                    if self.landed {
-                        Goal::Point(self.shaper.p)
-                    } else {
-                        Goal::Point(self.hold_at)
-                    }
-                }
-                Mode::Takeoff => {
-                    lim.up_speed = lim.up_speed.min(self.p(id::MPC_TKO_SPEED));
-                    if self.shaper.arrived(&self.hold_at, 0.02) {
-                        self.enter(Mode::Hold);
-                        notices.push("Takeoff complete".into());
-                    }
-                    Goal::Point(self.hold_at)
-                }
-                Mode::Land => {
-                    lim.down_speed = lim.down_speed.min(self.p(id::MPC_LAND_SPEED));
-                    Goal::Point(Vec3::new(self.shaper.p.x, self.shaper.p.y, floor - 1.0))
-                }
-                Mode::Return => self.returning(&mut lim),
-                Mode::Offboard => match self.setpoint {
-                    Some((Setpoint::Position(p, _), _)) => {
-                        lim.xy_speed = self.p(id::MPC_XY_VEL_MAX);
-                        Goal::Point(p)
-                    }
-                    Some((Setpoint::Velocity(v), _)) => {
-                        lim.xy_speed = self.p(id::MPC_XY_VEL_MAX);
-                        Goal::Velocity(v)
-                    }
-                    Some((Setpoint::Accel(a), _)) => Goal::Accel(a),
-                    Some((Setpoint::Attitude(uu), _)) => {
-                        u = Some(uu);
-                        Goal::Point(kin.position)
-                    }
-                    None => Goal::Point(self.shaper.p),
-                },
-                Mode::Mission => self.mission_goal(t, kin, &mut lim, notices),
-            }
-        };
-        if u.is_some() {
-            // an attitude target flies the vehicle; the reference follows it bumplessly
-            self.shaper.p = kin.position;
-            self.shaper.v = kin.velocity;
-            self.shaper.a = Vec3::zeros();
-        } else {
-            self.shaper.step(&goal, &lim, dt, floor);
-        }
-        u
-    }
-
     /// A follower in the formation: the leader's arming, mode and yaw, and `slot` (its
     /// share of the formation) as the reference.
     pub fn follow(&mut self, t: f64, kin: &Kinematics, leader: &Vehicle, slot: Shaper) {
@@ -402,49 +288,6 @@ impl Vehicle {
         };
         self.failsafe = None;
         self.enter(mode);
-    }
-
-    fn detect_landing(&mut self, t: f64, kin: &Kinematics) {
-        let height = kin.position.z - self.origin.z;
-        if self.landed {
-            if height > 0.2 {
-                self.landed = false;
-                self.landed_since = None;
-            }
-        } else if self.shaper.p.z <= self.origin.z + 1e-6
-            && height < 0.1
-            && kin.velocity.norm() < 0.2
-        {
-            self.landed = true;
-            self.landed_since = Some(t);
-        }
-    }
-
-    fn auto_disarm(&mut self, t: f64, notices: &mut Notices) {
-        let Some(since) = self.landed_since else {
-            return;
-        };
-        let after_land = self.p(id::COM_DISARM_LAND);
-        let preflight = self.p(id::COM_DISARM_PRFLT);
-        let flew = since > self.armed_at;
-        let due = if flew {
-            after_land >= 0.0 && t - since >= after_land
-        } else {
-            preflight >= 0.0 && t - self.armed_at >= preflight && !self.lifting()
-        };
-        if due {
-            self.armed = false;
-            notices.push("Disarmed by auto disarm on land".into());
-        }
-    }
-
-    /// Whether the current mode is about to lift off.
-    fn lifting(&self) -> bool {
-        match self.mode {
-            Mode::Takeoff | Mode::Mission | Mode::Return => true,
-            Mode::Offboard => self.setpoint.is_some(),
-            _ => false,
-        }
     }
 }
 
