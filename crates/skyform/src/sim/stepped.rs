@@ -1,12 +1,24 @@
 //! A world stepped by its caller (the Python package's `Sim` and `Batch`), optionally
-//! under external control: what the caller may supply each step ([`Control`]), the checks
-//! of a scenario and of a command against it, and the world with how it ended
+//! under external control: what the caller may supply each step ([`Control`]), what it
+//! observes ([`Observe`]: the truth, or the estimate and the sensor readings), the checks
+//! of a scenario and of a command against them, and the world with how it ended
 //! ([`Stepped`]). The binding crate only translates arrays and errors.
 
 use super::{Divergence, External, World};
 use crate::math::Vec3;
 use crate::plant::{Kinematics, PlantModel};
+use crate::scenario::output::SENSING_COLUMNS;
 use crate::scenario::ScenarioFile;
+
+/// The sensor readings of [`Stepped::readings`] per agent: the first columns of the time
+/// series' sensing columns (IMU specific force m/s² and rate rad/s in body axes, measured
+/// position m, height m, yaw rad).
+pub const READINGS: usize = 11;
+
+/// Names of the [`Stepped::readings`] columns (`imu_ax` … `yaw_meas`, docs/outputs.md).
+pub fn reading_columns() -> &'static [&'static str] {
+    &SENSING_COLUMNS[..READINGS]
+}
 
 /// Why a control or a command is refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -145,6 +157,53 @@ impl Control {
     }
 }
 
+/// What the caller observes of each vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Observe {
+    /// The true state.
+    Truth,
+    /// What the vehicle measures: its estimate (what its controllers read) and its
+    /// sensor readings.
+    Sensors,
+}
+
+/// Why an observation mode is refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ObserveError {
+    /// An unknown mode.
+    #[error("observe={0:?}: allowed \"truth\" or \"sensors\"")]
+    Unknown(String),
+    /// Sensors observed in a scenario without any.
+    #[error(
+        "observe=\"sensors\" returns what the vehicles measure, but the scenario configures no \
+         sensor; add a [sensors] section ([sensors.imu], [sensors.position], \
+         [sensors.altimeter] or [sensors.heading]) or pass observe=\"truth\""
+    )]
+    NoSensors,
+}
+
+impl Observe {
+    /// From its name.
+    pub fn parse(s: &str) -> Result<Self, ObserveError> {
+        match s {
+            "truth" => Ok(Self::Truth),
+            "sensors" => Ok(Self::Sensors),
+            o => Err(ObserveError::Unknown(o.to_string())),
+        }
+    }
+
+    /// Refuses sensors on a scenario that configures none.
+    pub fn check(self, file: &ScenarioFile) -> Result<(), ObserveError> {
+        let none = file.sensors.is_none_or(|s| {
+            s.imu.is_none() && s.position.is_none() && s.altimeter.is_none() && s.heading.is_none()
+        });
+        if self == Self::Sensors && none {
+            return Err(ObserveError::NoSensors);
+        }
+        Ok(())
+    }
+}
+
 /// One world and how it ended, if it did.
 pub struct Stepped {
     /// The world.
@@ -172,31 +231,61 @@ impl Stepped {
                 };
             }
         }
+        let mut world = World::new(setup);
+        world.sense();
         Self {
-            world: World::new(setup),
+            world,
             divergence: None,
         }
     }
 
-    /// `n` steps; stops at a divergence.
+    /// `n` steps; stops at a divergence. The sensors are then sampled at the time reached
+    /// (the samples the next step's controllers read).
     pub fn step(&mut self, n: u64) {
         for _ in 0..n {
             if self.divergence.is_some() {
-                return;
+                break;
             }
             match self.world.evaluate() {
                 Ok(()) => self.world.advance(),
                 Err(d) => self.divergence = Some(d),
             }
         }
+        self.world.sense();
     }
 
     /// Appends P, Ṗ, A, Ȧ of every agent (12 each).
     pub fn state(&self, out: &mut Vec<f64>) {
         for i in 0..self.world.agents() {
-            let k = self.world.kinematics(i);
-            for v in [k.position, k.velocity, k.attitude, k.attitude_rate] {
-                out.extend_from_slice(v.as_slice());
+            push(out, &self.world.kinematics(i));
+        }
+    }
+
+    /// Appends what every agent believes P, Ṗ, A, Ȧ are (12 each): its estimate under
+    /// `[estimation]`, the truth with `kind = "truth"` or without sensing.
+    pub fn estimate(&self, out: &mut Vec<f64>) {
+        for i in 0..self.world.agents() {
+            push(out, &self.world.estimate(i));
+        }
+    }
+
+    /// Appends the observed state of every agent (12 each): [`Stepped::state`] or
+    /// [`Stepped::estimate`].
+    pub fn observed(&self, observe: Observe, out: &mut Vec<f64>) {
+        match observe {
+            Observe::Truth => self.state(out),
+            Observe::Sensors => self.estimate(out),
+        }
+    }
+
+    /// Appends the last sensor readings of every agent ([`READINGS`] each, the
+    /// [`reading_columns`]): NaN for a sensor not configured or not reported yet.
+    pub fn readings(&self, out: &mut Vec<f64>) {
+        let sensed = self.world.sensed();
+        for i in 0..self.world.agents() {
+            match sensed.get(i) {
+                Some(s) => out.extend_from_slice(&s.values()[..READINGS]),
+                None => out.extend([f64::NAN; READINGS]),
             }
         }
     }
@@ -227,6 +316,13 @@ impl Stepped {
             out.push(s.thrust);
             out.extend_from_slice(s.tau.as_slice());
         }
+    }
+}
+
+/// Appends P, Ṗ, A, Ȧ of `k`.
+fn push(out: &mut Vec<f64>, k: &Kinematics) {
+    for v in [k.position, k.velocity, k.attitude, k.attitude_rate] {
+        out.extend_from_slice(v.as_slice());
     }
 }
 
@@ -273,5 +369,56 @@ mod tests {
             .expect("valid");
         assert_eq!(c.len(), 2);
         assert_eq!(c[1][0], External::SetU(Vec3::new(4.0, 5.0, 6.0)));
+    }
+
+    #[test]
+    fn observing_sensors_needs_a_sensor_and_changes_no_trajectory() {
+        assert_eq!(
+            Observe::parse("estimate"),
+            Err(ObserveError::Unknown("estimate".into()))
+        );
+        assert_eq!(
+            Observe::Sensors.check(&file("")),
+            Err(ObserveError::NoSensors)
+        );
+        assert_eq!(
+            Observe::Sensors.check(&file("[sensors]\n")),
+            Err(ObserveError::NoSensors)
+        );
+        Observe::Truth
+            .check(&file(""))
+            .expect("the truth needs nothing");
+        let f = file(
+            "[sensors.imu]\n[sensors.position]\nkind = \"mocap\"\n[estimation]\nkind = \"ekf\"\n",
+        );
+        Observe::Sensors.check(&f).expect("sensors configured");
+        // sampling the sensors at the end of each call (Stepped) and at the start of each
+        // evaluation (World alone) gives the same trajectory and estimates
+        let mut lane = Stepped::new(&f, None, None);
+        let mut world = World::new(f.world_setup());
+        for _ in 0..5 {
+            lane.step(7);
+            for _ in 0..7 {
+                world.evaluate().expect("finite");
+                world.advance();
+            }
+        }
+        world.sense();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        lane.state(&mut a);
+        push(&mut b, &world.kinematics(0));
+        assert_eq!(a, b);
+        a.clear();
+        lane.estimate(&mut a);
+        assert_eq!(a[..3], world.estimate(0).position.as_slice()[..]);
+        assert_ne!(a[..3], b[..3], "the estimate is not the truth");
+        let mut r = Vec::new();
+        lane.readings(&mut r);
+        assert_eq!(r.len(), READINGS);
+        assert!(r[..9].iter().all(|x| x.is_finite()), "{r:?}");
+        assert!(
+            r[9..].iter().all(|x| x.is_nan()),
+            "no altimeter, no heading"
+        );
     }
 }

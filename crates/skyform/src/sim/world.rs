@@ -412,8 +412,10 @@ impl World {
         }
     }
 
-    /// Samples every agent's sensors and advances its estimator to the current step.
-    fn sense(&mut self) {
+    /// Samples every agent's sensors and advances its estimator to the current step
+    /// (what [`World::evaluate`] does first). Once per step: a second call for the same
+    /// step changes nothing, so calling it before [`World::evaluate`] changes no result.
+    pub fn sense(&mut self) {
         if self.estimators.is_empty() {
             return;
         }
