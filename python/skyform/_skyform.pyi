@@ -9,6 +9,7 @@ import numpy.typing as npt
 __version__: str
 
 Control = Optional[Literal["u", "delta_u", "full", "gamma", "rotors"]]
+Observe = Literal["truth", "sensors"]
 ArrayLike = npt.ArrayLike
 
 class ScenarioError(ValueError):
@@ -64,12 +65,22 @@ def run(scenario: Scenario, variant: Optional[str] = None, threads: Optional[int
     """Runs one variant as ``skyform run`` does (diverging is a result, not an error)."""
 
 class Sim:
-    """One world stepped from Python, optionally under external control."""
+    """One world stepped from Python, optionally under external control. With
+    ``observe="sensors"`` (needs a ``[sensors]`` section, else ValueError) ``state()`` is
+    the vehicles' estimate and ``readings()`` their sensor readings; ``truth()`` is always
+    the true state."""
 
     state_columns: ClassVar[list[str]]
     desired_columns: ClassVar[list[str]]
     command_columns: ClassVar[list[str]]
-    def __init__(self, scenario: Scenario, variant: Optional[str] = None, control: Control = None) -> None: ...
+    reading_columns: ClassVar[list[str]]
+    def __init__(
+        self,
+        scenario: Scenario,
+        variant: Optional[str] = None,
+        control: Control = None,
+        observe: Observe = "truth",
+    ) -> None: ...
     def reset(self, seed: Optional[int] = None, initial: Optional[ArrayLike] = None) -> None: ...
     def step(self, n: int = 1, command: Optional[ArrayLike] = None) -> bool: ...
     @property
@@ -82,8 +93,16 @@ class Sim:
     def agents(self) -> int: ...
     @property
     def divergence(self) -> Optional[dict[str, Any]]: ...
+    @property
+    def observe(self) -> Observe: ...
     def state(self) -> np.ndarray:
-        """agents × 12 (state_columns)."""
+        """agents × 12 (state_columns): the truth, or the estimate with observe="sensors"."""
+    def truth(self) -> np.ndarray:
+        """agents × 12 (state_columns): the true state whatever ``observe``."""
+    def readings(self) -> np.ndarray:
+        """agents × 11 (reading_columns): IMU specific force (m/s²) and rate (rad/s) in body
+        axes, measured position (m), height (m), yaw (rad); NaN for a sensor not configured
+        or not reported yet."""
     def desired(self) -> np.ndarray:
         """agents × 6 (desired_columns)."""
     def reference(self) -> np.ndarray:
@@ -97,7 +116,15 @@ class Batch:
     state_columns: ClassVar[list[str]]
     desired_columns: ClassVar[list[str]]
     command_columns: ClassVar[list[str]]
-    def __init__(self, scenario: Scenario, worlds: int, variant: Optional[str] = None, control: Control = None) -> None: ...
+    reading_columns: ClassVar[list[str]]
+    def __init__(
+        self,
+        scenario: Scenario,
+        worlds: int,
+        variant: Optional[str] = None,
+        control: Control = None,
+        observe: Observe = "truth",
+    ) -> None: ...
     def reset(
         self,
         seed: Union[None, int, Sequence[int]] = None,
@@ -115,7 +142,11 @@ class Batch:
     @property
     def dt(self) -> float: ...
     def divergences(self) -> list[Optional[dict[str, Any]]]: ...
+    @property
+    def observe(self) -> Observe: ...
     def state(self) -> np.ndarray: ...
+    def truth(self) -> np.ndarray: ...
+    def readings(self) -> np.ndarray: ...
     def desired(self) -> np.ndarray: ...
     def reference(self) -> np.ndarray: ...
     def command(self) -> np.ndarray: ...

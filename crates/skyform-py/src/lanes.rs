@@ -1,5 +1,5 @@
 //! `skyform.Sim` and `skyform.Batch`: worlds stepped from Python, optionally under
-//! external control (the core's `sim::stepped`). A lane is one world; `Sim` holds one,
+//! external control and observing the sensors (the core's `sim::stepped`). A lane is one world; `Sim` holds one,
 //! `Batch` W of them stepped in one call, in parallel. This module only translates arrays
 //! and errors.
 
@@ -10,7 +10,9 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use skyform::scenario::ScenarioFile;
-use skyform::sim::stepped::{Control, ControlError, Stepped as Lane};
+use skyform::sim::stepped::{
+    reading_columns, Control, ControlError, Observe, ObserveError, Stepped as Lane, READINGS,
+};
 use skyform::sim::{Divergence, External};
 
 /// Names of the columns of `state()`.
@@ -90,6 +92,23 @@ fn control_for(file: &ScenarioFile, control: Option<&str>) -> PyResult<Control> 
     Ok(c)
 }
 
+/// The observation named by `observe`, refused (`ValueError`) if the scenario cannot
+/// give it.
+fn observe_for(file: &ScenarioFile, observe: &str) -> PyResult<Observe> {
+    let err = |e: ObserveError| PyValueError::new_err(e.to_string());
+    let o = Observe::parse(observe).map_err(err)?;
+    o.check(file).map_err(err)?;
+    Ok(o)
+}
+
+/// The Python name of an observation.
+fn observe_name(o: Observe) -> &'static str {
+    match o {
+        Observe::Truth => "truth",
+        Observe::Sensors => "sensors",
+    }
+}
+
 fn seed(v: Option<i128>) -> PyResult<Option<u64>> {
     v.map(|s| {
         u64::try_from(s).map_err(|_| {
@@ -105,7 +124,12 @@ fn divergence<'py>(py: Python<'py>, d: &Option<Divergence>) -> PyResult<Option<B
 
 /// One world stepped from Python.
 ///
-/// ``Sim(scenario, variant=None, control=None)``; ``control``: ``None`` (the scenario's
+/// ``Sim(scenario, variant=None, control=None, observe="truth")``; ``observe``:
+/// ``"truth"`` (``state()`` is the true state) or ``"sensors"`` (``state()`` is what each
+/// vehicle's controllers read, its ``[estimation]`` estimate, the truth with
+/// ``kind = "truth"``; ``readings()`` its last sensor readings; ``truth()`` still gives
+/// the true state for evaluation; needs a ``[sensors]`` section, else ``ValueError``).
+/// ``control``: ``None`` (the scenario's
 /// own controller), ``"u"`` (Python gives U, agents × 3, m/s²; thrust/attitude extraction,
 /// command filter and attitude loop kept), ``"delta_u"`` (a correction added to the
 /// controller's U, agents × 3), ``"full"`` (thrust N and τ rad/s², agents × 4),
@@ -120,22 +144,36 @@ fn divergence<'py>(py: Python<'py>, d: &Option<Divergence>) -> PyResult<Option<B
 pub struct PySim {
     file: ScenarioFile,
     control: Control,
+    observe: Observe,
     lane: Lane,
 }
 
 #[pymethods]
 impl PySim {
     #[new]
-    #[pyo3(signature = (scenario, variant = None, control = None))]
-    fn new(scenario: &PyScenario, variant: Option<&str>, control: Option<&str>) -> PyResult<Self> {
+    #[pyo3(signature = (scenario, variant = None, control = None, observe = "truth"))]
+    fn new(
+        scenario: &PyScenario,
+        variant: Option<&str>,
+        control: Option<&str>,
+        observe: &str,
+    ) -> PyResult<Self> {
         let file = scenario.file(variant)?;
         let control = control_for(&file, control)?;
+        let observe = observe_for(&file, observe)?;
         let lane = Lane::new(&file, None, None);
         Ok(Self {
             file,
             control,
+            observe,
             lane,
         })
+    }
+
+    /// ``"truth"`` or ``"sensors"``: what ``state()`` returns.
+    #[getter]
+    fn observe(&self) -> &'static str {
+        observe_name(self.observe)
     }
 
     /// Back to t = 0. ``seed`` replaces the scenario's seed (gusts); ``initial``
@@ -230,12 +268,37 @@ impl PySim {
         COMMAND_COLUMNS.to_vec()
     }
 
-    /// The state at ``t``: agents × 12 (``state_columns``: position m, velocity m/s,
-    /// roll/pitch/yaw rad, their rates rad/s).
+    /// Names of the columns of ``readings()``.
+    #[classattr]
+    fn reading_columns() -> Vec<&'static str> {
+        reading_columns().to_vec()
+    }
+
+    /// The observed state at ``t``: agents × 12 (``state_columns``: position m, velocity
+    /// m/s, roll/pitch/yaw rad, their rates rad/s): the truth, or with
+    /// ``observe="sensors"`` the estimate the vehicle's controllers read.
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let mut out = Vec::with_capacity(self.agents() * 12);
+        self.lane.observed(self.observe, &mut out);
+        array(py, out, &[self.agents(), 12])
+    }
+
+    /// The true state at ``t`` whatever ``observe``: agents × 12 (``state_columns``).
+    fn truth<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let mut out = Vec::with_capacity(self.agents() * 12);
         self.lane.state(&mut out);
         array(py, out, &[self.agents(), 12])
+    }
+
+    /// The last sensor readings at ``t``: agents × 11 (``reading_columns``): IMU specific
+    /// force ``imu_ax..az`` (m/s², body axes) and rate ``imu_gx..gz`` (rad/s, body axes)
+    /// of the last IMU sample; the last measured position ``pos_x..z_meas`` (m), height
+    /// ``alt_meas`` (m) and yaw ``yaw_meas`` (rad) that arrived (after the sensor's
+    /// latency). NaN for a sensor not configured or not reported yet.
+    fn readings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let mut out = Vec::with_capacity(self.agents() * READINGS);
+        self.lane.readings(&mut out);
+        array(py, out, &[self.agents(), READINGS])
     }
 
     /// ξ_d at ``t``: agents × 6 (``desired_columns``): the planner's state with a planner,
@@ -266,12 +329,13 @@ impl PySim {
 
 /// W independent copies of one scenario stepped in one call, in parallel.
 ///
-/// ``Batch(scenario, worlds, variant=None, control=None)``: arrays are shaped
-/// (worlds, agents, ...); ``control`` as for :class:`Sim`.
+/// ``Batch(scenario, worlds, variant=None, control=None, observe="truth")``: arrays are
+/// shaped (worlds, agents, ...); ``control`` and ``observe`` as for :class:`Sim`.
 #[pyclass(name = "Batch", module = "skyform")]
 pub struct PyBatch {
     file: ScenarioFile,
     control: Control,
+    observe: Observe,
     lanes: Vec<Lane>,
     agents: usize,
 }
@@ -305,12 +369,13 @@ impl PyBatch {
 #[pymethods]
 impl PyBatch {
     #[new]
-    #[pyo3(signature = (scenario, worlds, variant = None, control = None))]
+    #[pyo3(signature = (scenario, worlds, variant = None, control = None, observe = "truth"))]
     fn new(
         scenario: &PyScenario,
         worlds: usize,
         variant: Option<&str>,
         control: Option<&str>,
+        observe: &str,
     ) -> PyResult<Self> {
         if worlds == 0 || worlds > 1 << 20 {
             return Err(PyValueError::new_err(format!(
@@ -320,11 +385,13 @@ impl PyBatch {
         }
         let file = scenario.file(variant)?;
         let control = control_for(&file, control)?;
+        let observe = observe_for(&file, observe)?;
         let agents = file.agent_offsets().len();
         let lanes = (0..worlds).map(|_| Lane::new(&file, None, None)).collect();
         Ok(Self {
             file,
             control,
+            observe,
             lanes,
             agents,
         })
@@ -471,9 +538,32 @@ impl PyBatch {
         COMMAND_COLUMNS.to_vec()
     }
 
+    /// Names of the last axis of ``readings()``.
+    #[classattr]
+    fn reading_columns() -> Vec<&'static str> {
+        reading_columns().to_vec()
+    }
+
+    /// ``"truth"`` or ``"sensors"``: what ``state()`` returns.
+    #[getter]
+    fn observe(&self) -> &'static str {
+        observe_name(self.observe)
+    }
+
     /// (worlds, agents, 12): see :meth:`Sim.state`.
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let o = self.observe;
+        self.gather(py, 12, |l, out| l.observed(o, out))
+    }
+
+    /// (worlds, agents, 12): see :meth:`Sim.truth`.
+    fn truth<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.gather(py, 12, Lane::state)
+    }
+
+    /// (worlds, agents, 11): see :meth:`Sim.readings`.
+    fn readings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.gather(py, READINGS, Lane::readings)
     }
 
     /// (worlds, agents, 6): see :meth:`Sim.desired`.
