@@ -13,9 +13,11 @@ step holds the actions for ``control_steps`` simulation steps of dt (default 100
   and rates (12); then, for each other agent in agent order, its relative position if it is
   within the planner's repulsion range R_ς, else zeros (3 each); then, for each obstacle in
   file order, the relative centre and radius if its surface is within R_ς, else zeros (4
-  each).
-- reward per agent: −(‖P − ξ_r‖ + ``effort_weight``·‖a‖): its distance from its place in
-  the formation (the reference with its offset) plus the scaled action's size.
+  each). With ``observe="sensors"`` (the scenario needs a ``[sensors]`` section) every P,
+  Ṗ and attitude in it is the vehicles' estimate (``[estimation]``, what their controllers
+  read; :meth:`skyform.Sim.state`), not the truth.
+- reward per agent: −(‖P − ξ_r‖ + ``effort_weight``·‖a‖): its true distance from its
+  place in the formation (the reference with its offset) plus the scaled action's size.
 - terminations: all agents when the simulation diverges; truncations after
   ``episode_seconds``.
 
@@ -110,7 +112,8 @@ class FormationEnv(ParallelEnv):
     metadata = {"render_modes": [], "name": "skyform_formation_v0", "is_parallelizable": True}
 
     def __init__(self, scenario=None, action="gamma", max_gamma=5.0, max_correction=2.0,
-                 effort_weight=0.01, control_steps=100, episode_seconds=20.0, render_mode=None):
+                 effort_weight=0.01, control_steps=100, episode_seconds=20.0, observe="truth",
+                 render_mode=None):
         if render_mode is not None:
             raise ValueError("formation_v0 has no render modes")
         if scenario is None:
@@ -142,7 +145,7 @@ class FormationEnv(ParallelEnv):
         self.agents = []
         self.render_mode = None
         self._dim = 12 + 3 * (self.n - 1) + 4 * len(self.obstacles)
-        self.sim = skyform.Sim(scenario, control=action)
+        self.sim = skyform.Sim(scenario, control=action, observe=observe)
         self._steps = 0
 
     @functools.lru_cache(maxsize=None)
@@ -187,7 +190,7 @@ class FormationEnv(ParallelEnv):
                 delta[i] = np.clip(a, -1.0, 1.0) * self.scale
         alive = self.sim.step(self.control_steps, command=delta)
         self._steps += 1
-        s, ref = self.sim.state(), self.sim.reference()
+        s, ref = self.sim.truth(), self.sim.reference()
         obs = self._observe()
         rewards, terms, truncs, infos = {}, {}, {}, {}
         for i, name in enumerate(self.agents):

@@ -7,10 +7,12 @@ attitude extraction, command filter, attitude PTSMC) are skyform's, unchanged.
 
 - action: Box([-1, 1]³), scaled by ``max_correction`` (m/s²) into δ, so U = U_PTSMC + δ.
 - observation (float32, 12): tracking error P − ξ_d (m), velocity error Ṗ − ξ̇_d (m/s),
-  attitude roll/pitch/yaw (rad), attitude rates (rad/s).
-- reward: −(‖P − ξ_d‖ + ``effort_weight``·‖δ‖) per env step.
-- terminated: the simulation diverged (skyform's limits) or ‖P − ξ_d‖ > ``max_error``;
-  truncated after ``episode_seconds``.
+  attitude roll/pitch/yaw (rad), attitude rates (rad/s). With ``observe="sensors"`` (the
+  scenario needs a ``[sensors]`` section) P, Ṗ and the attitude are the vehicle's estimate
+  (``[estimation]``, what its controllers read; :meth:`skyform.Sim.state`), not the truth.
+- reward: −(‖P − ξ_d‖ + ``effort_weight``·‖δ‖) per env step, from the true P.
+- terminated: the simulation diverged (skyform's limits) or the true ‖P − ξ_d‖ >
+  ``max_error``; truncated after ``episode_seconds``.
 - reset: the start is ξ_r(0) plus an offset drawn uniformly in a ball of radius
   ``init_error`` (m), at rest and level, from the env's seeded generator.
 
@@ -47,7 +49,7 @@ class _Core:
     """The arithmetic shared by the single and the vector env, on arrays of N rows."""
 
     def __init__(self, scenario, max_correction, effort_weight, max_error, init_error,
-                 control_steps, episode_seconds):
+                 control_steps, episode_seconds, observe):
         self.scenario = _scenario(scenario)
         if self.scenario.agents() != 1:
             raise ValueError("Tracking-v0 flies one quadrotor: the scenario has "
@@ -72,7 +74,9 @@ class _Core:
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, (12,), np.float32)
         # the initial state (agents × 12) at the reference start, filled per reset
-        probe = skyform.Sim(self.scenario)
+        # (the probe also refuses an observe= the scenario cannot give)
+        probe = skyform.Sim(self.scenario, observe=observe)
+        self.observe_mode = observe
         self.start = probe.desired()[0, :3].copy()
 
     def initial(self, rng: np.random.Generator) -> tuple[np.ndarray, int]:
@@ -108,7 +112,7 @@ class _Core:
 
 
 _DEFAULTS = dict(max_correction=2.0, effort_weight=0.01, max_error=5.0, init_error=0.5,
-                 control_steps=10, episode_seconds=5.0)
+                 control_steps=10, episode_seconds=5.0, observe="truth")
 
 
 class TrackingEnv(gymnasium.Env):
@@ -125,7 +129,8 @@ class TrackingEnv(gymnasium.Env):
         self.core = _Core(scenario, **{**_DEFAULTS, **options})
         self.action_space = self.core.action_space
         self.observation_space = self.core.observation_space
-        self.sim = skyform.Sim(self.core.scenario, control="delta_u")
+        self.sim = skyform.Sim(self.core.scenario, control="delta_u",
+                               observe=self.core.observe_mode)
         self._steps = 0
 
     def _obs(self):
@@ -142,14 +147,14 @@ class TrackingEnv(gymnasium.Env):
         delta = self.core.delta(action)
         alive = self.sim.step(self.core.control_steps, command=delta[0])
         self._steps += 1
-        state, desired = self.sim.state()[None], self.sim.desired()[None]
-        reward, terminated = self.core.judge(state, desired, delta, np.array([alive]))
+        truth, desired = self.sim.truth()[None], self.sim.desired()[None]
+        reward, terminated = self.core.judge(truth, desired, delta, np.array([alive]))
         truncated = self._steps >= self.core.max_steps and not terminated[0]
         info = {"t": self.sim.t}
         if not alive:
             info["divergence"] = self.sim.divergence
-        return (self.core.observe(state, desired)[0], float(reward[0]), bool(terminated[0]),
-                bool(truncated), info)
+        return (self.core.observe(self.sim.state()[None], desired)[0], float(reward[0]),
+                bool(terminated[0]), bool(truncated), info)
 
 
 class TrackingVectorEnv(VectorEnv):
@@ -165,7 +170,8 @@ class TrackingVectorEnv(VectorEnv):
             raise ValueError("Tracking-v0 has no render modes")
         self.core = _Core(scenario, **{**_DEFAULTS, **options})
         self.num_envs = int(num_envs)
-        self.batch = skyform.Batch(self.core.scenario, worlds=self.num_envs, control="delta_u")
+        self.batch = skyform.Batch(self.core.scenario, worlds=self.num_envs, control="delta_u",
+                                   observe=self.core.observe_mode)
         self.single_action_space = self.core.action_space
         self.single_observation_space = self.core.observation_space
         self.action_space = gymnasium.vector.utils.batch_space(self.single_action_space, self.num_envs)
@@ -207,9 +213,10 @@ class TrackingVectorEnv(VectorEnv):
         delta[self._autoreset] = 0.0
         alive = self.batch.step(self.core.control_steps, command=delta)
         self._steps += 1
-        state, desired = self.batch.state(), self.batch.desired()
-        reward, terminated = self.core.judge(state, desired, delta, alive)
+        desired = self.batch.desired()
+        reward, terminated = self.core.judge(self.batch.truth(), desired, delta, alive)
         truncated = (self._steps >= self.core.max_steps) & ~terminated
+        state = self.batch.state()
         # next-step autoreset: envs done at the last step start again now
         done_before = np.flatnonzero(self._autoreset)
         if done_before.size:
