@@ -76,7 +76,8 @@ pub enum Command {
         #[command(flatten)]
         output: OutputArgs,
         /// Also rewrite the blocks between `<!-- skyform encounters: NAME -->` and
-        /// `<!-- /skyform encounters: NAME -->` (NAME: table, failures) of this file
+        /// `<!-- /skyform encounters: NAME -->` (NAME: table, failures, ingredients, links,
+        /// links-failures) of this file
         /// (repeatable: docs/results.md, docs/encounters.md).
         #[arg(long, value_name = "FILE")]
         readme: Vec<PathBuf>,
@@ -84,6 +85,11 @@ pub enum Command {
         /// change from a rule each: block `ingredients`.
         #[arg(long)]
         ingredients: bool,
+        /// Also fly every rule under the mocap-grade, radio-grade and poor links of
+        /// docs/scenarios.md (the planners hear each other only through messages): blocks
+        /// `links` and `links-failures`.
+        #[arg(long)]
+        links: bool,
     },
     /// Fly the shipped world scenes (scenarios/world-*.toml: forest, street grid, crossing
     /// traffic; collisions on) under every planner rule and print their table (ours).

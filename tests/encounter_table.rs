@@ -1,5 +1,6 @@
-//! `skyform encounters`: docs/results.md's encounter tables are those of a fresh run (the five
-//! rules over the 27 shipped encounters, ≈ 2 CPU-min), and what they report holds.
+//! `skyform encounters`: docs/results.md's and docs/encounters.md's encounter tables are
+//! those of a fresh run (the five rules over the 27 shipped encounters, ideal and under the
+//! three link grades, ≈ 8 CPU-min), and what they report holds.
 
 use crate::cli::{skyform, text};
 
@@ -16,37 +17,68 @@ fn block<'a>(text: &'a str, name: &str) -> &'a str {
 #[test]
 fn results_encounter_tables_match_a_fresh_run() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let copy = dir.path().join("results.md");
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md"))
-        .expect("docs/results.md");
-    std::fs::write(&copy, &readme).unwrap();
+    let docs = ["results.md", "encounters.md"].map(|name| {
+        let text = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("docs")
+                .join(name),
+        )
+        .expect("docs");
+        let copy = dir.path().join(name);
+        std::fs::write(&copy, &text).unwrap();
+        (name, copy, text)
+    });
     let out = dir.path().join("enc");
     let o = skyform(
         &[
             "encounters",
+            "--links",
             "--quiet",
             "--out",
             out.to_str().unwrap(),
             "--readme",
-            copy.to_str().unwrap(),
+            docs[0].1.to_str().unwrap(),
+            "--readme",
+            docs[1].1.to_str().unwrap(),
         ],
         dir.path(),
     );
     assert!(o.status.success(), "{}", text(&o));
     // every file byte for byte as before (tests/golden.rs)
-    crate::golden::check("encounters", &out);
-    let fresh = std::fs::read_to_string(&copy).unwrap();
-    for name in ["table", "failures"] {
-        assert_eq!(
-            block(&readme, name),
-            block(&fresh, name),
-            "docs/results.md's `{name}` block differs from a fresh run \
-             (run `cargo run --release -- encounters --readme docs/results.md`)"
-        );
+    crate::golden::check("encounters --links", &out);
+    let blocks: [(usize, &[&str]); 2] = [
+        (0, &["table", "failures"]),
+        (1, &["table", "failures", "links", "links-failures"]),
+    ];
+    for (k, names) in blocks {
+        let (name, copy, readme) = &docs[k];
+        let fresh = std::fs::read_to_string(copy).unwrap();
+        for block_name in names {
+            assert_eq!(
+                block(readme, block_name),
+                block(&fresh, block_name),
+                "docs/{name}'s `{block_name}` block differs from a fresh run \
+                 (run `cargo run --release -- encounters --links --readme docs/results.md \
+                 --readme docs/encounters.md`)"
+            );
+        }
+        assert_eq!(readme.len(), fresh.len(), "only the blocks are rewritten");
     }
-    assert_eq!(readme.len(), fresh.len(), "only the blocks are rewritten");
+    let fresh = std::fs::read_to_string(&docs[1].1).unwrap();
+    let links = block(&fresh, "links-failures");
+    // what docs/encounters.md says of the links: keep-right passes every run on the
+    // mocap-grade link and not on the radio-grade one, where the 16- and 32-agent circles fail
+    assert!(
+        links.contains("- `keep-right (default), mocap-grade`: none"),
+        "{links}"
+    );
+    assert!(
+        links.contains("- `keep-right (default), radio-grade`: encounter-circle/n16 (violation); encounter-circle/n32 (diverged)\n"),
+        "{links}"
+    );
+    let fresh = std::fs::read_to_string(&docs[0].1).unwrap();
     // what docs/results.md says of the table: keep-right (the default) is the only rule with
-    // no deadlock, capture or violation over the 27 runs; head-on has 5 deadlock runs and
+    // no deadlock, capture or violation over the 27 runs (ideal, and mocap-grade); head-on has 5 deadlock runs and
     // 3 capture runs
     let rows: Vec<serde_json::Value> = serde_json::from_str(
         &std::fs::read_to_string(out.join("encounters.json")).expect("encounters.json"),
@@ -70,7 +102,10 @@ fn results_encounter_tables_match_a_fresh_run() {
         .filter(|r| r["runs"].as_array().unwrap().len() == 27 && fails(r) == 0)
         .map(|r| r["rule"].as_str().unwrap())
         .collect();
-    assert_eq!(passing, ["keep-right (default)"]);
+    assert_eq!(
+        passing,
+        ["keep-right (default)", "keep-right (default), mocap-grade"]
+    );
     assert!(block(&fresh, "table").contains("| head-on | 27 | 5 | 3 | 0 |"));
     assert!(block(&fresh, "failures").contains("- `keep-right (default)`: none"));
 }

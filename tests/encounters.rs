@@ -247,24 +247,68 @@ fn keep_right_passes_150_random_encounters() {
     // the release certificate of docs/encounters.md, small: 150 draws of the shipped
     // random-encounter scenario (seed 1) under keep-right; the 1 000-draw figures are in
     // the docs. Every sample must pass; most must be real encounters (closer than R_ς).
+    let (close, failed, _) = random_keep_right(&[]);
+    assert!(failed.is_empty(), "{failed:?}");
+    assert!(close > 120, "only {close} of 150 draws came within 5 m");
+}
+
+/// The radio-grade link of docs/scenarios.md.
+const RADIO: [(&str, f64); 5] = [
+    ("communication.rate", 10.0),
+    ("communication.latency", 0.1),
+    ("communication.jitter", 0.02),
+    ("communication.loss", 0.2),
+    ("communication.range", 30.0),
+];
+
+/// The first 150 draws of montecarlo-encounters.toml under keep-right with `sets`: how
+/// many came within 5 m, the failed ones, and every draw's closest separation.
+fn random_keep_right(
+    sets: &[(&str, f64)],
+) -> (
+    usize,
+    Vec<(u64, skyform::montecarlo::Avoidance)>,
+    Vec<Option<f64>>,
+) {
     use skyform::montecarlo::{checked_draw, fly, spec_for, Drawer};
     let text = std::fs::read_to_string(scenario_path("montecarlo-encounters.toml")).unwrap();
-    let s = Scenario::from_toml(&text).unwrap();
+    let ov: Vec<(String, toml::Value)> =
+        sets.iter().map(|(k, v)| (k.to_string(), (*v).into())).collect();
+    let s = Scenario::from_toml_with(&text, &ov).unwrap();
     let spec = spec_for(&s, None, None).unwrap();
     let v = s.variants.iter().find(|v| v.name == "keep-right").unwrap();
     let drawer = Drawer::new(&spec, &v.file);
-    let (mut close, mut failed) = (0, Vec::new());
+    let (mut close, mut failed, mut closest) = (0, Vec::new(), Vec::new());
     for i in 0..150 {
         let (_, file) = checked_draw(&drawer, &v.name, spec.seed, i).unwrap();
         let flight = fly(&file, spec.yardstick.resolve(&s), &mut []).unwrap();
         let a = flight.avoidance.expect("a planner");
         close += usize::from(a.min_separation.is_some_and(|d| d < 5.0));
+        closest.push(a.min_separation);
         if !flight.passed() {
             failed.push((i, a));
         }
     }
+    (close, failed, closest)
+}
+
+#[test]
+fn keep_right_passes_150_random_encounters_on_a_radio_grade_link() {
+    // docs/encounters.md: 1 000 of 1 000 pass on the radio-grade link (10 Hz, 100 ± 20 ms,
+    // 20 % loss, 30 m); asserted on the first 150, which the link does change
+    let (close, failed, radio) = random_keep_right(&RADIO);
     assert!(failed.is_empty(), "{failed:?}");
     assert!(close > 120, "only {close} of 150 draws came within 5 m");
+    let (_, _, ideal) = random_keep_right(&[]);
+    let moved = radio
+        .iter()
+        .zip(&ideal)
+        .filter(|(r, i)| match (r, i) {
+            (Some(r), Some(i)) => (r - i).abs() > 1e-3,
+            _ => false,
+        })
+        .count();
+    assert!(moved > 100, "the link moved the closest approach in only {moved} of 150 draws");
 }
 
 /// The failures of the encounter table need symmetry: near head-on swaps drawn from

@@ -75,7 +75,7 @@ fn golden() -> BTreeMap<String, BTreeMap<String, String>> {
 }
 
 /// The lines whose folders other tests write and check with [`check`].
-const SHARED: [&str; 3] = ["paper", "encounters", "world"];
+const SHARED: [&str; 3] = ["paper", "encounters --links", "world"];
 
 /// What differs between the folder `out` that `line` wrote and the golden hashes.
 fn differences(

@@ -96,6 +96,58 @@ const INGREDIENTS: &[Row] = &[
     ),
 ];
 
+/// The link grades of docs/scenarios.md (`--links`: block `links`), each flown under every
+/// rule of [`RULES`]: the planners hear each other only through these messages.
+const LINKS: &[Row] = &[
+    (
+        "mocap-grade",
+        &[
+            ("communication.rate", "100.0"),
+            ("communication.latency", "0.01"),
+        ],
+    ),
+    (
+        "radio-grade",
+        &[
+            ("communication.rate", "10.0"),
+            ("communication.latency", "0.1"),
+            ("communication.jitter", "0.02"),
+            ("communication.loss", "0.2"),
+            ("communication.range", "30.0"),
+        ],
+    ),
+    (
+        "poor",
+        &[
+            ("communication.rate", "5.0"),
+            ("communication.latency", "0.3"),
+            (
+                "communication.loss",
+                "{ kind = \"gilbert-elliott\", good_to_bad = 0.1333, bad_to_good = 0.2 }",
+            ),
+        ],
+    ),
+];
+
+/// Every rule under every link grade: "rule, link" and both rows' fields.
+fn under_links() -> Vec<(String, Vec<(&'static str, &'static str)>)> {
+    let mut rows = Vec::new();
+    for (rule, sets) in RULES {
+        for (link, link_sets) in LINKS {
+            let all = sets.iter().chain(link_sets.iter()).copied().collect();
+            rows.push((format!("{rule}, {link}"), all));
+        }
+    }
+    rows
+}
+
+/// Rows with owned labels.
+fn owned(rows: &[Row]) -> Vec<(String, Vec<(&'static str, &'static str)>)> {
+    rows.iter()
+        .map(|(l, sets)| (l.to_string(), sets.to_vec()))
+        .collect()
+}
+
 /// One run's outcome as the table counts it.
 #[derive(Debug, Clone, Serialize)]
 struct RunRow {
@@ -164,7 +216,7 @@ impl RunRow {
 /// A rule's line of the table.
 #[derive(Debug, Clone, Serialize)]
 struct RuleRow {
-    rule: &'static str,
+    rule: String,
     sets: Vec<String>,
     runs: Vec<RunRow>,
 }
@@ -227,7 +279,7 @@ fn table(rows: &[RuleRow]) -> String {
 }
 
 /// Flies the benchmark under every row, in parallel; results in the rows' order.
-fn fly(rows: &[Row]) -> Result<Vec<RuleRow>, Failure> {
+fn fly(rows: &[(String, Vec<(&'static str, &'static str)>)]) -> Result<Vec<RuleRow>, Failure> {
     let mut jobs = Vec::new();
     for (r, (_, sets)) in rows.iter().enumerate() {
         let ov: Vec<(String, toml::Value)> = sets
@@ -258,7 +310,7 @@ fn fly(rows: &[Row]) -> Result<Vec<RuleRow>, Failure> {
     let mut out: Vec<RuleRow> = rows
         .iter()
         .map(|(rule, sets)| RuleRow {
-            rule,
+            rule: rule.clone(),
             sets: sets.iter().map(|(k, v)| format!("{k}={v}")).collect(),
             runs: Vec::new(),
         })
@@ -278,6 +330,7 @@ pub fn encounters(
     force: bool,
     readmes: &[PathBuf],
     ingredients: bool,
+    links: bool,
 ) -> Result<u8, Failure> {
     let out = default_out(out, "encounters");
     let texts: Vec<(PathBuf, String)> = readmes
@@ -289,7 +342,13 @@ pub fn encounters(
                 .map_err(Failure::input)
         })
         .collect::<Result<_, Failure>>()?;
-    let names = ["table", "failures", "ingredients"];
+    let names = [
+        "table",
+        "failures",
+        "ingredients",
+        "links",
+        "links-failures",
+    ];
     for (path, text) in &texts {
         if !names
             .iter()
@@ -315,9 +374,14 @@ pub fn encounters(
             .map_err(Failure::input)?;
     }
     let dir = AtomicDir::create(&out, force).map_err(Failure::input)?;
-    let rules = fly(RULES)?;
+    let rules = fly(&owned(RULES))?;
     let extra = if ingredients {
-        fly(INGREDIENTS)?
+        fly(&owned(INGREDIENTS))?
+    } else {
+        Vec::new()
+    };
+    let linked = if links {
+        fly(&under_links())?
     } else {
         Vec::new()
     };
@@ -330,8 +394,15 @@ pub fn encounters(
         let _ = write!(md, "\n{t}");
         blocks.push(("ingredients", t));
     }
+    if links {
+        let t = table(&linked);
+        let f: String = linked.iter().map(RuleRow::failures).collect();
+        let _ = write!(md, "\n{t}\n{f}");
+        blocks.push(("links", t));
+        blocks.push(("links-failures", f));
+    }
     std::fs::write(dir.path().join("table.md"), &md).context("cannot write table.md")?;
-    let all: Vec<&RuleRow> = rules.iter().chain(&extra).collect();
+    let all: Vec<&RuleRow> = rules.iter().chain(&extra).chain(&linked).collect();
     write_json(&dir.path().join("encounters.json"), &all)?;
     dir.commit()?;
     print!("{md}");

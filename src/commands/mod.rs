@@ -55,10 +55,11 @@ pub fn dispatch(cli: Cli) -> Result<u8, Failure> {
             output,
             readme,
             ingredients,
+            links,
         } => {
             set_threads(output.threads)?;
             set_progress(&output)?;
-            encounters::encounters(output.out, output.force, &readme, ingredients)
+            encounters::encounters(output.out, output.force, &readme, ingredients, links)
         }
         Command::World { output, readme } => {
             set_threads(output.threads)?;

@@ -317,7 +317,11 @@ fn a_follower_on_the_received_leader_flies_its_plan_plus_the_offset() {
         } else {
             let stamp = 100 * (k / 100) - 100;
             let [_, _, lp, lv] = held[stamp];
-            assert_eq!(*rp, lp + offset, "step {k}: the leader's plan of step {stamp}");
+            assert_eq!(
+                *rp,
+                lp + offset,
+                "step {k}: the leader's plan of step {stamp}"
+            );
             assert_eq!(*rv, lv, "step {k}");
         }
     }
@@ -336,7 +340,9 @@ fn a_follower_on_the_received_leader_flies_its_plan_plus_the_offset() {
 fn a_follower_that_hears_nothing_holds_its_start() {
     let (f, a) = on_received("[communication]\nloss = 1.0\n");
     let start = f.start_positions()[1];
-    assert!(a.iter().all(|x| x[0] == start && x[1] == crate::math::Vec3::zeros()));
+    assert!(a
+        .iter()
+        .all(|x| x[0] == start && x[1] == crate::math::Vec3::zeros()));
     // while the leader flies on: 3 s at up to 1 m/s
     let travelled = (a.last().expect("steps")[2] - a[0][2]).norm();
     assert!(travelled > 1.5, "{travelled}");
@@ -346,14 +352,20 @@ fn a_follower_that_hears_nothing_holds_its_start() {
 fn formation_reference_received_needs_a_planner_and_no_own_references() {
     let bad = |text: &str| Scenario::from_toml(text).expect_err(text).to_string();
     let e = bad("[formation]\noffsets = [[3.0, 0.0, 0.0]]\nreference = \"received\"\n");
-    assert!(e.contains("formation.reference") && e.contains("[planner]"), "{e}");
+    assert!(
+        e.contains("formation.reference") && e.contains("[planner]"),
+        "{e}"
+    );
     let e = bad(
         "[formation]\noffsets = [[3.0, 0.0, 0.0]]\nreference = \"received\"\n\
          [[formation.references]]\nkind = \"hover\"\nposition = [0.0, 0.0, 0.0]\n[planner]\n",
     );
     assert!(e.contains("formation.references"), "{e}");
     let e = bad("[formation]\noffsets = [[3.0, 0.0, 0.0]]\nreference = \"heard\"\n[planner]\n");
-    assert!(e.contains("formation.reference") && e.contains("received"), "{e}");
+    assert!(
+        e.contains("formation.reference") && e.contains("received"),
+        "{e}"
+    );
     // and the batched kernel steps the shared reference only: the scalar one runs
     let mut f = pair("");
     f.formation.reference = crate::scenario::FormationReference::Received;

@@ -84,7 +84,12 @@ impl AgentSetup {
     pub fn reference_on(&self, anchor: &Anchor, t: f64) -> RefPoint {
         match *anchor {
             Anchor::Curve => self.reference_at(t),
-            Anchor::Leader { p, v, t: t0, moving } => {
+            Anchor::Leader {
+                p,
+                v,
+                t: t0,
+                moving,
+            } => {
                 let p = if moving { p + v * (t - t0) } else { p };
                 let a = Vec3::zeros();
                 self.offset_from(RefPoint { p, v, a }, t)
