@@ -272,8 +272,10 @@ fn random_keep_right(
 ) {
     use skyform::montecarlo::{checked_draw, fly, spec_for, Drawer};
     let text = std::fs::read_to_string(scenario_path("montecarlo-encounters.toml")).unwrap();
-    let ov: Vec<(String, toml::Value)> =
-        sets.iter().map(|(k, v)| (k.to_string(), (*v).into())).collect();
+    let ov: Vec<(String, toml::Value)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), (*v).into()))
+        .collect();
     let s = Scenario::from_toml_with(&text, &ov).unwrap();
     let spec = spec_for(&s, None, None).unwrap();
     let v = s.variants.iter().find(|v| v.name == "keep-right").unwrap();
@@ -308,7 +310,10 @@ fn keep_right_passes_150_random_encounters_on_a_radio_grade_link() {
             _ => false,
         })
         .count();
-    assert!(moved > 100, "the link moved the closest approach in only {moved} of 150 draws");
+    assert!(
+        moved > 100,
+        "the link moved the closest approach in only {moved} of 150 draws"
+    );
 }
 
 /// The failures of the encounter table need symmetry: near head-on swaps drawn from

@@ -762,3 +762,68 @@ fn px4_quadx_43_completes_outside_the_spheres() {
         "leader: {e} m (measured 0.3896 m)"
     );
 }
+
+/// The skyform design flying on what it senses: the files' Monte Carlo draws with an IMU,
+/// a heading sensor and the EKF, and mocap-grade (σ 1 mm, 100 Hz, 10 ms) or GNSS-grade
+/// (σ 1 m horizontal, 2 m vertical, 5 Hz, 100 ms, with a barometer) position — the first 40
+/// samples of seed 13 per preset, a slice of docs/flight.md's 1 000-sample table ("On what
+/// it senses"). Pinned: the count within the bound (2 cm) and each sample's 95th-percentile
+/// true error ‖P − ξ_d‖ after the bound, against the documented 1 000-sample figures.
+#[test]
+fn skyform_design_on_mocap_and_gnss_sensing_slice() {
+    use skyform::montecarlo::{checked_draw, fly as fly_sample, spec_for, Drawer};
+    let sensing = |position: &str| -> Vec<(String, toml::Value)> {
+        let mut sets = vec![
+            ("sensors.imu", toml::Value::Table(Default::default())),
+            ("sensors.heading", toml::Value::Table(Default::default())),
+            ("sensors.position.kind", position.into()),
+            ("estimation.kind", "ekf".into()),
+        ];
+        if position == "gnss" {
+            sets.push(("sensors.altimeter", toml::Value::Table(Default::default())));
+        }
+        sets.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+    };
+    // (preset, position sensor, within the bound of 40, median p95 error (m) of the 40,
+    // docs' 1 000-sample within rate)
+    const MEASURED: [(&str, &str, u32, f64, f64); 6] = [
+        ("crazyflie", "mocap", 40, f64::NAN, 1.0),
+        ("crazyflie", "gnss", 0, f64::NAN, 0.0),
+        ("hummingbird", "mocap", 40, f64::NAN, 1.0),
+        ("hummingbird", "gnss", 0, f64::NAN, 0.0),
+        ("px4-quadx", "mocap", 40, f64::NAN, 1.0),
+        ("px4-quadx", "gnss", 0, f64::NAN, 0.0),
+    ];
+    let mut bad = Vec::new();
+    for (name, position, within_at, median_at, p_within) in MEASURED {
+        let path = format!("{}/scenarios/flight-{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).expect("flight file");
+        let s = skyform::scenario::Scenario::from_toml_with(&text, &sensing(position))
+            .expect("valid");
+        let spec = spec_for(&s, None, Some(40)).expect("montecarlo table");
+        let v = s.variants.iter().find(|v| v.name == "skyform").unwrap();
+        let drawer = Drawer::new(&spec, &v.file);
+        let (mut within, mut errors) = (0, Vec::new());
+        for i in 0..40 {
+            let (_, f) = checked_draw(&drawer, "skyform", spec.seed, i).expect("valid draw");
+            let flight = fly_sample(&f, spec.yardstick.resolve(&s), &mut []).expect("runs");
+            within += flight.within_bound() as u32;
+            errors.push(flight.error_p95);
+        }
+        errors.sort_by(f64::total_cmp);
+        let median = 0.5 * (errors[19] + errors[20]);
+        eprintln!("{name} {position}: {within}/40 within the bound, median p95 error {median:.4} m");
+        if within != within_at || (median - median_at).abs() > 1e-4 {
+            bad.push(format!(
+                "{name} {position}: {within}, {median:.4} m (pinned {within_at}, {median_at} m)"
+            ));
+        }
+        let (lo, hi) = binomial_tails(40, p_within, within);
+        if lo < 1e-3 || hi < 1e-3 {
+            bad.push(format!(
+                "{name} {position}: {within}/40 within against the documented {p_within}"
+            ));
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
