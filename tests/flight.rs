@@ -787,12 +787,12 @@ fn skyform_design_on_mocap_and_gnss_sensing_slice() {
     // (preset, position sensor, within the bound of 40, median p95 error (m) of the 40,
     // docs' 1 000-sample within rate)
     const MEASURED: [(&str, &str, u32, f64, f64); 6] = [
-        ("crazyflie", "mocap", 40, f64::NAN, 1.0),
-        ("crazyflie", "gnss", 0, f64::NAN, 0.0),
-        ("hummingbird", "mocap", 40, f64::NAN, 1.0),
-        ("hummingbird", "gnss", 0, f64::NAN, 0.0),
-        ("px4-quadx", "mocap", 40, f64::NAN, 1.0),
-        ("px4-quadx", "gnss", 0, f64::NAN, 0.0),
+        ("crazyflie", "mocap", 40, 0.0053, 1.0),
+        ("crazyflie", "gnss", 0, 0.8132, 0.0),
+        ("hummingbird", "mocap", 40, 0.0084, 1.0),
+        ("hummingbird", "gnss", 0, 0.7937, 0.0),
+        ("px4-quadx", "mocap", 40, 0.0035, 1.0),
+        ("px4-quadx", "gnss", 0, 0.8635, 0.0),
     ];
     let mut bad = Vec::new();
     for (name, position, within_at, median_at, p_within) in MEASURED {
@@ -813,7 +813,8 @@ fn skyform_design_on_mocap_and_gnss_sensing_slice() {
         errors.sort_by(f64::total_cmp);
         let median = 0.5 * (errors[19] + errors[20]);
         eprintln!("{name} {position}: {within}/40 within the bound, median p95 error {median:.4} m");
-        if within != within_at || (median - median_at).abs() > 1e-4 {
+        // the pins at their printed precision (a NaN median fails)
+        if within != within_at || !((median - median_at).abs() <= 1e-4) {
             bad.push(format!(
                 "{name} {position}: {within}, {median:.4} m (pinned {within_at}, {median_at} m)"
             ));
