@@ -796,10 +796,13 @@ fn skyform_design_on_mocap_and_gnss_sensing_slice() {
     ];
     let mut bad = Vec::new();
     for (name, position, within_at, median_at, p_within) in MEASURED {
-        let path = format!("{}/scenarios/flight-{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let path = format!(
+            "{}/scenarios/flight-{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
         let text = std::fs::read_to_string(&path).expect("flight file");
-        let s = skyform::scenario::Scenario::from_toml_with(&text, &sensing(position))
-            .expect("valid");
+        let s =
+            skyform::scenario::Scenario::from_toml_with(&text, &sensing(position)).expect("valid");
         let spec = spec_for(&s, None, Some(40)).expect("montecarlo table");
         let v = s.variants.iter().find(|v| v.name == "skyform").unwrap();
         let drawer = Drawer::new(&spec, &v.file);
@@ -812,9 +815,12 @@ fn skyform_design_on_mocap_and_gnss_sensing_slice() {
         }
         errors.sort_by(f64::total_cmp);
         let median = 0.5 * (errors[19] + errors[20]);
-        eprintln!("{name} {position}: {within}/40 within the bound, median p95 error {median:.4} m");
+        eprintln!(
+            "{name} {position}: {within}/40 within the bound, median p95 error {median:.4} m"
+        );
         // the pins at their printed precision (a NaN median fails)
-        if within != within_at || !((median - median_at).abs() <= 1e-4) {
+        let pinned = (median - median_at).abs() <= 1e-4;
+        if within != within_at || !pinned {
             bad.push(format!(
                 "{name} {position}: {within}, {median:.4} m (pinned {within_at}, {median_at} m)"
             ));
