@@ -43,19 +43,19 @@ pub struct MetricsConfig {
     pub stall_lag: f64,
     /// Inter-agent distances are tracked below this range (m). Default 5 (the paper's R_ς).
     pub pair_range: f64,
-    /// [skyform] A plan farther than this from its reference (m), in any direction, while
+    /// \[skyform\] A plan farther than this from its reference (m), in any direction, while
     /// neither stalled nor near an obstacle, is away; default 10.
     pub capture_distance: f64,
-    /// [skyform] …and captured when one such stretch lasts longer than this (s); default 20.
+    /// \[skyform\] …and captured when one such stretch lasts longer than this (s); default 20.
     pub capture_time: f64,
-    /// [skyform] Propeller radius (m) of the airframe, for the safety distance; default
+    /// \[skyform\] Propeller radius (m) of the airframe, for the safety distance; default
     /// 0.127 (a 10-inch propeller, the class of the paper's 1.1 kg, 0.21 m-arm vehicle).
     pub propeller_radius: f64,
-    /// [skyform] Closest allowed flown distance between two agents' centres (m): two
+    /// \[skyform\] Closest allowed flown distance between two agents' centres (m): two
     /// airframes touch below it. Default 2 (vehicle.arm + propeller_radius), filled in
     /// when the scenario is read.
     pub safety_distance: Option<f64>,
-    /// [skyform] A run that ran to its end is `lost` when an agent is farther than this
+    /// \[skyform\] A run that ran to its end is `lost` when an agent is farther than this
     /// from its plan after the position bound (m; [`outcome`]). Default 1.
     pub lost_distance: f64,
 }
@@ -138,19 +138,19 @@ pub struct FormationMetrics {
     pub stuck: bool,
     /// Number of steps with a virtual force active.
     pub vf_steps: u64,
-    /// [skyform] Longest stretch (s) the plan was farther than `metrics.capture_distance`
+    /// \[skyform\] Longest stretch (s) the plan was farther than `metrics.capture_distance`
     /// from its reference while neither stalled nor near an obstacle.
     pub capture_duration: f64,
-    /// [skyform] `capture_duration` exceeded `metrics.capture_time`.
+    /// \[skyform\] `capture_duration` exceeded `metrics.capture_time`.
     pub captured: bool,
-    /// [skyform] `min_agent_distance` is below the safety distance.
+    /// \[skyform\] `min_agent_distance` is below the safety distance.
     pub separation_violation: bool,
-    /// [skyform] Along-track lag of the plan behind its reference at the end, over the
+    /// \[skyform\] Along-track lag of the plan behind its reference at the end, over the
     /// reference speed (s; 0 for a reference at rest).
     pub final_delay: f64,
-    /// [skyform] Length of the flown path (m).
+    /// \[skyform\] Length of the flown path (m).
     pub path_length: f64,
-    /// [skyform] Length of the reference path over the same time (m).
+    /// \[skyform\] Length of the reference path over the same time (m).
     pub reference_length: f64,
 }
 
@@ -193,23 +193,23 @@ pub struct AgentMetrics {
     pub peak_rotor_demand: f64,
     /// Steps on which a rotor command was clamped to its limits.
     pub rotor_clamped_steps: u64,
-    /// [skyform] max ‖P − ξ_d‖ after the position bound (the last ‖P − ξ_d‖ if the run
+    /// \[skyform\] max ‖P − ξ_d‖ after the position bound (the last ‖P − ξ_d‖ if the run
     /// ended before it; m): how far the agent misses its plan.
     pub miss_distance: f64,
-    /// [skyform] `miss_distance` exceeds `metrics.lost_distance`.
+    /// \[skyform\] `miss_distance` exceeds `metrics.lost_distance`.
     pub lost: bool,
     /// Formation numbers (only with a planner).
     pub formation: Option<FormationMetrics>,
-    /// [skyform] How far the state estimate the controllers read was from the truth
+    /// \[skyform\] How far the state estimate the controllers read was from the truth
     /// (absent with `[estimation]` kind = "truth" or without it).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub estimation: Option<estimate::EstimateMetrics>,
-    /// [skyform] The contact that crashed this agent (absent while it flies).
+    /// \[skyform\] The contact that crashed this agent (absent while it flies).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub crash: Option<Contact>,
 }
 
-/// [skyform] The collisions of a run (`[collisions]`).
+/// \[skyform\] The collisions of a run (`[collisions]`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CollisionSummary {
     /// What a contact did: `"crash"` or `"record"`.
@@ -250,15 +250,15 @@ pub struct RunSummary {
     pub agents: Vec<AgentMetrics>,
     /// Every virtual-force activation.
     pub vf_activations: Vec<Activation>,
-    /// [skyform] The safety distance the separations are judged against (m; `null`
+    /// \[skyform\] The safety distance the separations are judged against (m; `null`
     /// without a planner).
     pub safety_distance: Option<f64>,
-    /// [skyform] Every inter-agent encounter (`null`-free, empty without a planner).
+    /// \[skyform\] Every inter-agent encounter (`null`-free, empty without a planner).
     pub encounters: Vec<Encounter>,
-    /// [skyform] Message counts and ages with `[communication]` (absent with the ideal link).
+    /// \[skyform\] Message counts and ages with `[communication]` (absent with the ideal link).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub communication: Option<crate::communication::CommunicationMetrics>,
-    /// [skyform] Contacts and crashes (absent without `[collisions]`).
+    /// \[skyform\] Contacts and crashes (absent without `[collisions]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub collisions: Option<CollisionSummary>,
 }

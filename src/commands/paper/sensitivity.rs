@@ -1,4 +1,4 @@
-//! How much a verdict owes to a choice of ours: every [choice] that could flip a claim,
+//! How much a verdict owes to a choice of ours: every \[choice\] that could flip a claim,
 //! changed one at a time in the robust and beyond setups, and each claim checked again.
 //! A claim whose verdict changes is reported as "depends on …", not as a plain yes or no.
 
@@ -7,7 +7,7 @@ use serde::Serialize;
 use skyform::control::{FilterStart, PositionLaw};
 use skyform::scenario::{EstimatorFile, ScenarioFile};
 
-/// One alternative to a [choice] of ours.
+/// One alternative to a \[choice\] of ours.
 pub(super) struct Alternative {
     /// Folder name under `runs/sensitivity/` and key in `claims.json`.
     pub id: &'static str,
@@ -67,7 +67,7 @@ fn tolerance_doubled(f: &mut ScenarioFile) -> bool {
     true
 }
 
-/// Every [choice] that could flip a verdict, with the alternative tried.
+/// Every \[choice\] that could flip a verdict, with the alternative tried.
 pub(super) const ALTERNATIVES: &[Alternative] = &[
     Alternative {
         id: "epsilon_n-0",

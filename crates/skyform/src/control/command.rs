@@ -9,9 +9,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CommandGuard {
-    /// Floor the u_z used for T and A_d at `uz_min`. [choice] on.
+    /// Floor the u_z used for T and A_d at `uz_min`. \[choice\] on.
     pub uz_floor: bool,
-    /// The floor (m/s²). [choice] 1.
+    /// The floor (m/s²). \[choice\] 1.
     pub uz_min: f64,
     /// Limit on |φ_d| and |θ_d| (degrees). Default: none.
     pub max_tilt_deg: Option<f64>,

@@ -4,7 +4,7 @@
 use crate::math::{Real, Vec3, V3};
 use serde::{Deserialize, Serialize};
 
-/// Where the filter starts at t = 0. [choice]
+/// Where the filter starts at t = 0. \[choice\]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FilterStart {
@@ -19,7 +19,7 @@ pub enum FilterStart {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CommandFilter {
-    /// Bandwidth ω_f (rad/s). [choice] 40.
+    /// Bandwidth ω_f (rad/s). \[choice\] 40.
     pub omega: f64,
     /// Initial filter state x_f(0) (ẋ_f(0) = 0 either way).
     pub start: FilterStart,

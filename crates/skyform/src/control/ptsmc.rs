@@ -89,7 +89,7 @@ pub struct PtsmcPosition {
     pub eta1: f64,
     /// η₂ ∈ (0, 1). Paper: 0.35.
     pub eta2: f64,
-    /// Switching gain ε_N (m/s²) of −ε_N sign(S). [choice] 0.2.
+    /// Switching gain ε_N (m/s²) of −ε_N sign(S). \[choice\] 0.2.
     pub epsilon_n: f64,
     /// Boundary layer δ: `sat(S/δ)` replaces `sign(S)` when set. Default: exact sign.
     pub boundary_layer: Option<f64>,

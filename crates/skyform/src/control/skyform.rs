@@ -67,9 +67,9 @@ impl Practical {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SkyformPosition {
-    /// T_c1 (s) of the manifold Ψ₁ (eq 25). [choice] 3.
+    /// T_c1 (s) of the manifold Ψ₁ (eq 25). \[choice\] 3.
     pub tc1: f64,
-    /// T_c2 (s) of the reaching law Ψ₂ (eq 30). [choice] 3.
+    /// T_c2 (s) of the reaching law Ψ₂ (eq 30). \[choice\] 3.
     pub tc2: f64,
     /// α₁. Paper: 2.
     pub alpha1: f64,
@@ -83,23 +83,23 @@ pub struct SkyformPosition {
     pub eta1: f64,
     /// η₂ ∈ (0, 1). Paper: 0.35.
     pub eta2: f64,
-    /// Radius of Ψ₁'s linear zone (m); 0 = the paper's manifold. [choice] 0.05.
+    /// Radius of Ψ₁'s linear zone (m); 0 = the paper's manifold. \[choice\] 0.05.
     pub linear_e: f64,
-    /// Radius of Ψ₂'s linear zone (m/s); 0 = the paper's reaching law. [choice] 0.1.
+    /// Radius of Ψ₂'s linear zone (m/s); 0 = the paper's reaching law. \[choice\] 0.1.
     pub linear_s: f64,
-    /// Switching gain ε (m/s²) of −ε sat(S/φ). [choice] 0.5.
+    /// Switching gain ε (m/s²) of −ε sat(S/φ). \[choice\] 0.5.
     pub epsilon: f64,
-    /// Boundary layer φ (m/s). [choice] 0.2.
+    /// Boundary layer φ (m/s). \[choice\] 0.2.
     pub boundary_layer: f64,
-    /// Largest tilt of the thrust direction (deg), docs/model.md §10.8. [choice] 35.
+    /// Largest tilt of the thrust direction (deg), docs/model.md §10.8. \[choice\] 35.
     pub max_tilt_deg: f64,
     /// Share η of the rotors' total thrust the position loop may use (the rest keeps
-    /// attitude authority), docs/model.md §10.8. [choice] 0.85.
+    /// attitude authority), docs/model.md §10.8. \[choice\] 0.85.
     pub thrust_share: f64,
-    /// Smallest vertical thrust acceleration f_min (m/s²). [choice] 1.
+    /// Smallest vertical thrust acceleration f_min (m/s²). \[choice\] 1.
     pub min_accel: f64,
     /// Apply the tilt and thrust limit (an ingredient that can be switched off to
-    /// measure it). [choice] true.
+    /// measure it). \[choice\] true.
     pub limit: bool,
 }
 
@@ -237,7 +237,7 @@ impl PositionControl for SkyformPosition {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SkyformAttitude {
-    /// T_c3 (s). [choice] 1.6 (paper: 1).
+    /// T_c3 (s). \[choice\] 1.6 (paper: 1).
     pub tc3: f64,
     /// T_c4 (s). Paper: 0.5.
     pub tc4: f64,
@@ -253,9 +253,9 @@ pub struct SkyformAttitude {
     pub eta3: f64,
     /// η₄ ∈ (0, 1). Paper: 0.15.
     pub eta4: f64,
-    /// Radius of Ψ₃'s linear zone (rad). [choice] 0.05.
+    /// Radius of Ψ₃'s linear zone (rad). \[choice\] 0.05.
     pub linear_e: f64,
-    /// Radius of Ψ₄'s linear zone (rad/s). [choice] 0.5.
+    /// Radius of Ψ₄'s linear zone (rad/s). \[choice\] 0.5.
     pub linear_s: f64,
 }
 

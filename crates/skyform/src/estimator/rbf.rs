@@ -58,7 +58,7 @@ pub struct RbfParams {
     pub centers: Vec<Vec<f64>>,
     /// Gaussian width b. Paper: 8.
     pub width: f64,
-    /// Learning rate Γ multiplying h(I)s_z. [choice] 1 = the paper.
+    /// Learning rate Γ multiplying h(I)s_z. \[choice\] 1 = the paper.
     pub learning_rate: f64,
     /// Override of c_w (otherwise derived from the position PTSMC gains).
     pub c_w: Option<f64>,

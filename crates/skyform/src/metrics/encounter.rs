@@ -39,7 +39,7 @@ pub struct Encounter {
     pub delay: [f64; 2],
     /// Still open at the end of the run.
     pub open_at_end: bool,
-    /// [skyform] With `[communication]`: what each knew of the other during the
+    /// \[skyform\] With `[communication]`: what each knew of the other during the
     /// encounter (absent with the ideal link).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub messages: Option<EncounterMessages>,

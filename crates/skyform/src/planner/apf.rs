@@ -19,7 +19,7 @@ pub enum VirtualForceRule {
     /// The text as written: fires when the planned velocity points *along* the repulsion
     /// (∠(ξ₂ᵈ, ς) < α); ι ∥ ς × ẑ. Does not fire on a head-on approach.
     Paper,
-    /// [choice] fires when the agent approaches straight
+    /// \[choice\] fires when the agent approaches straight
     /// into the repulsion (∠(ξ₂ᵈ, −ς) < α); ι along the part of ẑ perpendicular to ς
     /// ("climb over").
     HeadOn,
@@ -82,18 +82,18 @@ impl Default for VirtualForce {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ApfParams {
-    /// Position attraction c₁ (1/s²). [choice] 1.
+    /// Position attraction c₁ (1/s²). \[choice\] 1.
     pub c1: f64,
-    /// Velocity attraction c₂ (1/s). [choice] 2.
+    /// Velocity attraction c₂ (1/s). \[choice\] 2.
     pub c2: f64,
-    /// Repulsion gain k_ς (m⁴/s²). [choice] 50.
+    /// Repulsion gain k_ς (m⁴/s²). \[choice\] 50.
     pub k_rep: f64,
     /// Repulsion range R_ς (m): agents and obstacle surfaces closer than this repel. §4.3: 5.
     pub range: f64,
     /// Smallest distance used in the repulsion magnitude (m); inside an obstacle sphere the
-    /// push stays outward at this distance. [choice] 0.1.
+    /// push stays outward at this distance. \[choice\] 0.1.
     pub min_distance: f64,
-    /// [skyform] Beyond this distance from the reference the position attraction keeps the
+    /// \[skyform\] Beyond this distance from the reference the position attraction keeps the
     /// magnitude c₁·limit (a conic potential far away, quadratic near). `None` (default):
     /// eq 16 as written, linear in the distance however far the plan lags.
     pub attraction_limit: Option<f64>,

@@ -22,34 +22,34 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RotorParams {
-    /// Yaw torque per newton of rotor thrust κ (m). [choice] 0.016.
+    /// Yaw torque per newton of rotor thrust κ (m). \[choice\] 0.016.
     pub yaw_coefficient: f64,
     /// First-order motor time constant (s); 0 = rotors follow their command at once.
-    /// [choice] 0.
+    /// \[choice\] 0.
     pub time_constant: f64,
-    /// Smallest rotor thrust (N); `None` = unlimited (a rotor may push down). [choice] none.
+    /// Smallest rotor thrust (N); `None` = unlimited (a rotor may push down). \[choice\] none.
     pub min_thrust: Option<f64>,
-    /// Largest rotor thrust (N); `None` = unlimited. [choice] none.
+    /// Largest rotor thrust (N); `None` = unlimited. \[choice\] none.
     pub max_thrust: Option<f64>,
     /// Thrust coefficient k_η (N/(rad/s)²), rotor-speed model only: T_i = k_η ω_i².
-    /// [choice] 5e-6 (px4-quadx).
+    /// \[choice\] 5e-6 (px4-quadx).
     pub thrust_coefficient: f64,
     /// Yaw-moment coefficient k_m (N·m/(rad/s)²), rotor-speed model only: Q_i = d_i k_m ω_i².
-    /// [choice] 1e-7 (px4-quadx).
+    /// \[choice\] 1e-7 (px4-quadx).
     pub moment_coefficient: f64,
-    /// Lowest rotor speed ω_min (rad/s), rotor-speed model only. [choice] 0.
+    /// Lowest rotor speed ω_min (rad/s), rotor-speed model only. \[choice\] 0.
     pub min_speed: f64,
-    /// Highest rotor speed ω_max (rad/s), rotor-speed model only. [choice] 1000.
+    /// Highest rotor speed ω_max (rad/s), rotor-speed model only. \[choice\] 1000.
     pub max_speed: f64,
     /// Rotor hub positions (x, y) in the body frame (m), rotor-speed model only; `None` =
     /// an X at radial distance `vehicle.arm`: (+ℓ, +ℓ), (+ℓ, −ℓ), (−ℓ, −ℓ), (−ℓ, +ℓ),
     /// ℓ = arm/√2 (RotorPy's crazyflie/hummingbird order).
     pub positions: Option<[[f64; 2]; 4]>,
     /// Spin directions d_i = ±1 (+1: reaction torque along +z_B), rotor-speed model only.
-    /// [choice] [1, −1, 1, −1].
+    /// \[choice\] [1, −1, 1, −1].
     pub directions: [f64; 4],
     /// Allocation of the rotor-speed model: `"plain"` (A⁻¹ then clip each rotor, as
-    /// RotorPy) or `"prioritised"` (roll/pitch, then collective, then yaw). [choice] plain.
+    /// RotorPy) or `"prioritised"` (roll/pitch, then collective, then yaw). \[choice\] plain.
     pub allocation: crate::plant::allocation::AllocationMode,
 }
 

@@ -41,7 +41,7 @@ pub use validate::FieldError;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimulationFile {
-    /// Step dt (s). [choice] 0.001.
+    /// Step dt (s). \[choice\] 0.001.
     pub dt: f64,
     /// Simulated time (s). Default 20.
     pub duration: f64,

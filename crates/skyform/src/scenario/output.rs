@@ -144,7 +144,7 @@ pub struct OutputFile {
     /// [`SENSING_COLUMNS`]); absent = every one of [`COLUMNS`].
     pub columns: Option<Vec<String>>,
     /// Virtual-force activations of one agent and kind that are apart by at most this
-    /// (s) are one activation in `summary.json` (a flicker on and off). [choice] 0.5 s.
+    /// (s) are one activation in `summary.json` (a flicker on and off). \[choice\] 0.5 s.
     pub vf_merge_gap: f64,
 }
 

@@ -8,9 +8,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Tolerance {
-    /// Relative tolerance per state component. [choice] 1e-8.
+    /// Relative tolerance per state component. \[choice\] 1e-8.
     pub rtol: f64,
-    /// Absolute tolerance per state component. [choice] 1e-10.
+    /// Absolute tolerance per state component. \[choice\] 1e-10.
     pub atol: f64,
 }
 

@@ -160,7 +160,7 @@ impl Default for Limits {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum IntegratorKind {
-    /// One classical RK4 step per interval. [choice] default.
+    /// One classical RK4 step per interval. \[choice\] default.
     #[default]
     Rk4,
     /// Adaptive Dormand–Prince 5(4) sub-steps to a tolerance (an accuracy check).

@@ -105,7 +105,7 @@ pub struct Claim {
     pub beyond: Option<Measured>,
     /// The verdicts, with the sensitivity to our choices folded in.
     pub verdict: Verdicts,
-    /// The robust and beyond verdicts with each [choice] of ours changed in turn.
+    /// The robust and beyond verdicts with each \[choice\] of ours changed in turn.
     pub sensitivity: Vec<Flip>,
 }
 
